@@ -1,0 +1,46 @@
+//! blindgrasp's model: pure math and data shared by every backend.
+//!
+//! UR10e kinematics and limits, time-parameterized trajectories, the skin-pad layout, arm and
+//! gripper geometry, the objects and the scene file. No physics, no I/O.
+
+pub mod geometry;
+pub mod gripper;
+pub mod objects;
+pub mod scene;
+pub mod skin;
+pub mod trajectory;
+pub mod ur10e;
+
+use std::ops::{Index, IndexMut};
+
+/// A rigid transform in metres (world frame = robot base frame, z up).
+pub type Pose = nalgebra::Isometry3<f64>;
+
+/// A configuration of the six joints, radians, from base (shoulder pan) to wrist 3.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Joints(pub [f64; 6]);
+
+impl Joints {
+    /// Largest absolute per-joint difference.
+    pub fn distance(&self, other: &Joints) -> f64 {
+        (0..6)
+            .map(|i| (self.0[i] - other.0[i]).abs())
+            .fold(0.0, f64::max)
+    }
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().all(|v| v.is_finite())
+    }
+}
+
+impl Index<usize> for Joints {
+    type Output = f64;
+    fn index(&self, i: usize) -> &f64 {
+        &self.0[i]
+    }
+}
+
+impl IndexMut<usize> for Joints {
+    fn index_mut(&mut self, i: usize) -> &mut f64 {
+        &mut self.0[i]
+    }
+}

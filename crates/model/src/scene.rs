@@ -1,0 +1,553 @@
+//! Scene files (TOML, DESIGN.md "Scene file"): parsing and validation.
+//!
+//! A scene is an immutable input: what stands on the table and how noisy the sensors are.
+//! Every rejection names the field it is about, in one line.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Point2, Rotation2, Vector2};
+use serde::Deserialize;
+
+use crate::geometry::{BASE_RADIUS_M, Workcell};
+use crate::objects::{Footprint, ObjectKind, ObjectModel};
+
+/// Horizontal reach of the method's grasps from the base axis: nearer than this the base and
+/// the arm's own links are in the way; farther, the lateral grasp at object height runs out of
+/// arm (UR10e reach 1.3 m to the flange, less the 0.195 m tool).
+pub const MIN_REACH_M: f64 = 0.25;
+pub const MAX_REACH_M: f64 = 1.1;
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct SceneError {
+    pub field: String,
+    pub message: String,
+}
+
+impl SceneError {
+    fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        SceneError {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Sensor noise and faults.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SensorSettings {
+    /// Amplitude of uniform noise on each pad value.
+    pub skin_noise: f64,
+    /// Probability that one pad reading is lost.
+    pub skin_dropout: f64,
+    /// Standard deviation of each wrist force component, N.
+    pub ft_noise_n: f64,
+}
+
+impl Default for SensorSettings {
+    fn default() -> Self {
+        SensorSettings {
+            skin_noise: 1.0,
+            skin_dropout: 0.0,
+            ft_noise_n: 3.6,
+        }
+    }
+}
+
+/// One object as placed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedObject {
+    pub model: ObjectModel,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub yaw_rad: f64,
+}
+
+impl PlacedObject {
+    pub fn centre(&self) -> Point2<f64> {
+        Point2::new(self.x_m, self.y_m)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub seed: u64,
+    pub time_limit_s: f64,
+    pub objects: Vec<PlacedObject>,
+    pub sensors: SensorSettings,
+}
+
+impl Default for Scene {
+    /// The default scene: one chips can at (0, 0.6).
+    fn default() -> Self {
+        Scene {
+            seed: 0,
+            time_limit_s: 600.0,
+            objects: vec![PlacedObject {
+                model: ObjectModel::ycb(ObjectKind::ChipsCan).expect("a YCB kind"),
+                x_m: 0.0,
+                y_m: 0.6,
+                yaw_rad: 0.0,
+            }],
+            sensors: SensorSettings::default(),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    seed: Option<u64>,
+    time_limit_s: Option<f64>,
+    #[serde(default)]
+    object: Vec<ObjectEntry>,
+    sensors: Option<SensorsEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectEntry {
+    kind: String,
+    x: f64,
+    y: f64,
+    yaw_deg: Option<f64>,
+    size: Option<[f64; 3]>,
+    radius: Option<f64>,
+    height: Option<f64>,
+    mass_kg: Option<f64>,
+    friction: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorsEntry {
+    skin_noise: Option<f64>,
+    skin_dropout: Option<f64>,
+    ft_noise_n: Option<f64>,
+}
+
+/// Mass of a generic box or cylinder when the scene gives none: wood, 700 kg/m³, within the
+/// paper's 450–1000 g for objects of the YCB sizes.
+const GENERIC_DENSITY_KG_M3: f64 = 700.0;
+
+fn finite(field: &str, value: f64) -> Result<f64, SceneError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SceneError::new(field, "must be a finite number"))
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
+    if finite(field, value)? > 0.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::new(field, "must be positive"))
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Result<f64, SceneError> {
+    if finite(field, value)? >= 0.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::new(field, "must not be negative"))
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene file's text.
+    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        let file: SceneFile = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+        let time_limit_s = positive("time_limit_s", file.time_limit_s.unwrap_or(600.0))?;
+        let defaults = SensorSettings::default();
+        let sensors = match file.sensors {
+            None => defaults,
+            Some(s) => SensorSettings {
+                skin_noise: non_negative(
+                    "sensors.skin_noise",
+                    s.skin_noise.unwrap_or(defaults.skin_noise),
+                )?,
+                skin_dropout: {
+                    let p = non_negative(
+                        "sensors.skin_dropout",
+                        s.skin_dropout.unwrap_or(defaults.skin_dropout),
+                    )?;
+                    if p >= 1.0 {
+                        return Err(SceneError::new(
+                            "sensors.skin_dropout",
+                            "must be a probability below 1",
+                        ));
+                    }
+                    p
+                },
+                ft_noise_n: non_negative(
+                    "sensors.ft_noise_n",
+                    s.ft_noise_n.unwrap_or(defaults.ft_noise_n),
+                )?,
+            },
+        };
+        let objects = file
+            .object
+            .iter()
+            .enumerate()
+            .map(|(i, entry)| placed_object(i, entry))
+            .collect::<Result<Vec<_>, _>>()?;
+        let scene = Scene {
+            seed: file.seed.unwrap_or(0),
+            time_limit_s,
+            objects,
+            sensors,
+        };
+        scene.validate_placement()?;
+        Ok(scene)
+    }
+
+    /// Objects on the table, within reach, clear of the base and of each other.
+    pub fn validate_placement(&self) -> Result<(), SceneError> {
+        let table = Workcell::default().table;
+        for (i, object) in self.objects.iter().enumerate() {
+            let field = format!("object[{i}]");
+            let corners = footprint_outline(object);
+            if let Some(off) = corners.iter().find(|c| !table.contains(**c)) {
+                return Err(SceneError::new(
+                    field,
+                    format!(
+                        "{} at ({:.3}, {:.3}) reaches off the table at ({:.3}, {:.3}); the table spans x {:.4}..{:.4}, y {:.4}..{:.4}",
+                        object.model.kind.name(),
+                        object.x_m,
+                        object.y_m,
+                        off.x,
+                        off.y,
+                        table.min.x,
+                        table.max.x,
+                        table.min.y,
+                        table.max.y
+                    ),
+                ));
+            }
+            let reach = object.x_m.hypot(object.y_m);
+            if !(MIN_REACH_M..=MAX_REACH_M).contains(&reach) {
+                return Err(SceneError::new(
+                    field,
+                    format!(
+                        "centre {reach:.3} m from the robot base is out of reach (must be {MIN_REACH_M}..{MAX_REACH_M} m)"
+                    ),
+                ));
+            }
+            if reach - object.model.footprint_radius_m() < BASE_RADIUS_M {
+                return Err(SceneError::new(field, "overlaps the robot base"));
+            }
+            for (j, other) in self.objects.iter().enumerate().take(i) {
+                if footprints_overlap(object, other) {
+                    return Err(SceneError::new(
+                        format!("object[{i}]"),
+                        format!("overlaps object[{j}]"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn placed_object(i: usize, entry: &ObjectEntry) -> Result<PlacedObject, SceneError> {
+    let field = |name: &str| format!("object[{i}].{name}");
+    let kind = ObjectKind::from_name(&entry.kind).ok_or_else(|| {
+        let known: Vec<&str> = ObjectKind::ALL.iter().map(|k| k.name()).collect();
+        SceneError::new(
+            field("kind"),
+            format!(
+                "unknown kind `{}`, expected one of {}",
+                entry.kind,
+                known.join(", ")
+            ),
+        )
+    })?;
+    let x_m = finite(&field("x"), entry.x)?;
+    let y_m = finite(&field("y"), entry.y)?;
+    let yaw_rad = finite(&field("yaw_deg"), entry.yaw_deg.unwrap_or(0.0))? * PI / 180.0;
+    let only_for = |name: &str, present: bool, kinds: &str| {
+        if present {
+            Err(SceneError::new(field(name), format!("is only for {kinds}")))
+        } else {
+            Ok(())
+        }
+    };
+    let mut model = match kind {
+        ObjectKind::Box => {
+            only_for("radius", entry.radius.is_some(), "cylinder")?;
+            only_for("height", entry.height.is_some(), "cylinder")?;
+            let size = entry
+                .size
+                .ok_or_else(|| SceneError::new(field("size"), "is required for a box"))?;
+            for (axis, v) in size.iter().enumerate() {
+                positive(&format!("{}[{axis}]", field("size")), *v)?;
+            }
+            ObjectModel::cuboid(size, GENERIC_DENSITY_KG_M3 * size.iter().product::<f64>())
+        }
+        ObjectKind::Cylinder => {
+            only_for("size", entry.size.is_some(), "box")?;
+            let radius = entry
+                .radius
+                .ok_or_else(|| SceneError::new(field("radius"), "is required for a cylinder"))?;
+            let height = entry
+                .height
+                .ok_or_else(|| SceneError::new(field("height"), "is required for a cylinder"))?;
+            let radius = positive(&field("radius"), radius)?;
+            let height = positive(&field("height"), height)?;
+            ObjectModel::cylinder(
+                radius,
+                height,
+                GENERIC_DENSITY_KG_M3 * PI * radius * radius * height,
+            )
+        }
+        ycb => {
+            only_for("size", entry.size.is_some(), "box")?;
+            only_for("radius", entry.radius.is_some(), "cylinder")?;
+            only_for("height", entry.height.is_some(), "cylinder")?;
+            ObjectModel::ycb(ycb).expect("a YCB kind")
+        }
+    };
+    if let Some(mass) = entry.mass_kg {
+        model.mass_kg = positive(&field("mass_kg"), mass)?;
+    }
+    if let Some(friction) = entry.friction {
+        model.friction = positive(&field("friction"), friction)?;
+    }
+    Ok(PlacedObject {
+        model,
+        x_m,
+        y_m,
+        yaw_rad,
+    })
+}
+
+/// The footprint as table-plane points to test against the table: the corners of a rectangle,
+/// or 16 points around a circle.
+fn footprint_outline(object: &PlacedObject) -> Vec<Point2<f64>> {
+    let rotation = Rotation2::new(object.yaw_rad);
+    let local: Vec<Vector2<f64>> = match object.model.footprint {
+        Footprint::Circle { radius_m } => (0..16)
+            .map(|k| {
+                let a = 2.0 * PI * k as f64 / 16.0;
+                Vector2::new(a.cos(), a.sin()) * radius_m
+            })
+            .collect(),
+        Footprint::Rect { half_x_m, half_y_m } => {
+            [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                .iter()
+                .map(|(sx, sy)| Vector2::new(sx * half_x_m, sy * half_y_m))
+                .collect()
+        }
+    };
+    local
+        .into_iter()
+        .map(|v| object.centre() + rotation * v)
+        .collect()
+}
+
+/// Separating-axis test on the footprints (a circle is tested as its outline polygon, which
+/// lies inside it, plus its radius along each axis).
+fn footprints_overlap(a: &PlacedObject, b: &PlacedObject) -> bool {
+    if let (Footprint::Circle { radius_m: ra }, Footprint::Circle { radius_m: rb }) =
+        (a.model.footprint, b.model.footprint)
+    {
+        return (a.centre() - b.centre()).norm() < ra + rb;
+    }
+    let axes = |o: &PlacedObject| -> Vec<Vector2<f64>> {
+        let r = Rotation2::new(o.yaw_rad);
+        vec![r * Vector2::x(), r * Vector2::y()]
+    };
+    let mut candidate_axes = axes(a);
+    candidate_axes.extend(axes(b));
+    candidate_axes.push(
+        (b.centre() - a.centre())
+            .try_normalize(1e-12)
+            .unwrap_or(Vector2::x()),
+    );
+    let extent = |o: &PlacedObject, axis: &Vector2<f64>| -> (f64, f64) {
+        let centre = o.centre().coords.dot(axis);
+        let half = match o.model.footprint {
+            Footprint::Circle { radius_m } => radius_m,
+            Footprint::Rect { half_x_m, half_y_m } => {
+                let r = Rotation2::new(o.yaw_rad);
+                half_x_m * (r * Vector2::x()).dot(axis).abs()
+                    + half_y_m * (r * Vector2::y()).dot(axis).abs()
+            }
+        };
+        (centre - half, centre + half)
+    };
+    candidate_axes.iter().all(|axis| {
+        let (a_lo, a_hi) = extent(a, axis);
+        let (b_lo, b_hi) = extent(b, axis);
+        a_hi > b_lo && b_hi > a_lo
+    })
+}
+
+/// A TOML or schema error as one line: line number and the parser's own message, which names
+/// the field.
+fn toml_error(text: &str, error: &toml::de::Error) -> SceneError {
+    let line = error
+        .span()
+        .map(|span| text[..span.start.min(text.len())].lines().count().max(1));
+    let message = error.message().replace('\n', " ");
+    let message = message.trim().to_string();
+    match line {
+        Some(line) => SceneError::new(format!("line {line}"), message),
+        None => SceneError::new("scene", message),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error_of(text: &str) -> SceneError {
+        Scene::from_toml(text).expect_err("the scene must be rejected")
+    }
+
+    #[test]
+    fn a_full_scene_parses() {
+        let scene = Scene::from_toml(
+            r#"
+seed = 7
+time_limit_s = 120.0
+[[object]]
+kind = "chips_can"
+x = 0.0
+y = 0.6
+[[object]]
+kind = "box"
+x = 0.25
+y = 0.75
+yaw_deg = 45.0
+size = [0.05, 0.08, 0.2]
+mass_kg = 0.5
+[[object]]
+kind = "cylinder"
+x = -0.2
+y = 0.55
+radius = 0.04
+height = 0.22
+[sensors]
+skin_dropout = 0.05
+ft_noise_n = 1.0
+"#,
+        )
+        .unwrap();
+        assert_eq!(scene.seed, 7);
+        assert_eq!(scene.objects.len(), 3);
+        assert_eq!(scene.objects[1].model.mass_kg, 0.5);
+        assert!((scene.objects[1].yaw_rad - PI / 4.0).abs() < 1e-12);
+        assert_eq!(scene.sensors.skin_noise, 1.0);
+        assert_eq!(scene.sensors.skin_dropout, 0.05);
+    }
+
+    #[test]
+    fn an_empty_table_is_a_scene() {
+        let scene = Scene::from_toml("seed = 3\n").unwrap();
+        assert!(scene.objects.is_empty());
+        assert_eq!(scene.time_limit_s, 600.0);
+    }
+
+    #[test]
+    fn every_bad_input_names_its_field_in_one_line() {
+        let cases = [
+            ("colour = 1\n", "colour"),
+            (
+                "[[object]]\nkind = \"teapot\"\nx = 0.0\ny = 0.6\n",
+                "object[0].kind",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = nan\ny = 0.6\n",
+                "object[0].x",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = inf\n",
+                "object[0].y",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\nyaw = 3.0\n",
+                "yaw",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.42\ny = 0.6\n",
+                "off the table",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.38\ny = 1.05\n",
+                "out of reach",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.12\n",
+                "object[0]",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\n[[object]]\nkind = \"wood_block\"\nx = 0.05\ny = 0.62\n",
+                "overlaps object[0]",
+            ),
+            (
+                "[[object]]\nkind = \"box\"\nx = 0.0\ny = 0.6\n",
+                "object[0].size",
+            ),
+            (
+                "[[object]]\nkind = \"box\"\nx = 0.0\ny = 0.6\nsize = [0.1, -0.1, 0.2]\n",
+                "object[0].size[1]",
+            ),
+            (
+                "[[object]]\nkind = \"cylinder\"\nx = 0.0\ny = 0.6\nradius = 0.04\n",
+                "object[0].height",
+            ),
+            (
+                "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\nmass_kg = 0.0\n",
+                "object[0].mass_kg",
+            ),
+            ("[[object]]\nkind = \"chips_can\"\ny = 0.6\n", "x"),
+            ("time_limit_s = -1.0\n", "time_limit_s"),
+            ("[sensors]\nskin_dropout = 1.5\n", "sensors.skin_dropout"),
+            ("[sensors]\nft_noise_n = nan\n", "sensors.ft_noise_n"),
+            ("[sensors]\nlidar = true\n", "lidar"),
+            ("seed = \"zero\"\n", "line 1"),
+            ("seed = 0\n[[object\n", "line"),
+        ];
+        for (text, names) in cases {
+            let error = error_of(text).to_string();
+            assert!(error.contains(names), "{text:?} gave {error:?}");
+            assert!(!error.contains('\n'), "{error:?} is not one line");
+        }
+    }
+
+    #[test]
+    fn the_paper_positions_are_valid_together() {
+        let text = r#"
+[[object]]
+kind = "wood_block"
+x = 0.0
+y = 0.6
+[[object]]
+kind = "windex_bottle"
+x = 0.25
+y = 0.75
+[[object]]
+kind = "bleach_cleanser"
+x = -0.2
+y = 0.55
+yaw_deg = 90.0
+"#;
+        assert_eq!(Scene::from_toml(text).unwrap().objects.len(), 3);
+        // So is every cell of the paper's position grid for the chips can.
+        for i in 0..16 {
+            for j in 0..16 {
+                let scene = Scene {
+                    objects: vec![PlacedObject {
+                        x_m: -0.30 + 0.04 * i as f64,
+                        y_m: 0.30 + 0.04 * j as f64,
+                        ..Scene::default().objects[0].clone()
+                    }],
+                    ..Scene::default()
+                };
+                assert_eq!(scene.validate_placement(), Ok(()));
+            }
+        }
+    }
+}

@@ -1,0 +1,463 @@
+//! UR10e kinematics: forward kinematics of every link frame and closed-form inverse kinematics.
+//!
+//! DH parameters are UR's published nominal values (`spec/workcell.md`, "Robot: UR10e"), not the
+//! authors' calibrated set: the simulator needs a self-consistent arm, not one particular unit.
+//!
+//! Frames follow ROS `ur_description`: the world frame is `base_link`; the DH base frame
+//! (`base_link_inertia`) is turned by π about z, so that pan = 90° with the arm stretched
+//! points it along +y, over the table.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::{Joints, Pose};
+
+/// One standard-DH row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DhRow {
+    pub a_m: f64,
+    pub d_m: f64,
+    pub alpha_rad: f64,
+}
+
+/// Per-joint limits of the arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    pub min_rad: [f64; 6],
+    pub max_rad: [f64; 6],
+    pub speed_rad_s: [f64; 6],
+    pub accel_rad_s2: [f64; 6],
+}
+
+impl JointLimits {
+    pub fn contains(&self, q: &Joints) -> bool {
+        (0..6).all(|i| q[i] >= self.min_rad[i] - 1e-9 && q[i] <= self.max_rad[i] + 1e-9)
+    }
+}
+
+/// The links that carry geometry, in chain order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Link {
+    Shoulder,
+    UpperArm,
+    Forearm,
+    Wrist1,
+    Wrist2,
+    /// The flange (`wrist_3_link` = `tool0` = DH frame 6).
+    Wrist3,
+}
+
+impl Link {
+    pub const ALL: [Link; 6] = [
+        Link::Shoulder,
+        Link::UpperArm,
+        Link::Forearm,
+        Link::Wrist1,
+        Link::Wrist2,
+        Link::Wrist3,
+    ];
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// World poses of every moving link at one configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkFrames {
+    pub poses: [Pose; 6],
+}
+
+impl LinkFrames {
+    pub fn pose(&self, link: Link) -> &Pose {
+        &self.poses[link.index()]
+    }
+    pub fn flange(&self) -> &Pose {
+        self.pose(Link::Wrist3)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IkError {
+    #[error("pose out of reach of the arm")]
+    OutOfReach,
+    #[error("pose reachable only outside the joint limits")]
+    OutsideJointLimits,
+}
+
+/// The UR10e: geometry and limits. Immutable; share it freely.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ur10e {
+    pub dh: [DhRow; 6],
+    pub limits: JointLimits,
+}
+
+const DEG: f64 = PI / 180.0;
+
+impl Default for Ur10e {
+    fn default() -> Self {
+        let row = |a_m, d_m, alpha_rad| DhRow {
+            a_m,
+            d_m,
+            alpha_rad,
+        };
+        Ur10e {
+            dh: [
+                row(0.0, 0.1807, PI / 2.0),
+                row(-0.6127, 0.0, 0.0),
+                row(-0.57155, 0.0, 0.0),
+                row(0.0, 0.17415, PI / 2.0),
+                row(0.0, 0.11985, -PI / 2.0),
+                row(0.0, 0.11655, 0.0),
+            ],
+            limits: JointLimits {
+                // The authors' lab limits (pyUR).
+                min_rad: [
+                    -2.0 * PI,
+                    -2.0 * PI,
+                    -150.0 * DEG,
+                    -215.0 * DEG,
+                    -150.0 * DEG,
+                    -2.0 * PI,
+                ],
+                max_rad: [
+                    2.0 * PI,
+                    2.0 * PI,
+                    150.0 * DEG,
+                    35.0 * DEG,
+                    155.0 * DEG,
+                    300.0 * DEG,
+                ],
+                // UR10e user manual.
+                speed_rad_s: [2.094, 2.094, 3.14, 3.14, 3.14, 3.14],
+                // Not published. URScript's default joint acceleration is 1.4 rad/s²; we allow
+                // twice that for the big joints and four times for the wrists, which the UR10e's
+                // motors reach comfortably at our payload (1 kg gripper + ≤ 1 kg object).
+                accel_rad_s2: [2.8, 2.8, 2.8, 5.6, 5.6, 5.6],
+            },
+        }
+    }
+}
+
+fn dh_transform(row: &DhRow, theta: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, row.d_m),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta),
+    ) * Isometry3::from_parts(
+        Translation3::new(row.a_m, 0.0, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), row.alpha_rad),
+    )
+}
+
+fn rot_x(angle: f64) -> Isometry3<f64> {
+    Isometry3::rotation(Vector3::x() * angle)
+}
+
+fn rot_z(angle: f64) -> Isometry3<f64> {
+    Isometry3::rotation(Vector3::z() * angle)
+}
+
+/// `base_link` → `base_link_inertia` (the DH base).
+fn world_from_dh_base() -> Isometry3<f64> {
+    rot_z(PI)
+}
+
+impl Ur10e {
+    /// Poses of every link frame (`ur_description` conventions) in the world frame.
+    pub fn link_frames(&self, q: &Joints) -> LinkFrames {
+        let base = world_from_dh_base();
+        let mut dh_frames = [base; 7];
+        for i in 0..6 {
+            dh_frames[i + 1] = dh_frames[i] * dh_transform(&self.dh[i], q[i]);
+        }
+        // Each ur_description link frame is a DH frame turned about its own x, or the previous
+        // DH frame turned by the joint angle (see the derivation in ARCHITECTURE.md).
+        let shoulder = dh_frames[1] * rot_x(-PI / 2.0);
+        let upper_arm = dh_frames[1] * rot_z(q[1]);
+        let forearm = dh_frames[2] * rot_z(q[2]);
+        let wrist_1 = dh_frames[4] * rot_x(-PI / 2.0);
+        let wrist_2 = dh_frames[5] * rot_x(PI / 2.0);
+        let wrist_3 = dh_frames[6];
+        LinkFrames {
+            poses: [shoulder, upper_arm, forearm, wrist_1, wrist_2, wrist_3],
+        }
+    }
+
+    /// World pose of the flange (`tool0`).
+    pub fn flange_pose(&self, q: &Joints) -> Pose {
+        let mut pose = world_from_dh_base();
+        for i in 0..6 {
+            pose *= dh_transform(&self.dh[i], q[i]);
+        }
+        pose
+    }
+
+    /// Every inverse-kinematics solution for a world flange pose that lies inside the joint
+    /// limits, each joint taken at the 2π-equivalent nearest to `reference`; nearest first.
+    pub fn inverse_all(&self, flange: &Pose, reference: &Joints) -> Result<Vec<Joints>, IkError> {
+        let raw = self.raw_solutions(&(world_from_dh_base().inverse() * flange), reference[5])?;
+        let mut solutions: Vec<Joints> = raw
+            .into_iter()
+            .filter_map(|q| self.wrap_into_limits(&q, reference))
+            .filter(|q| pose_distance(&self.flange_pose(q), flange) < 1e-7)
+            .collect();
+        if solutions.is_empty() {
+            return Err(IkError::OutsideJointLimits);
+        }
+        solutions.sort_by(|a, b| {
+            a.distance(reference)
+                .partial_cmp(&b.distance(reference))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        solutions.dedup_by(|a, b| a.distance(b) < 1e-9);
+        Ok(solutions)
+    }
+
+    /// The inverse-kinematics solution nearest to `reference` (in joint space).
+    pub fn inverse_nearest(&self, flange: &Pose, reference: &Joints) -> Result<Joints, IkError> {
+        Ok(self.inverse_all(flange, reference)?[0])
+    }
+
+    /// The solution on the same branch (shoulder, elbow, wrist signs) as `branch_of`, nearest
+    /// to `reference`. Used along straight-line paths so the arm never flips mid-move.
+    pub fn inverse_on_branch(
+        &self,
+        flange: &Pose,
+        branch_of: &Joints,
+        reference: &Joints,
+    ) -> Result<Joints, IkError> {
+        let wanted = self.branch(branch_of);
+        self.inverse_all(flange, reference)?
+            .into_iter()
+            .find(|q| self.branch(q) == wanted)
+            .ok_or(IkError::OutsideJointLimits)
+    }
+
+    /// Which of the eight closed-form branches a configuration lies on.
+    pub fn branch(&self, q: &Joints) -> IkBranch {
+        let wrist_centre = (world_from_dh_base().inverse() * self.flange_pose(q))
+            * nalgebra::Point3::new(0.0, 0.0, -self.dh[5].d_m);
+        // Shoulder: which side of the base the wrist centre is on, relative to the pan angle.
+        let shoulder = (wrist_centre.y * q[0].cos() - wrist_centre.x * q[0].sin()) >= 0.0;
+        IkBranch {
+            shoulder_left: shoulder,
+            elbow_up: wrap_pi(q[2]) >= 0.0,
+            wrist_flipped: wrap_pi(q[4]) >= 0.0,
+        }
+    }
+
+    /// The eight closed-form solutions (Hawkins, "Analytic inverse kinematics for the Universal
+    /// Robots UR-5/UR-10 arms", 2013) of a flange pose in the DH base frame, angles in (−π, π].
+    fn raw_solutions(&self, t: &Pose, q6_reference: f64) -> Result<Vec<[f64; 6]>, IkError> {
+        let m = t.to_homogeneous();
+        let (d1, a2, a3, d4, d5, d6) = (
+            self.dh[0].d_m,
+            self.dh[1].a_m,
+            self.dh[2].a_m,
+            self.dh[3].d_m,
+            self.dh[4].d_m,
+            self.dh[5].d_m,
+        );
+        let e = |r: usize, c: usize| m[(r, c)];
+        // Wrist centre (origin of frame 5).
+        let a = d6 * e(1, 2) - e(1, 3);
+        let b = d6 * e(0, 2) - e(0, 3);
+        let r = a * a + b * b;
+        if r < d4 * d4 - 1e-12 {
+            return Err(IkError::OutOfReach);
+        }
+        let acos_1 = clamped_acos(d4 / r.sqrt()).ok_or(IkError::OutOfReach)?;
+        let atan_1 = (-b).atan2(a);
+        let q1_options = [acos_1 + atan_1, -acos_1 + atan_1];
+        let mut out = Vec::with_capacity(8);
+        for q1 in q1_options {
+            let (s1, c1) = q1.sin_cos();
+            let cos5 = (e(0, 3) * s1 - e(1, 3) * c1 - d4) / d6;
+            let Some(acos_5) = clamped_acos(cos5) else {
+                continue;
+            };
+            for q5 in [acos_5, -acos_5] {
+                let (s5, c5) = q5.sin_cos();
+                let q6 = if s5.abs() < 1e-10 {
+                    // Wrist singularity: q6 is free; keep the caller's.
+                    q6_reference
+                } else {
+                    (s5.signum() * -(e(0, 1) * s1 - e(1, 1) * c1))
+                        .atan2(s5.signum() * (e(0, 0) * s1 - e(1, 0) * c1))
+                };
+                let (s6, c6) = q6.sin_cos();
+                let x04x = -s5 * (e(0, 2) * c1 + e(1, 2) * s1)
+                    - c5 * (s6 * (e(0, 1) * c1 + e(1, 1) * s1)
+                        - c6 * (e(0, 0) * c1 + e(1, 0) * s1));
+                let x04y = c5 * (e(2, 0) * c6 - e(2, 1) * s6) - e(2, 2) * s5;
+                let p13x = d5
+                    * (s6 * (e(0, 0) * c1 + e(1, 0) * s1) + c6 * (e(0, 1) * c1 + e(1, 1) * s1))
+                    - d6 * (e(0, 2) * c1 + e(1, 2) * s1)
+                    + e(0, 3) * c1
+                    + e(1, 3) * s1;
+                let p13y = e(2, 3) - d1 - d6 * e(2, 2) + d5 * (e(2, 1) * c6 + e(2, 0) * s6);
+                let c3 = (p13x * p13x + p13y * p13y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
+                let Some(acos_3) = clamped_acos(c3) else {
+                    continue;
+                };
+                for q3 in [acos_3, -acos_3] {
+                    let s3 = q3.sin();
+                    let big_a = a2 + a3 * c3;
+                    let big_b = a3 * s3;
+                    let q2 = (big_a * p13y - big_b * p13x).atan2(big_a * p13x + big_b * p13y);
+                    let (s23, c23) = (q2 + q3).sin_cos();
+                    let q4 = (c23 * x04y - s23 * x04x).atan2(x04x * c23 + x04y * s23);
+                    out.push([q1, q2, q3, q4, q5, q6].map(wrap_pi));
+                }
+            }
+        }
+        if out.is_empty() {
+            Err(IkError::OutOfReach)
+        } else {
+            Ok(out)
+        }
+    }
+
+    /// Each joint moved by whole turns to the value nearest `reference` that lies inside the
+    /// limits; `None` if some joint has no such value.
+    fn wrap_into_limits(&self, q: &[f64; 6], reference: &Joints) -> Option<Joints> {
+        let mut out = [0.0; 6];
+        for i in 0..6 {
+            let (lo, hi) = (self.limits.min_rad[i], self.limits.max_rad[i]);
+            let base = q[i] + (2.0 * PI) * ((reference[i] - q[i]) / (2.0 * PI)).round();
+            out[i] = [
+                base,
+                base - 2.0 * PI,
+                base + 2.0 * PI,
+                base - 4.0 * PI,
+                base + 4.0 * PI,
+            ]
+            .into_iter()
+            .filter(|v| *v >= lo - 1e-9 && *v <= hi + 1e-9)
+            .min_by(|a, b| {
+                (a - reference[i])
+                    .abs()
+                    .partial_cmp(&(b - reference[i]).abs())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })?;
+        }
+        Some(Joints(out))
+    }
+}
+
+/// One of the eight closed-form IK branches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IkBranch {
+    pub shoulder_left: bool,
+    pub elbow_up: bool,
+    pub wrist_flipped: bool,
+}
+
+fn clamped_acos(x: f64) -> Option<f64> {
+    if !x.is_finite() || x.abs() > 1.0 + 1e-9 {
+        None
+    } else {
+        Some(x.clamp(-1.0, 1.0).acos())
+    }
+}
+
+/// Angle wrapped into (−π, π].
+pub fn wrap_pi(angle: f64) -> f64 {
+    let wrapped = (angle + PI).rem_euclid(2.0 * PI) - PI;
+    if wrapped <= -PI {
+        wrapped + 2.0 * PI
+    } else {
+        wrapped
+    }
+}
+
+/// Position error plus rotation angle, for comparing poses.
+pub fn pose_distance(a: &Pose, b: &Pose) -> f64 {
+    (a.translation.vector - b.translation.vector).norm() + a.rotation.angle_to(&b.rotation)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tiny deterministic generator so the test needs no RNG crate.
+    struct Lcg(u64);
+    impl Lcg {
+        fn unit(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn stretched_arm_at_pan_90_points_along_plus_y() {
+        let arm = Ur10e::default();
+        let flange = arm.flange_pose(&Joints([PI / 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        // Upper arm + forearm reach along +y; the wrist offsets add sideways and vertical bits.
+        assert!(flange.translation.y > 1.1, "{flange}");
+        let upper_arm = *arm
+            .link_frames(&Joints([PI / 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            .pose(Link::UpperArm);
+        // The upper arm extends along its link's −x: −x must be world +y.
+        let along = upper_arm.rotation * -Vector3::x();
+        assert!((along - Vector3::y()).norm() < 1e-9, "{along}");
+        // Its −y side faces the table (pads 2 and 6 are the downward halves).
+        let down = upper_arm.rotation * -Vector3::y();
+        assert!((down + Vector3::z()).norm() < 1e-9, "{down}");
+    }
+
+    #[test]
+    fn link_frames_end_at_the_flange() {
+        let arm = Ur10e::default();
+        let q = Joints([0.3, -1.2, 1.1, -0.7, 1.4, 0.2]);
+        assert!(pose_distance(arm.link_frames(&q).flange(), &arm.flange_pose(&q)) < 1e-12);
+    }
+
+    #[test]
+    fn ik_round_trips_over_random_reachable_poses() {
+        let arm = Ur10e::default();
+        let mut rng = Lcg(7);
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let q = Joints(std::array::from_fn(|i| {
+                let (lo, hi) = (
+                    arm.limits.min_rad[i].max(-PI),
+                    arm.limits.max_rad[i].min(PI),
+                );
+                lo + (hi - lo) * rng.unit()
+            }));
+            let target = arm.flange_pose(&q);
+            let solutions = arm
+                .inverse_all(&target, &q)
+                .expect("FK pose must be reachable");
+            for s in &solutions {
+                let reached = arm.flange_pose(s);
+                assert!((reached.translation.vector - target.translation.vector).norm() < 1e-6);
+                assert!(reached.rotation.angle_to(&target.rotation) < 1e-6);
+                assert!(arm.limits.contains(s), "{s:?} outside the limits");
+            }
+            // The configuration we started from is among the solutions, and nearest.
+            if q[4].sin().abs() > 1e-3 {
+                assert!(
+                    solutions[0].distance(&q) < 1e-6,
+                    "{q:?} vs {:?}",
+                    solutions[0]
+                );
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 2000);
+    }
+
+    #[test]
+    fn unreachable_poses_are_errors() {
+        let arm = Ur10e::default();
+        let reference = Joints([PI / 2.0, -PI / 2.0, PI / 2.0, -PI / 2.0, -PI / 2.0, 0.0]);
+        let far = Isometry3::translation(0.0, 2.5, 0.3);
+        assert_eq!(arm.inverse_all(&far, &reference), Err(IkError::OutOfReach));
+    }
+}
