@@ -2,7 +2,7 @@
 //!
 //! Frame: the flange frame; the tool axis is +z, the fingers open and close along y.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::Pose;
 
@@ -55,4 +55,15 @@ impl Rg6 {
     pub fn total_mass_kg(&self) -> f64 {
         self.body_mass_kg + 2.0 * self.finger_mass_kg
     }
+}
+
+/// Tool pointing straight down with the fingers opening along `fingers_along` (a horizontal
+/// direction in the world).
+pub fn tool_down(fingers_along: Vector2<f64>) -> UnitQuaternion<f64> {
+    let y = Vector3::new(fingers_along.x, fingers_along.y, 0.0).normalize();
+    let z = -Vector3::z();
+    let x = y.cross(&z);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[x, y, z],
+    )))
 }

@@ -7,17 +7,16 @@
 //!
 //! Approximations (rigid, like the paper's simulated objects):
 //! - chips can: a cylinder Ø 75 × 250 mm;
-//! - mustard bottle: the convex hull of an elliptic body 97 × 67 mm up to 150 mm tapering to a
-//!   30 mm cap at 191 mm;
-//! - bleach cleanser: the convex hull of an elliptic body 102 × 68 mm up to 200 mm tapering to
-//!   a 40 mm neck at 250 mm (the handle is inside the hull);
-//! - Windex bottle: an elliptic body 83 × 60 mm up to 190 mm with a 30 mm neck to 210 mm, and
-//!   the trigger head as a box reaching 95 mm along y, up to 270 mm;
+//! - the bottles are flattened: a stadium-shaped body (a box between two half-cylinders) and a
+//!   round neck. Convex hulls of elliptic bodies were tried first; rapier 0.36 does not keep
+//!   them still on the table (drift of 1–5 cm over 2 s), while cylinders and boxes stand.
+//!   - mustard bottle: body 97 × 67 mm up to 150 mm, a Ø 30 mm cap to 191 mm;
+//!   - bleach cleanser: body 102 × 68 mm up to 200 mm, a Ø 40 mm neck to 250 mm (no handle);
+//!   - Windex bottle: body 83 × 60 mm up to 190 mm, a Ø 30 mm neck to 210 mm, and the trigger
+//!     head as a box reaching 95 mm along y, up to 270 mm;
 //! - wood block: a box 85 × 85 × 200 mm.
 //!
 //! Masses are the paper's filled objects (450–1000 g).
-
-use std::f64::consts::PI;
 
 use serde::Serialize;
 
@@ -69,19 +68,17 @@ impl ObjectKind {
 /// One convex piece of an object, in the object frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Part {
-    /// Upright cylinder standing on z = `base_z_m`.
+    /// Upright cylinder whose bottom face is centred at `base_m`.
     Cylinder {
         radius_m: f64,
         height_m: f64,
-        base_z_m: f64,
+        base_m: [f64; 3],
     },
-    /// Box with the given half extents centred at `centre`.
+    /// Box with the given half extents centred at `centre_m`.
     Cuboid {
         half_m: [f64; 3],
         centre_m: [f64; 3],
     },
-    /// Convex hull of points.
-    Hull { points_m: Vec<[f64; 3]> },
 }
 
 /// The horizontal outline of an object, for placement checks.
@@ -111,21 +108,29 @@ pub struct ObjectModel {
 /// Friction of cardboard, plastic and wood against the rubber mat and rubber finger pads.
 pub const DEFAULT_OBJECT_FRICTION: f64 = 0.8;
 
-/// Points on an ellipse (semi-axes `rx`, `ry`) at height `z`.
-fn ellipse(rx: f64, ry: f64, z: f64, points: usize) -> impl Iterator<Item = [f64; 3]> {
-    (0..points).map(move |k| {
-        let angle = 2.0 * PI * k as f64 / points as f64;
-        [rx * angle.cos(), ry * angle.sin(), z]
-    })
-}
-
-/// An elliptic body from z = 0 to `shoulder_z`, tapering to a round neck of `neck_r` at `top_z`.
-fn bottle(rx: f64, ry: f64, shoulder_z: f64, neck_r: f64, top_z: f64) -> Part {
-    let points_m = ellipse(rx, ry, 0.0, 24)
-        .chain(ellipse(rx, ry, shoulder_z, 24))
-        .chain(ellipse(neck_r, neck_r, top_z, 12))
-        .collect();
-    Part::Hull { points_m }
+/// A flattened bottle: a stadium-shaped body `length` × `width` (a box between two
+/// half-cylinders) up to `body_height`, and a round neck of `neck_radius` up to `top`.
+fn bottle(length: f64, width: f64, body_height: f64, neck_radius: f64, top: f64) -> Vec<Part> {
+    let r = width / 2.0;
+    let straight = length / 2.0 - r;
+    let end_cap = |side: f64| Part::Cylinder {
+        radius_m: r,
+        height_m: body_height,
+        base_m: [side * straight, 0.0, 0.0],
+    };
+    vec![
+        Part::Cuboid {
+            half_m: [straight, r, body_height / 2.0],
+            centre_m: [0.0, 0.0, body_height / 2.0],
+        },
+        end_cap(-1.0),
+        end_cap(1.0),
+        Part::Cylinder {
+            radius_m: neck_radius,
+            height_m: top - body_height,
+            base_m: [0.0, 0.0, body_height],
+        },
+    ]
 }
 
 impl ObjectModel {
@@ -140,7 +145,7 @@ impl ObjectModel {
             },
             ObjectKind::MustardBottle => ObjectModel {
                 kind,
-                parts: vec![bottle(0.0485, 0.0335, 0.15, 0.015, 0.191)],
+                parts: bottle(0.097, 0.067, 0.15, 0.015, 0.191),
                 mass_kg: 0.603,
                 friction,
                 height_m: 0.191,
@@ -151,7 +156,7 @@ impl ObjectModel {
             },
             ObjectKind::BleachCleanser => ObjectModel {
                 kind,
-                parts: vec![bottle(0.051, 0.034, 0.20, 0.02, 0.25)],
+                parts: bottle(0.102, 0.068, 0.20, 0.02, 0.25),
                 mass_kg: 1.0,
                 friction,
                 height_m: 0.25,
@@ -162,13 +167,14 @@ impl ObjectModel {
             },
             ObjectKind::WindexBottle => ObjectModel {
                 kind,
-                parts: vec![
-                    bottle(0.0415, 0.030, 0.19, 0.015, 0.21),
-                    Part::Cuboid {
+                parts: {
+                    let mut parts = bottle(0.083, 0.060, 0.19, 0.015, 0.21);
+                    parts.push(Part::Cuboid {
                         half_m: [0.015, 0.0325, 0.03],
                         centre_m: [0.0, 0.0150, 0.24],
-                    },
-                ],
+                    });
+                    parts
+                },
                 mass_kg: 1.0,
                 friction,
                 height_m: 0.27,
@@ -210,7 +216,7 @@ impl ObjectModel {
             parts: vec![Part::Cylinder {
                 radius_m,
                 height_m,
-                base_z_m: 0.0,
+                base_m: [0.0; 3],
             }],
             mass_kg,
             friction: DEFAULT_OBJECT_FRICTION,

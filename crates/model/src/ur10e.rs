@@ -164,6 +164,10 @@ fn world_from_dh_base() -> Isometry3<f64> {
 }
 
 impl Ur10e {
+    /// Upper arm up, forearm forward, tool pointing down over the table (pyUR's start pose
+    /// with the wrist turned down).
+    pub const HOME: Joints = Joints([PI / 2.0, -PI / 2.0, PI / 2.0, -PI / 2.0, -PI / 2.0, 0.0]);
+
     /// Poses of every link frame (`ur_description` conventions) in the world frame.
     pub fn link_frames(&self, q: &Joints) -> LinkFrames {
         let base = world_from_dh_base();
@@ -408,6 +412,18 @@ mod tests {
         // Its −y side faces the table (pads 2 and 6 are the downward halves).
         let down = upper_arm.rotation * -Vector3::y();
         assert!((down + Vector3::z()).norm() < 1e-9, "{down}");
+    }
+
+    #[test]
+    fn home_points_the_tool_down_over_the_table() {
+        let arm = Ur10e::default();
+        let flange = arm.flange_pose(&Ur10e::HOME);
+        let tool_axis = flange.rotation * Vector3::z();
+        assert!((tool_axis + Vector3::z()).norm() < 1e-9, "{tool_axis}");
+        assert!(
+            flange.translation.y > 0.3 && flange.translation.z > 0.3,
+            "{flange}"
+        );
     }
 
     #[test]

@@ -1,1 +1,15 @@
+//! The simulated workcell: a UR10e with AIRSKIN pads, a wrist F/T sensor and an RG6 gripper
+//! over a table with YCB objects, on rapier3d. It implements `blindgrasp_hardware::Robot`;
+//! nothing of the engine leaves this crate.
 
+mod config;
+mod convert;
+mod ft;
+mod gripper;
+mod noise;
+mod robot;
+mod skin;
+mod world;
+
+pub use config::SimConfig;
+pub use robot::{ObjectTruth, SimRobot, SimStats};

@@ -1,0 +1,75 @@
+//! Every tunable number of the simulated workcell, with where it comes from.
+
+/// Settings of the simulator that are not in the scene file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Physics step rate. 240 Hz is what the gripper was found to hold at (DESIGN.md) and
+    /// divides the skin's 30 Hz exactly.
+    pub physics_rate_hz: f64,
+    /// Solver iterations per step: 8–12 keep a 40 N squeeze from spitting the object out.
+    pub solver_iterations: usize,
+    /// AIRSKIN through the lab's custom controller (the paper).
+    pub skin_rate_hz: f64,
+    /// From a pad's sample to the stop command reaching the arm: one controller cycle plus ROS
+    /// transport. Not public; 20 ms.
+    pub skin_latency_s: f64,
+    /// Pad value per metre of compression of the air cushion (pyUR's 10⁴ per metre).
+    pub skin_gain_per_m: f64,
+    /// A pad's detector fires above this value: 2 mm of compression, 20× the default noise.
+    pub skin_touch_threshold: f64,
+    /// The gripper channel reads contact within this band of the gripper's surface.
+    pub gripper_touch_band_m: f64,
+    /// UR10e wrist F/T sample rate.
+    pub ft_rate_hz: f64,
+    /// From an F/T sample to the stop command: the UR controller runs at 500 Hz; one cycle.
+    pub ft_latency_s: f64,
+    /// Samples averaged by the force detector (see `hardware::detect::ForceDetector`).
+    pub ft_window_samples: usize,
+    /// Free-space fast path: skip the solver when every object is at rest and no robot shape
+    /// can come within `free_space_margin_m` of any object before the next skin sample. Off
+    /// only to check that resting objects really rest (the fast path freezes them).
+    pub free_space_fast_path: bool,
+    pub free_space_margin_m: f64,
+    /// An object is at rest below these speeds.
+    pub rest_linear_m_s: f64,
+    pub rest_angular_rad_s: f64,
+    /// The fingers count as stopped below this speed.
+    pub finger_stall_speed_m_s: f64,
+    /// Stall must last this long before a close is reported finished (RG6: ~0.1 s).
+    pub finger_stall_time_s: f64,
+    /// A close that never stalls gives up after this long.
+    pub gripper_timeout_s: f64,
+    /// Width below which the fingers are shut on nothing.
+    pub closed_width_m: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            physics_rate_hz: 240.0,
+            solver_iterations: 8,
+            skin_rate_hz: 30.0,
+            skin_latency_s: 0.02,
+            skin_gain_per_m: 1.0e4,
+            skin_touch_threshold: 20.0,
+            gripper_touch_band_m: 0.002,
+            ft_rate_hz: 500.0,
+            ft_latency_s: 0.002,
+            ft_window_samples: 25,
+            free_space_fast_path: true,
+            free_space_margin_m: 0.03,
+            rest_linear_m_s: 2e-3,
+            rest_angular_rad_s: 2e-2,
+            finger_stall_speed_m_s: 2e-3,
+            finger_stall_time_s: 0.1,
+            gripper_timeout_s: 3.0,
+            closed_width_m: 0.004,
+        }
+    }
+}
+
+impl SimConfig {
+    pub fn physics_dt_s(&self) -> f64 {
+        1.0 / self.physics_rate_hz
+    }
+}

@@ -1,0 +1,548 @@
+//! [`SimRobot`]: the simulated workcell behind the [`Robot`] trait.
+//!
+//! Time advances in ticks of the physics step. Near contact every tick is a solver step; in
+//! free space (every object at rest, the gripper idle, no robot shape near any object until
+//! the next skin sample) the robot is moved kinematically to the next skin sample at once.
+//! Sensors are sampled on simulated time at their own rates in both cases, so a run is the
+//! same whichever path a stretch took, and bit-identical for the same scene and seed.
+
+use nalgebra::{Point3, Vector3};
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+
+use blindgrasp_hardware::detect::ForceDetector;
+use blindgrasp_hardware::{
+    Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
+    MotionOutcome, Robot, SkinReading, StopCause, StopWhen, Wrench,
+};
+use blindgrasp_model::geometry::Workcell;
+use blindgrasp_model::gripper::Rg6;
+use blindgrasp_model::objects::ObjectKind;
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::trajectory::Trajectory;
+use blindgrasp_model::ur10e::{Link, LinkFrames, Ur10e};
+use blindgrasp_model::{Joints, Pose};
+
+use crate::config::SimConfig;
+use crate::ft::{FtSensor, GRAVITY_M_S2};
+use crate::gripper::{GripperControl, GripperMode};
+use crate::skin::SkinSensor;
+use crate::world::{World, robot_bounds};
+
+/// Where an object is, as only the simulator knows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectTruth {
+    pub kind: ObjectKind,
+    pub pose: Pose,
+    pub in_basket: bool,
+    /// Tilt of the object's up axis from vertical, rad.
+    pub tilt_rad: f64,
+}
+
+/// Work done by the simulator so far.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct SimStats {
+    pub physics_steps: u64,
+    /// Ticks covered by the free-space fast path.
+    pub free_space_ticks: u64,
+    pub skin_samples: u64,
+    pub ft_samples: u64,
+}
+
+/// The longest lever of any link about its frame origin, m: bounds how far a rotation can
+/// move its shapes.
+const MAX_LINK_LEVER_M: f64 = 0.75;
+
+pub struct SimRobot {
+    arm: Ur10e,
+    rg6: Rg6,
+    config: SimConfig,
+    time_limit_s: f64,
+    world: World,
+    ticks: u64,
+    joints: Joints,
+    skin: SkinSensor,
+    ft: FtSensor,
+    ft_samples_taken: u64,
+    gripper: GripperControl,
+    stats: SimStats,
+    workcell: Workcell,
+}
+
+impl SimRobot {
+    /// The workcell with the scene's objects, the arm at `start`, the gripper open.
+    pub fn new(scene: &Scene, config: SimConfig, start: Joints) -> Result<SimRobot, HardwareError> {
+        let arm = Ur10e::default();
+        if !arm.limits.contains(&start) || !start.is_finite() {
+            return Err(HardwareError::InvalidCommand(
+                "start configuration outside the joint limits".into(),
+            ));
+        }
+        let rg6 = Rg6::default();
+        let frames = arm.link_frames(&start);
+        let world = World::new(scene, &config, &rg6, &frames);
+        let mut robot = SimRobot {
+            arm,
+            rg6,
+            config,
+            time_limit_s: scene.time_limit_s,
+            world,
+            ticks: 0,
+            joints: start,
+            skin: SkinSensor::new(scene.seed, scene.sensors, &config),
+            ft: FtSensor::new(scene.seed, scene.sensors.ft_noise_n, rg6.total_mass_kg()),
+            ft_samples_taken: 0,
+            gripper: GripperControl::new(&rg6),
+            stats: SimStats::default(),
+            workcell: Workcell::default(),
+        };
+        // Let the objects settle on the table before anything starts.
+        robot.hold_for(0.5)?;
+        Ok(robot)
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    pub fn stats(&self) -> SimStats {
+        self.stats
+    }
+
+    /// The true state of every object.
+    pub fn objects(&self) -> Vec<ObjectTruth> {
+        (0..self.world.objects.len())
+            .map(|i| {
+                let pose = self.world.object_pose(i);
+                let p = pose.translation.vector;
+                let up = pose.rotation * Vector3::z();
+                ObjectTruth {
+                    kind: self.world.objects[i].kind,
+                    in_basket: self
+                        .workcell
+                        .basket
+                        .contains(nalgebra::Point2::new(p.x, p.y))
+                        && p.z < self.workcell.basket_rim_z_m,
+                    tilt_rad: up.angle(&Vector3::z()),
+                    pose,
+                }
+            })
+            .collect()
+    }
+
+    /// The bits of every body's state: equal for equal runs.
+    pub fn state_bits(&self) -> Vec<u32> {
+        self.world.state_bits()
+    }
+
+    /// Lowest point of the arm's collision capsules above the table, m (negative: in it).
+    pub fn arm_clearance_above_table_m(&self) -> f64 {
+        robot_bounds(&self.arm.link_frames(&self.joints), &self.rg6)
+            .iter()
+            .take(blindgrasp_model::geometry::arm_capsules().len())
+            .map(|b| b.mins.z as f64)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Noise-free compression of every pad (m) if the arm stood at `joints` among the objects
+    /// as they are now.
+    pub fn pad_compression_at(&self, joints: &Joints) -> [f64; blindgrasp_hardware::PAD_COUNT] {
+        self.skin
+            .compression_m(&self.arm.link_frames(joints), &self.world)
+    }
+
+    /// Smallest distance between the gripper and any object, m.
+    pub fn gripper_object_gap_m(&self) -> f64 {
+        self.world.gripper_object_gap_m()
+    }
+
+    /// Where the gripper body really is (it is welded, not rigidly attached).
+    pub fn palm_origin(&self) -> Point3<f64> {
+        self.world.palm_origin()
+    }
+
+    fn tick_s(&self) -> f64 {
+        1.0 / self.config.physics_rate_hz
+    }
+
+    fn now(&self) -> f64 {
+        self.ticks as f64 * self.tick_s()
+    }
+
+    fn ticks_per_skin_sample(&self) -> u64 {
+        ((self.config.physics_rate_hz / self.config.skin_rate_hz).round() as u64).max(1)
+    }
+
+    fn ticks_at_or_after(&self, time_s: f64) -> u64 {
+        (time_s * self.config.physics_rate_hz - 1e-9)
+            .ceil()
+            .max(0.0) as u64
+    }
+
+    fn hold_for(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        let hold = Trajectory::joint_move(
+            &self.arm,
+            self.joints,
+            self.joints,
+            JointMoveSettings::default(),
+        )?;
+        self.execute(hold, StopWhen::NEVER, duration_s, false)
+            .map(|_| ())
+    }
+
+    /// Runs a motion to its end (and at least `min_duration_s`, and until the gripper has
+    /// settled when `wait_for_gripper`), stopping it early when `stop` fires.
+    fn execute(
+        &mut self,
+        mut trajectory: Trajectory,
+        stop: StopWhen,
+        min_duration_s: f64,
+        wait_for_gripper: bool,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let start_s = self.now();
+        let mut force_detector = stop.force_above_n.map(|threshold| {
+            ForceDetector::new(self.config.ft_window_samples, threshold, stop.force_along)
+        });
+        let mut detection: Option<Detection> = None;
+        let mut stop_tick: Option<u64> = None;
+        let mut stopped = false;
+        let gripper_deadline_s = start_s + self.config.gripper_timeout_s;
+        loop {
+            let elapsed = self.now() - start_s;
+            let motion_done =
+                elapsed >= trajectory.duration() - 1e-12 && elapsed >= min_duration_s - 1e-12;
+            let gripper_done = !wait_for_gripper
+                || self.gripper.settled(&self.world, &self.config)
+                || self.now() >= gripper_deadline_s;
+            if motion_done && gripper_done {
+                break;
+            }
+            if self.now() >= self.time_limit_s {
+                return Err(HardwareError::TimeLimit {
+                    limit_s: self.time_limit_s,
+                });
+            }
+
+            // How far this step may go: one tick, or in free space up to the next skin sample
+            // (never past a pending stop or the motion's end).
+            let per_skin = self.ticks_per_skin_sample();
+            let mut ticks = per_skin - self.ticks % per_skin;
+            if let (Some(at), false) = (stop_tick, stopped) {
+                ticks = ticks.min(at.saturating_sub(self.ticks).max(1));
+            }
+            let end_tick =
+                self.ticks_at_or_after(start_s + trajectory.duration().max(min_duration_s));
+            if end_tick > self.ticks {
+                ticks = ticks.min(end_tick - self.ticks);
+            }
+            let frames_now = self.arm.link_frames(&self.joints);
+            let next_time = (self.ticks + ticks) as f64 * self.tick_s();
+            let q_far = trajectory.joints_at(next_time - start_s);
+            let fast =
+                !wait_for_gripper && self.in_free_space(&frames_now, &self.arm.link_frames(&q_far));
+            let ticks = if fast { ticks } else { 1 };
+
+            self.ticks += ticks;
+            let t_rel = self.now() - start_s;
+            let q_next = trajectory.joints_at(t_rel);
+            let frames_next = self.arm.link_frames(&q_next);
+            if fast {
+                let (linear, angular) = flange_twist(&self.arm, &trajectory, t_rel);
+                self.world.place_robot(&frames_next, &linear, &angular);
+                self.stats.free_space_ticks += ticks;
+            } else {
+                let dt = self.tick_s();
+                self.gripper.drive(&mut self.world, dt, &self.config);
+                self.world.drive_arm(&frames_next);
+                self.world.step();
+                self.stats.physics_steps += 1;
+                if self.world.has_non_finite_state() {
+                    return Err(HardwareError::Physics(format!(
+                        "non-finite body state at t = {:.3} s",
+                        self.now()
+                    )));
+                }
+            }
+            self.joints = q_next;
+
+            let fired =
+                self.sample_sensors(fast, &trajectory, start_s, &stop, force_detector.as_mut());
+            if detection.is_none()
+                && let Some(found) = fired
+            {
+                let latency = match found.cause {
+                    StopCause::Skin { .. } => self.config.skin_latency_s,
+                    StopCause::Force { .. } => self.config.ft_latency_s,
+                };
+                stop_tick = Some(self.ticks_at_or_after(found.time_s + latency));
+                detection = Some(found);
+            }
+            if let (Some(at), false) = (stop_tick, stopped)
+                && self.ticks >= at
+            {
+                trajectory.stop_at(self.now() - start_s);
+                stopped = true;
+            }
+        }
+        Ok(MotionOutcome {
+            detection,
+            end_time_s: self.now(),
+            end_joints: self.joints,
+        })
+    }
+
+    /// Nothing can touch anything before the robot reaches `frames_next`.
+    fn in_free_space(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
+        if !self.config.free_space_fast_path
+            || !self.world.objects_at_rest(&self.config)
+            || !self.gripper.settled(&self.world, &self.config)
+        {
+            return false;
+        }
+        let sweep_m = Link::ALL
+            .iter()
+            .map(|&link| {
+                let (a, b) = (frames_now.pose(link), frames_next.pose(link));
+                (a.translation.vector - b.translation.vector).norm()
+                    + a.rotation.angle_to(&b.rotation) * MAX_LINK_LEVER_M
+            })
+            .fold(0.0, f64::max);
+        let objects = self
+            .world
+            .object_bounds(self.config.free_space_margin_m + sweep_m);
+        if objects.is_empty() {
+            return true;
+        }
+        let robot: Vec<Aabb> = robot_bounds(frames_now, &self.rg6)
+            .into_iter()
+            .chain(self.skin.pad_bounds(frames_now))
+            .collect();
+        !robot
+            .iter()
+            .any(|r| objects.iter().any(|o| r.intersects(o)))
+    }
+
+    /// Takes every sensor sample that fell due by now; returns what fired, if anything.
+    fn sample_sensors(
+        &mut self,
+        fast: bool,
+        trajectory: &Trajectory,
+        start_s: f64,
+        stop: &StopWhen,
+        mut force_detector: Option<&mut ForceDetector>,
+    ) -> Option<Detection> {
+        let mut fired = None;
+        let now = self.now();
+        let gripper_mass = self.rg6.total_mass_kg();
+        loop {
+            let t_sample = self.ft_samples_taken as f64 / self.config.ft_rate_hz;
+            if t_sample > now + 1e-12 {
+                break;
+            }
+            self.ft_samples_taken += 1;
+            let flange = self
+                .arm
+                .flange_pose(&trajectory.joints_at(t_sample - start_s));
+            let com_lever = flange.rotation * Vector3::new(0.0, 0.0, self.rg6_com_from_flange_m());
+            let gravity_torque = com_lever.cross(&(gripper_mass * GRAVITY_M_S2));
+            let (force, torque) = if fast {
+                // No solver ran: the weld carries the gripper's weight and inertia only.
+                let accel = flange_accel(&self.arm, trajectory, t_sample - start_s);
+                let load = gripper_mass * (accel - GRAVITY_M_S2);
+                (load, com_lever.cross(&load))
+            } else {
+                self.world.weld_wrench_on_gripper()
+            };
+            let reading = self.ft.sample(t_sample, force, torque, gravity_torque);
+            self.stats.ft_samples += 1;
+            if fired.is_none()
+                && let Some(detector) = force_detector.as_deref_mut()
+                && let Some(mean) = detector.push(reading.force_n)
+            {
+                fired = Some(self.detection_at(
+                    StopCause::Force {
+                        force_n: [mean.x, mean.y, mean.z],
+                    },
+                    t_sample,
+                    trajectory,
+                    start_s,
+                ));
+            }
+        }
+        if self.ticks % self.ticks_per_skin_sample() == 0 {
+            let frames = self.arm.link_frames(&self.joints);
+            let reading = self.skin.sample(now, &frames, &self.world);
+            self.stats.skin_samples += 1;
+            if stop.skin_touch && fired.is_none() {
+                let pads: Vec<usize> = reading
+                    .touched_pads()
+                    .into_iter()
+                    .filter(|&p| stop.include_gripper_pad || p != GRIPPER_PAD)
+                    .collect();
+                if !pads.is_empty() {
+                    fired =
+                        Some(self.detection_at(StopCause::Skin { pads }, now, trajectory, start_s));
+                }
+            }
+        }
+        fired
+    }
+
+    fn detection_at(
+        &self,
+        cause: StopCause,
+        time_s: f64,
+        trajectory: &Trajectory,
+        start_s: f64,
+    ) -> Detection {
+        let joints = trajectory.joints_at(time_s - start_s);
+        let tcp = self.arm.flange_pose(&joints) * self.rg6.flange_from_tcp();
+        Detection {
+            cause,
+            time_s,
+            joints,
+            tcp: Point3::from(tcp.translation.vector),
+        }
+    }
+
+    fn rg6_com_from_flange_m(&self) -> f64 {
+        (self.rg6.body_mass_kg * self.rg6.body_centre_z_m
+            + 2.0 * self.rg6.finger_mass_kg * self.rg6.finger_centre_z_m)
+            / self.rg6.total_mass_kg()
+    }
+
+    fn gripper_state(&self) -> GripperState {
+        let openings = self.world.finger_openings_m();
+        let width_m = openings[0] + openings[1];
+        let touching = self.world.fingers_touch_object();
+        GripperState {
+            width_m,
+            grip_detected: matches!(self.gripper.mode, GripperMode::Squeeze { .. })
+                && width_m > self.config.closed_width_m
+                && touching.iter().all(|t| *t),
+        }
+    }
+
+    fn run_gripper(&mut self, mode: GripperMode) -> Result<GripperState, HardwareError> {
+        self.gripper.command(mode);
+        let hold = Trajectory::joint_move(
+            &self.arm,
+            self.joints,
+            self.joints,
+            JointMoveSettings::default(),
+        )?;
+        self.execute(hold, StopWhen::NEVER, 0.0, true)?;
+        Ok(self.gripper_state())
+    }
+}
+
+/// Linear and angular velocity of the flange at `t`, by differentiating the trajectory.
+fn flange_twist(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let h = 1e-3;
+    let before = arm.flange_pose(&trajectory.joints_at((t - h).max(0.0)));
+    let after = arm.flange_pose(&trajectory.joints_at(t + h));
+    let span = t + h - (t - h).max(0.0);
+    let linear = (after.translation.vector - before.translation.vector) / span;
+    let angular = (after.rotation * before.rotation.inverse()).scaled_axis() / span;
+    (linear, angular)
+}
+
+/// Linear acceleration of the flange at `t`.
+fn flange_accel(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> Vector3<f64> {
+    let h = 2e-3;
+    if t < h {
+        return Vector3::zeros();
+    }
+    let p = |time: f64| {
+        arm.flange_pose(&trajectory.joints_at(time))
+            .translation
+            .vector
+    };
+    (p(t + h) - 2.0 * p(t) + p(t - h)) / (h * h)
+}
+
+impl Robot for SimRobot {
+    fn arm(&self) -> &Ur10e {
+        &self.arm
+    }
+
+    fn gripper_model(&self) -> &Rg6 {
+        &self.rg6
+    }
+
+    fn time_s(&self) -> f64 {
+        self.now()
+    }
+
+    fn joints(&self) -> Joints {
+        self.joints
+    }
+
+    fn move_joints(
+        &mut self,
+        target: Joints,
+        settings: JointMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let trajectory = Trajectory::joint_move(&self.arm, self.joints, target, settings)?;
+        self.execute(trajectory, stop, 0.0, false)
+    }
+
+    fn move_linear(
+        &mut self,
+        target: Point3<f64>,
+        settings: LinearMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let trajectory = Trajectory::linear_move(
+            &self.arm,
+            self.joints,
+            &self.rg6.flange_from_tcp(),
+            target,
+            settings,
+        )?;
+        self.execute(trajectory, stop, 0.0, false)
+    }
+
+    fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        if !(duration_s.is_finite() && duration_s >= 0.0) {
+            return Err(HardwareError::InvalidCommand(format!(
+                "wait of {duration_s} s"
+            )));
+        }
+        self.hold_for(duration_s)
+    }
+
+    fn skin(&self) -> SkinReading {
+        self.skin.latest()
+    }
+
+    fn wrench(&self) -> Wrench {
+        self.ft.latest()
+    }
+
+    fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
+        if !(0.0..=self.rg6.max_opening_m).contains(&width_m) {
+            return Err(HardwareError::InvalidCommand(format!(
+                "gripper width {width_m} m outside 0..{} m",
+                self.rg6.max_opening_m
+            )));
+        }
+        self.run_gripper(GripperMode::Position {
+            opening_m: width_m / 2.0,
+        })
+    }
+
+    fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError> {
+        if !(force_n > 0.0 && force_n <= self.rg6.max_force_n) {
+            return Err(HardwareError::InvalidCommand(format!(
+                "grip force {force_n} N outside 0..{} N",
+                self.rg6.max_force_n
+            )));
+        }
+        self.run_gripper(GripperMode::Squeeze { force_n })
+    }
+
+    fn gripper(&self) -> GripperState {
+        self.gripper_state()
+    }
+}

@@ -1,0 +1,156 @@
+//! The AIRSKIN model: each pad is a box on its link that senses but does not collide; its
+//! value rises with how far an object has pushed into it (the air cushion's compression).
+//! Objects only: the table never triggers a pad, as in pyUR.
+
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::parry::query;
+use rapier3d::parry::shape::Cuboid;
+use rapier3d::prelude::Collider;
+
+use blindgrasp_hardware::{GRIPPER_PAD, PAD_COUNT, PadReading, SkinReading};
+use blindgrasp_model::Pose;
+use blindgrasp_model::scene::SensorSettings;
+use blindgrasp_model::skin::{PadBox, arm_pads};
+use blindgrasp_model::ur10e::LinkFrames;
+
+use crate::config::SimConfig;
+use crate::convert::{to_engine_pose, to_engine_vector};
+use crate::noise::Noise;
+use crate::world::World;
+
+struct Pad {
+    layout: PadBox,
+    shape: Cuboid,
+    /// Pad centre in its link frame.
+    local: Pose,
+}
+
+pub(crate) struct SkinSensor {
+    pads: Vec<Pad>,
+    noise: Noise,
+    settings: SensorSettings,
+    gain_per_m: f64,
+    threshold: f64,
+    gripper_band_m: f64,
+    latest: SkinReading,
+}
+
+impl SkinSensor {
+    pub fn new(seed: u64, settings: SensorSettings, config: &SimConfig) -> Self {
+        let pads = arm_pads()
+            .into_iter()
+            .map(|layout| Pad {
+                shape: Cuboid::new(to_engine_vector(&layout.half_extents())),
+                local: Pose::translation(layout.centre().x, layout.centre().y, layout.centre().z),
+                layout,
+            })
+            .collect();
+        SkinSensor {
+            pads,
+            noise: Noise::new(seed, 1),
+            settings,
+            gain_per_m: config.skin_gain_per_m,
+            threshold: config.skin_touch_threshold,
+            gripper_band_m: config.gripper_touch_band_m,
+            latest: SkinReading {
+                time_s: 0.0,
+                pads: [PadReading {
+                    value: Some(0.0),
+                    touched: false,
+                }; PAD_COUNT],
+            },
+        }
+    }
+
+    pub fn latest(&self) -> SkinReading {
+        self.latest
+    }
+
+    /// World bounds of every pad at `frames`.
+    pub fn pad_bounds(&self, frames: &LinkFrames) -> impl Iterator<Item = Aabb> + '_ {
+        let frames = *frames;
+        self.pads.iter().map(move |pad| {
+            let pose = to_engine_pose(&(frames.pose(pad.layout.link) * pad.local));
+            pad.shape.aabb(&pose)
+        })
+    }
+
+    /// Reads every pad at `time_s`.
+    pub fn sample(&mut self, time_s: f64, frames: &LinkFrames, world: &World) -> SkinReading {
+        let compression = self.compression_m(frames, world);
+        let pads = compression.map(|depth| {
+            if self.noise.chance(self.settings.skin_dropout) {
+                return PadReading {
+                    value: None,
+                    touched: false,
+                };
+            }
+            let value = self.gain_per_m * depth + self.noise.symmetric(self.settings.skin_noise);
+            PadReading {
+                value: Some(value),
+                touched: value > self.threshold,
+            }
+        });
+        self.latest = SkinReading { time_s, pads };
+        self.latest
+    }
+
+    /// How far objects push into each pad, m (the gripper channel: into its contact band);
+    /// zero where nothing touches.
+    pub fn compression_m(&self, frames: &LinkFrames, world: &World) -> [f64; PAD_COUNT] {
+        let mut compression = [0.0f64; PAD_COUNT];
+        for (pad, depth) in self.pads.iter().zip(compression.iter_mut()) {
+            let pose = to_engine_pose(&(frames.pose(pad.layout.link) * pad.local));
+            let bounds = pad.shape.aabb(&pose);
+            for (_, collider) in world.object_shapes() {
+                if let Some(d) = penetration(&pose, &pad.shape, &bounds, collider, 0.0) {
+                    *depth = depth.max(d);
+                }
+            }
+        }
+        // The gripper channel: contact within a thin band of the gripper's rigid surface.
+        for gripper_part in world.gripper_colliders() {
+            let bounds = gripper_part.compute_aabb();
+            for (_, collider) in world.object_shapes() {
+                if let Some(d) = penetration(
+                    gripper_part.position(),
+                    gripper_part.shape(),
+                    &bounds,
+                    collider,
+                    self.gripper_band_m,
+                ) {
+                    let depth = &mut compression[GRIPPER_PAD];
+                    *depth = depth.max(d + self.gripper_band_m);
+                }
+            }
+        }
+        compression
+    }
+}
+
+/// How deep `collider` reaches into the shape at `pose` (negative: a gap smaller than
+/// `prediction_m`); `None` if farther.
+fn penetration(
+    pose: &rapier3d::math::Pose,
+    shape: &dyn rapier3d::parry::shape::Shape,
+    bounds: &Aabb,
+    collider: &Collider,
+    prediction_m: f64,
+) -> Option<f64> {
+    if !bounds
+        .loosened(prediction_m as f32)
+        .intersects(&collider.compute_aabb())
+    {
+        return None;
+    }
+    query::contact(
+        pose,
+        shape,
+        collider.position(),
+        collider.shape(),
+        prediction_m as f32,
+    )
+    .ok()
+    .flatten()
+    .map(|contact| -(contact.dist as f64))
+}

@@ -1,0 +1,572 @@
+//! The rapier world: table, basket, robot base, the arm's links as kinematic bodies, the RG6
+//! as dynamic bodies welded to the flange, and the objects.
+//!
+//! The arm is position-controlled and stiff, so its links are kinematic bodies moved along the
+//! commanded trajectory: they push objects but nothing pushes them. The gripper is dynamic so
+//! that its fingers squeeze with a bounded force and the weld to the flange carries the wrist
+//! wrench.
+
+use nalgebra::{Point3, Vector3};
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::prelude::*;
+
+use blindgrasp_model::Pose;
+use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Workcell, arm_capsules};
+use blindgrasp_model::gripper::Rg6;
+use blindgrasp_model::objects::{ObjectKind, Part};
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::ur10e::{Link, LinkFrames};
+
+use crate::config::SimConfig;
+use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
+
+const FIXED: Group = Group::GROUP_1;
+const ARM: Group = Group::GROUP_2;
+const GRIPPER: Group = Group::GROUP_3;
+const OBJECT: Group = Group::GROUP_4;
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
+
+/// One object in the world.
+pub(crate) struct ObjectBody {
+    pub kind: ObjectKind,
+    pub body: RigidBodyHandle,
+    pub colliders: Vec<ColliderHandle>,
+}
+
+/// Which finger: +y side or −y side of the flange frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Finger {
+    PlusY = 0,
+    MinusY = 1,
+}
+
+impl Finger {
+    pub const BOTH: [Finger; 2] = [Finger::PlusY, Finger::MinusY];
+    fn sign(self) -> f64 {
+        match self {
+            Finger::PlusY => 1.0,
+            Finger::MinusY => -1.0,
+        }
+    }
+}
+
+pub(crate) struct World {
+    physics: PhysicsWorld,
+    links: [RigidBodyHandle; 6],
+    palm: RigidBodyHandle,
+    fingers: [RigidBodyHandle; 2],
+    weld: ImpulseJointHandle,
+    finger_joints: [ImpulseJointHandle; 2],
+    gripper_colliders: Vec<ColliderHandle>,
+    pub objects: Vec<ObjectBody>,
+    rg6: Rg6,
+}
+
+impl World {
+    pub fn new(scene: &Scene, config: &SimConfig, rg6: &Rg6, frames: &LinkFrames) -> World {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::new(0.0, 0.0, -9.81);
+        physics.integration_parameters.dt = config.physics_dt_s() as f32;
+        physics.integration_parameters.num_solver_iterations = config.solver_iterations;
+        let workcell = Workcell::default();
+        build_fixed(&mut physics, &workcell);
+
+        let links = Link::ALL.map(|link| {
+            let body = physics.insert_body(
+                RigidBodyBuilder::kinematic_position_based()
+                    .pose(to_engine_pose(frames.pose(link)))
+                    .can_sleep(false),
+            );
+            for capsule in arm_capsules().iter().filter(|c| c.link == link) {
+                let collider = ColliderBuilder::capsule_from_endpoints(
+                    to_engine_vector(&capsule.a.coords),
+                    to_engine_vector(&capsule.b.coords),
+                    capsule.radius_m as f32,
+                )
+                .collision_groups(groups(ARM, OBJECT));
+                physics.insert_collider(collider, Some(body));
+            }
+            body
+        });
+
+        let flange = *frames.flange();
+        let gripper_groups = groups(GRIPPER, FIXED | OBJECT);
+        let palm = physics.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(to_engine_pose(&flange))
+                .can_sleep(false),
+        );
+        let mut gripper_colliders = vec![
+            physics.insert_collider(
+                ColliderBuilder::cuboid(
+                    rg6.body_half_m.x as f32,
+                    rg6.body_half_m.y as f32,
+                    rg6.body_half_m.z as f32,
+                )
+                .translation(Vector::new(0.0, 0.0, rg6.body_centre_z_m as f32))
+                .mass(rg6.body_mass_kg as f32)
+                .friction(rg6.finger_friction as f32)
+                .collision_groups(gripper_groups),
+                Some(palm),
+            ),
+        ];
+        let weld = physics.impulse_joints.insert(
+            links[Link::Wrist3.index()],
+            palm,
+            FixedJointBuilder::new().contacts_enabled(false),
+            true,
+        );
+        let half_open = rg6.max_opening_m / 2.0;
+        let finger_joints_and_bodies = Finger::BOTH.map(|finger| {
+            let local = finger_local_pose(rg6, finger, half_open);
+            let body = physics.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(to_engine_pose(&(flange * local)))
+                    .can_sleep(false),
+            );
+            gripper_colliders.push(
+                physics.insert_collider(
+                    ColliderBuilder::cuboid(
+                        rg6.finger_half_m.x as f32,
+                        rg6.finger_half_m.y as f32,
+                        rg6.finger_half_m.z as f32,
+                    )
+                    .mass(rg6.finger_mass_kg as f32)
+                    .friction(rg6.finger_friction as f32)
+                    .collision_groups(gripper_groups),
+                    Some(body),
+                ),
+            );
+            let axis = Vector::new(0.0, finger.sign() as f32, 0.0);
+            let joint = PrismaticJointBuilder::new(axis)
+                .local_anchor1(Vector::new(0.0, 0.0, rg6.finger_centre_z_m as f32))
+                .local_anchor2(Vector::new(
+                    0.0,
+                    -(finger.sign() * rg6.finger_half_m.y) as f32,
+                    0.0,
+                ))
+                .limits([0.0, half_open as f32])
+                .motor_model(MotorModel::ForceBased)
+                .motor_velocity(0.0, 1.0e3)
+                .motor_max_force(rg6.max_force_n as f32)
+                .contacts_enabled(false);
+            (physics.impulse_joints.insert(palm, body, joint, true), body)
+        });
+        let finger_joints = finger_joints_and_bodies.map(|(j, _)| j);
+        let fingers = finger_joints_and_bodies.map(|(_, b)| b);
+
+        let objects = scene
+            .objects
+            .iter()
+            .map(|placed| {
+                let model = &placed.model;
+                let pose = Pose::new(
+                    Vector3::new(placed.x_m, placed.y_m, 0.0005),
+                    Vector3::z() * placed.yaw_rad,
+                );
+                let body =
+                    physics.insert_body(RigidBodyBuilder::dynamic().pose(to_engine_pose(&pose)));
+                let shapes: Vec<(SharedShape, Pose)> = model.parts.iter().map(part_shape).collect();
+                let volumes: Vec<f32> = shapes
+                    .iter()
+                    .map(|(shape, _)| shape.mass_properties(1.0).mass())
+                    .collect();
+                let total: f32 = volumes.iter().sum();
+                let colliders = shapes
+                    .into_iter()
+                    .zip(volumes)
+                    .map(|((shape, local), volume)| {
+                        let collider = ColliderBuilder::new(shape)
+                            .position(to_engine_pose(&local))
+                            .mass(model.mass_kg as f32 * volume / total)
+                            .friction(model.friction as f32)
+                            .collision_groups(groups(OBJECT, FIXED | ARM | GRIPPER | OBJECT));
+                        physics.insert_collider(collider, Some(body))
+                    })
+                    .collect();
+                ObjectBody {
+                    kind: model.kind,
+                    body,
+                    colliders,
+                }
+            })
+            .collect();
+
+        World {
+            physics,
+            links,
+            palm,
+            fingers,
+            weld,
+            finger_joints,
+            gripper_colliders,
+            objects,
+            rg6: *rg6,
+        }
+    }
+
+    pub fn step(&mut self) {
+        self.physics.step();
+    }
+
+    /// Where the link bodies must be at the end of the next step.
+    pub fn drive_arm(&mut self, frames: &LinkFrames) {
+        for link in Link::ALL {
+            if let Some(body) = self.physics.bodies.get_mut(self.links[link.index()]) {
+                body.set_next_kinematic_position(to_engine_pose(frames.pose(link)));
+            }
+        }
+    }
+
+    /// Puts the whole robot at `frames` at once, the gripper moving with the flange at
+    /// `flange_linear_m_s` / `flange_angular_rad_s` (so resuming the solver causes no jolt).
+    pub fn place_robot(
+        &mut self,
+        frames: &LinkFrames,
+        flange_linear_m_s: &Vector3<f64>,
+        flange_angular_rad_s: &Vector3<f64>,
+    ) {
+        for link in Link::ALL {
+            if let Some(body) = self.physics.bodies.get_mut(self.links[link.index()]) {
+                let pose = to_engine_pose(frames.pose(link));
+                body.set_position(pose, false);
+                body.set_next_kinematic_position(pose);
+            }
+        }
+        let flange = *frames.flange();
+        let origin = flange.translation.vector;
+        let finger_openings = self.finger_openings_m();
+        let parts = [
+            (self.palm, Pose::identity()),
+            (
+                self.fingers[0],
+                finger_local_pose(&self.rg6, Finger::PlusY, finger_openings[0]),
+            ),
+            (
+                self.fingers[1],
+                finger_local_pose(&self.rg6, Finger::MinusY, finger_openings[1]),
+            ),
+        ];
+        for (handle, local) in parts {
+            let pose = flange * local;
+            let lever = pose.translation.vector - origin;
+            let linear = flange_linear_m_s + flange_angular_rad_s.cross(&lever);
+            if let Some(body) = self.physics.bodies.get_mut(handle) {
+                body.set_position(to_engine_pose(&pose), true);
+                body.set_linvel(to_engine_vector(&linear), true);
+                body.set_angvel(to_engine_vector(flange_angular_rad_s), true);
+            }
+        }
+    }
+
+    /// Each finger's inner face from the gripper's centre plane, m.
+    pub fn finger_openings_m(&self) -> [f64; 2] {
+        let Some(palm) = self.physics.bodies.get(self.palm) else {
+            return [0.0; 2];
+        };
+        let palm_pose = from_engine_pose(palm.position());
+        Finger::BOTH.map(|finger| {
+            self.physics
+                .bodies
+                .get(self.fingers[finger as usize])
+                .map_or(0.0, |body| {
+                    let local = palm_pose.inverse() * from_engine_pose(body.position());
+                    finger.sign() * local.translation.y - self.rg6.finger_half_m.y
+                })
+        })
+    }
+
+    /// Each finger's speed along its opening direction (negative while closing), m/s.
+    pub fn finger_speeds_m_s(&self) -> [f64; 2] {
+        let bodies = &self.physics.bodies;
+        let (Some(palm), [Some(f0), Some(f1)]) =
+            (bodies.get(self.palm), self.fingers.map(|f| bodies.get(f)))
+        else {
+            return [0.0; 2];
+        };
+        let palm_pose = from_engine_pose(palm.position());
+        let axis = palm_pose.rotation * Vector3::y();
+        let palm_v = from_engine_vector(palm.linvel());
+        [(f0, 1.0), (f1, -1.0)]
+            .map(|(f, sign)| sign * (from_engine_vector(f.linvel()) - palm_v).dot(&axis))
+    }
+
+    pub fn set_finger_motor(&mut self, finger: Finger, speed_m_s: f64, max_force_n: f64) {
+        if let Some(joint) = self
+            .physics
+            .impulse_joints
+            .get_mut(self.finger_joints[finger as usize], true)
+        {
+            joint
+                .data
+                .set_motor_velocity(JointAxis::LinX, speed_m_s as f32, 1.0e3)
+                .set_motor_max_force(JointAxis::LinX, max_force_n as f32);
+        }
+    }
+
+    /// The force (N) and torque about the flange origin (N·m) that the flange exerts on the
+    /// gripper through the weld, world frame: the last step's joint impulses over the step.
+    pub fn weld_wrench_on_gripper(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (Some(joint), Some(flange)) = (
+            self.physics.impulse_joints.get(self.weld),
+            self.physics.bodies.get(self.links[Link::Wrist3.index()]),
+        ) else {
+            return (Vector3::zeros(), Vector3::zeros());
+        };
+        let params = &self.physics.integration_parameters;
+        // The joint's impulses act on its first body (the flange); the gripper feels the
+        // opposite.
+        let scale = -(params.num_solver_iterations as f64) / params.dt as f64;
+        let i = joint.impulses.map(|v| v as f64 * scale);
+        let rotation = from_engine_pose(flange.position()).rotation;
+        (
+            rotation * Vector3::new(i[0], i[1], i[2]),
+            rotation * Vector3::new(i[3], i[4], i[5]),
+        )
+    }
+
+    /// Whether any finger touches any object.
+    pub fn fingers_touch_object(&self) -> [bool; 2] {
+        Finger::BOTH.map(|finger| {
+            let collider = self.gripper_colliders[1 + finger as usize];
+            self.physics
+                .narrow_phase
+                .contact_pairs_with(collider)
+                .any(|pair| pair.has_any_active_contact() && self.is_object_pair(pair))
+        })
+    }
+
+    fn is_object_pair(&self, pair: &ContactPair) -> bool {
+        let object_collider = |h: ColliderHandle| {
+            self.physics
+                .colliders
+                .get(h)
+                .is_some_and(|c| c.collision_groups().memberships.contains(OBJECT))
+        };
+        object_collider(pair.collider1) || object_collider(pair.collider2)
+    }
+
+    /// Pose of object `i`'s frame (footprint centre on its base).
+    pub fn object_pose(&self, i: usize) -> Pose {
+        self.physics
+            .bodies
+            .get(self.objects[i].body)
+            .map_or(Pose::identity(), |b| from_engine_pose(b.position()))
+    }
+
+    /// Every object at rest (or asleep).
+    pub fn objects_at_rest(&self, config: &SimConfig) -> bool {
+        self.objects.iter().all(|object| {
+            self.physics.bodies.get(object.body).is_none_or(|b| {
+                b.is_sleeping()
+                    || ((b.linvel().length() as f64) < config.rest_linear_m_s
+                        && (b.angvel().length() as f64) < config.rest_angular_rad_s)
+            })
+        })
+    }
+
+    /// The object colliders with their world poses and shapes, for the skin.
+    pub fn object_shapes(&self) -> impl Iterator<Item = (usize, &Collider)> + '_ {
+        self.objects
+            .iter()
+            .enumerate()
+            .flat_map(move |(i, object)| {
+                object
+                    .colliders
+                    .iter()
+                    .filter_map(move |h| self.physics.colliders.get(*h).map(|c| (i, c)))
+            })
+    }
+
+    pub fn gripper_colliders(&self) -> impl Iterator<Item = &Collider> + '_ {
+        self.gripper_colliders
+            .iter()
+            .filter_map(|h| self.physics.colliders.get(*h))
+    }
+
+    pub fn gripper_object_gap_m(&self) -> f64 {
+        let mut gap = f64::INFINITY;
+        for part in self.gripper_colliders() {
+            for (_, object) in self.object_shapes() {
+                if let Ok(d) = rapier3d::parry::query::distance(
+                    part.position(),
+                    part.shape(),
+                    object.position(),
+                    object.shape(),
+                ) {
+                    gap = gap.min(d.distance as f64);
+                }
+            }
+        }
+        gap
+    }
+
+    /// Bounds of every object, loosened by `margin_m`.
+    pub fn object_bounds(&self, margin_m: f64) -> Vec<Aabb> {
+        self.object_shapes()
+            .map(|(_, c)| c.compute_aabb().loosened(margin_m as f32))
+            .collect()
+    }
+
+    /// Any non-finite body state: the solver blew up.
+    pub fn has_non_finite_state(&self) -> bool {
+        self.physics.bodies.iter().any(|(_, b)| {
+            !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite())
+        })
+    }
+
+    /// Snapshot of every body's pose and velocity, for determinism checks.
+    pub fn state_bits(&self) -> Vec<u32> {
+        let mut bits = Vec::new();
+        for (_, b) in self.physics.bodies.iter() {
+            let p = b.position();
+            for v in [
+                p.translation.x,
+                p.translation.y,
+                p.translation.z,
+                p.rotation.x,
+                p.rotation.y,
+                p.rotation.z,
+                p.rotation.w,
+                b.linvel().x,
+                b.linvel().y,
+                b.linvel().z,
+            ] {
+                bits.push(v.to_bits());
+            }
+        }
+        bits
+    }
+
+    /// Centre of the gripper palm in the world, for tests.
+    pub fn palm_origin(&self) -> Point3<f64> {
+        self.physics
+            .bodies
+            .get(self.palm)
+            .map_or(Point3::origin(), |b| {
+                Point3::from(from_engine_vector(b.translation()))
+            })
+    }
+}
+
+/// Bounds of the arm's collision capsules and the gripper's whole envelope (fingers fully
+/// open) at `frames`, from the model's geometry (the engine's collider poses lag a teleport
+/// until the next step).
+pub(crate) fn robot_bounds(frames: &LinkFrames, rg6: &Rg6) -> Vec<Aabb> {
+    let mut bounds: Vec<Aabb> = arm_capsules()
+        .iter()
+        .map(|capsule| {
+            let pose = frames.pose(capsule.link);
+            let a = pose * capsule.a;
+            let b = pose * capsule.b;
+            let r = capsule.radius_m as f32;
+            let lo = to_engine_vector(&a.coords.inf(&b.coords)) - Vector::splat(r);
+            let hi = to_engine_vector(&a.coords.sup(&b.coords)) + Vector::splat(r);
+            Aabb::new(lo, hi)
+        })
+        .collect();
+    let flange = frames.flange();
+    let reach_y = rg6.max_opening_m / 2.0 + 2.0 * rg6.finger_half_m.y;
+    let half = Vector3::new(
+        rg6.body_half_m.x.max(rg6.finger_half_m.x),
+        rg6.body_half_m.y.max(reach_y),
+        (rg6.finger_centre_z_m + rg6.finger_half_m.z) / 2.0,
+    );
+    let envelope = rapier3d::parry::shape::Cuboid::new(to_engine_vector(&half));
+    let centre = flange * Pose::translation(0.0, 0.0, half.z);
+    bounds.push(envelope.aabb(&to_engine_pose(&centre)));
+    bounds
+}
+
+/// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
+fn finger_local_pose(rg6: &Rg6, finger: Finger, opening_m: f64) -> Pose {
+    Pose::translation(
+        0.0,
+        finger.sign() * (opening_m + rg6.finger_half_m.y),
+        rg6.finger_centre_z_m,
+    )
+}
+
+/// A part's engine shape and its pose in the object frame.
+fn part_shape(part: &Part) -> (SharedShape, Pose) {
+    match part {
+        Part::Cylinder {
+            radius_m,
+            height_m,
+            base_m,
+        } => (
+            // The engine's cylinders stand along y; turn them upright.
+            SharedShape::cylinder((height_m / 2.0) as f32, *radius_m as f32),
+            Pose::new(
+                Vector3::new(base_m[0], base_m[1], base_m[2] + height_m / 2.0),
+                Vector3::x() * std::f64::consts::FRAC_PI_2,
+            ),
+        ),
+        Part::Cuboid { half_m, centre_m } => (
+            SharedShape::cuboid(half_m[0] as f32, half_m[1] as f32, half_m[2] as f32),
+            Pose::translation(centre_m[0], centre_m[1], centre_m[2]),
+        ),
+    }
+}
+
+/// Table, basket and the robot's base column.
+fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
+    let fixed_groups = groups(FIXED, GRIPPER | OBJECT);
+    let ground = physics.insert_body(RigidBodyBuilder::fixed());
+    let mut add_box = |centre: [f64; 3], half: [f64; 3], friction: f64| {
+        let collider = ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+            .translation(Vector::new(
+                centre[0] as f32,
+                centre[1] as f32,
+                centre[2] as f32,
+            ))
+            .friction(friction as f32)
+            .collision_groups(fixed_groups);
+        physics.insert_collider(collider, Some(ground));
+    };
+    let table = workcell.table;
+    let t = workcell.table_thickness_m;
+    let tc = table.centre();
+    let ts = table.size();
+    add_box(
+        [tc.x, tc.y, -t / 2.0],
+        [ts.x / 2.0, ts.y / 2.0, t / 2.0],
+        workcell.table_friction,
+    );
+
+    let basket = workcell.basket;
+    let bc = basket.centre();
+    let bs = basket.size();
+    let wall = workcell.basket_wall_m;
+    let floor = workcell.basket_floor_z_m;
+    let rim = workcell.basket_rim_z_m;
+    let wall_half_z = (rim - floor) / 2.0;
+    let wall_z = floor + wall_half_z;
+    add_box(
+        [bc.x, bc.y, floor - wall / 2.0],
+        [bs.x / 2.0 + wall, bs.y / 2.0 + wall, wall / 2.0],
+        0.6,
+    );
+    for side in [-1.0, 1.0] {
+        add_box(
+            [bc.x + side * (bs.x / 2.0 + wall / 2.0), bc.y, wall_z],
+            [wall / 2.0, bs.y / 2.0 + wall, wall_half_z],
+            0.6,
+        );
+        add_box(
+            [bc.x, bc.y + side * (bs.y / 2.0 + wall / 2.0), wall_z],
+            [bs.x / 2.0, wall / 2.0, wall_half_z],
+            0.6,
+        );
+    }
+    let base = ColliderBuilder::cylinder((BASE_HEIGHT_M / 2.0) as f32, BASE_RADIUS_M as f32)
+        .position(to_engine_pose(&Pose::new(
+            Vector3::new(0.0, 0.0, BASE_HEIGHT_M / 2.0),
+            Vector3::x() * std::f64::consts::FRAC_PI_2,
+        )))
+        .collision_groups(fixed_groups);
+    physics.insert_collider(base, Some(ground));
+}
