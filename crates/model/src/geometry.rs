@@ -92,7 +92,8 @@ impl Rect {
 pub struct Workcell {
     pub table: Rect,
     pub table_thickness_m: f64,
-    /// Rubber mat on the table (the paper): rubber on cardboard, plastic and wood is 0.6–1.0.
+    /// Rubber mat on the table (the paper). Coefficients multiply in the simulator, so the
+    /// mat is 1.0 and an object's own coefficient is its friction against rubber.
     pub table_friction: f64,
     /// Inner opening of the crate.
     pub basket: Rect,
@@ -110,7 +111,7 @@ impl Default for Workcell {
                 max: Point2::new(0.4275, 1.2325),
             },
             table_thickness_m: 0.10,
-            table_friction: 0.8,
+            table_friction: 1.0,
             basket: Rect {
                 min: Point2::new(0.5, 0.65),
                 max: Point2::new(1.0, 1.15),

@@ -67,3 +67,14 @@ pub fn tool_down(fingers_along: Vector2<f64>) -> UnitQuaternion<f64> {
         &[x, y, z],
     )))
 }
+
+/// Lateral grasp: the tool axis horizontal along `approach`, the fingers opening horizontally
+/// across it (the paper: jaws parallel to the table, approach vector v2).
+pub fn lateral(approach: Vector2<f64>) -> UnitQuaternion<f64> {
+    let z = Vector3::new(approach.x, approach.y, 0.0).normalize();
+    let y = Vector3::z().cross(&z);
+    let x = y.cross(&z);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[x, y, z],
+    )))
+}

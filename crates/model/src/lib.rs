@@ -27,6 +27,14 @@ impl Joints {
             .map(|i| (self.0[i] - other.0[i]).abs())
             .fold(0.0, f64::max)
     }
+    /// How much moving to `other` costs: squared differences weighted towards the big joints,
+    /// so that among IK solutions the arm prefers turning its wrist to swinging its shoulder.
+    pub fn motion_cost(&self, other: &Joints) -> f64 {
+        const WEIGHTS: [f64; 6] = [9.0, 9.0, 4.0, 1.0, 1.0, 1.0];
+        (0..6)
+            .map(|i| WEIGHTS[i] * (self.0[i] - other.0[i]).powi(2))
+            .sum()
+    }
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|v| v.is_finite())
     }

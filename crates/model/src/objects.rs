@@ -105,7 +105,7 @@ pub struct ObjectModel {
     pub footprint: Footprint,
 }
 
-/// Friction of cardboard, plastic and wood against the rubber mat and rubber finger pads.
+/// Friction of cardboard, plastic and wood against rubber (the mat, the finger pads): 0.6–1.0.
 pub const DEFAULT_OBJECT_FRICTION: f64 = 0.8;
 
 /// A flattened bottle: a stadium-shaped body `length` × `width` (a box between two

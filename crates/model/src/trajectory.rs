@@ -193,12 +193,16 @@ impl Profile {
 enum Path {
     /// `q(s) = from + s·(to − from)`, `s ∈ [0, 1]`.
     Joint { from: Joints, to: Joints },
-    /// Tool point moving from `from` along `direction` by `s` metres, orientation fixed.
+    /// Tool point moving from `start_tcp` along `direction` by `s` metres, orientation fixed.
+    /// `waypoints` (every `spacing_m`) follow the IK solution continuously from the start;
+    /// between them the exact solution nearest the interpolated waypoint is taken, so the tool
+    /// stays on the line and the joints never jump branch, even across q5 = 0.
     Linear {
         start_tcp: Pose,
         direction: Vector3<f64>,
         flange_from_tcp: Pose,
-        start_joints: Joints,
+        waypoints: Vec<Joints>,
+        spacing_m: f64,
     },
 }
 
@@ -209,6 +213,13 @@ pub struct Trajectory {
     path: Path,
     profile: Profile,
 }
+
+fn positive_finite(value: f64) -> bool {
+    value.is_finite() && value > 0.0
+}
+
+/// Spacing of the IK waypoints along a tool line.
+const WAYPOINT_SPACING_M: f64 = 0.002;
 
 /// Margin against sampling between the checked path points.
 const LIMIT_MARGIN: f64 = 0.95;
@@ -221,10 +232,7 @@ impl Trajectory {
         to: Joints,
         settings: JointMoveSettings,
     ) -> Result<Trajectory, PlanError> {
-        if !(settings.speed_rad_s > 0.0 && settings.accel_rad_s2 > 0.0)
-            || !settings.speed_rad_s.is_finite()
-            || !settings.accel_rad_s2.is_finite()
-        {
+        if !positive_finite(settings.speed_rad_s) || !positive_finite(settings.accel_rad_s2) {
             return Err(PlanError::BadSettings);
         }
         if !arm.limits.contains(&to) || !to.is_finite() {
@@ -256,9 +264,8 @@ impl Trajectory {
         target: Point3<f64>,
         settings: LinearMoveSettings,
     ) -> Result<Trajectory, PlanError> {
-        if !(settings.speed_m_s > 0.0 && settings.accel_m_s2 > 0.0)
-            || !settings.speed_m_s.is_finite()
-            || !settings.accel_m_s2.is_finite()
+        if !positive_finite(settings.speed_m_s)
+            || !positive_finite(settings.accel_m_s2)
             || !target.coords.iter().all(|v| v.is_finite())
         {
             return Err(PlanError::BadSettings);
@@ -271,21 +278,38 @@ impl Trajectory {
         } else {
             Vector3::zeros()
         };
+        let steps = ((length / WAYPOINT_SPACING_M).ceil() as usize).max(1);
+        let spacing_m = length / steps as f64;
+        let mut waypoints = Vec::with_capacity(steps + 1);
+        waypoints.push(from);
+        for k in 1..=steps {
+            let mut tcp = start_tcp;
+            tcp.translation.vector += direction * (k as f64 * spacing_m);
+            let previous = waypoints[k - 1];
+            let q = arm.inverse_nearest(&(tcp * flange_from_tcp.inverse()), &previous)?;
+            // A jump between neighbouring waypoints means the line meets a singularity.
+            if q.distance(&previous) > 0.1 {
+                return Err(PlanError::Singular {
+                    at_m: k as f64 * spacing_m,
+                });
+            }
+            waypoints.push(q);
+        }
         let mut trajectory = Trajectory {
             arm: *arm,
             path: Path::Linear {
                 start_tcp,
                 direction,
                 flange_from_tcp: *flange_from_tcp,
-                start_joints: from,
+                waypoints,
+                spacing_m,
             },
             profile: Profile::trapezoid(0.0, 1.0, 1.0),
         };
-        if length == 0.0 {
-            return Ok(trajectory);
+        if length > 0.0 {
+            let (v, a) = trajectory.bound_linear_profile(length, settings)?;
+            trajectory.profile = Profile::trapezoid(length, v, a);
         }
-        let (v, a) = trajectory.bound_linear_profile(length, settings)?;
-        trajectory.profile = Profile::trapezoid(length, v, a);
         Ok(trajectory)
     }
 
@@ -301,14 +325,6 @@ impl Trajectory {
         let mut configs = Vec::with_capacity(steps + 1);
         for k in 0..=steps {
             configs.push(self.config_at_s(k as f64 * ds)?);
-        }
-        // A jump between neighbouring samples means IK switched branch or met a singularity.
-        for k in 1..configs.len() {
-            if configs[k].distance(&configs[k - 1]) > 0.1 {
-                return Err(PlanError::Singular {
-                    at_m: k as f64 * ds,
-                });
-            }
         }
         let limits = &self.arm.limits;
         let mut v = settings.speed_m_s;
@@ -355,14 +371,19 @@ impl Trajectory {
                 start_tcp,
                 direction,
                 flange_from_tcp,
-                start_joints,
+                waypoints,
+                spacing_m,
             } => {
+                let position = (s / spacing_m).clamp(0.0, (waypoints.len() - 1) as f64);
+                let k = (position.floor() as usize).min(waypoints.len().saturating_sub(2));
+                let frac = position - k as f64;
+                let (a, b) = (waypoints[k], waypoints[(k + 1).min(waypoints.len() - 1)]);
+                let guess = Joints(std::array::from_fn(|i| a[i] + frac * (b[i] - a[i])));
                 let mut tcp = *start_tcp;
                 tcp.translation.vector += direction * s;
-                let flange = tcp * flange_from_tcp.inverse();
                 Ok(self
                     .arm
-                    .inverse_on_branch(&flange, start_joints, start_joints)?)
+                    .inverse_nearest(&(tcp * flange_from_tcp.inverse()), &guess)?)
             }
         }
     }
@@ -396,7 +417,7 @@ impl Trajectory {
             Ok(q) => q,
             Err(_) => match &self.path {
                 Path::Joint { from, .. } => *from,
-                Path::Linear { start_joints, .. } => *start_joints,
+                Path::Linear { waypoints, .. } => waypoints[0],
             },
         }
     }
@@ -426,6 +447,7 @@ mod tests {
         Joints([PI / 2.0, -1.2, 1.6, -1.97, -PI / 2.0, 0.0])
     }
 
+    #[allow(clippy::needless_range_loop)] // three neighbouring samples per joint
     /// Finite-difference speed and acceleration over the whole trajectory at 1 ms.
     fn assert_within_limits(arm: &Ur10e, trajectory: &Trajectory) {
         let dt = 1e-3;

@@ -129,8 +129,15 @@ impl Default for Ur10e {
                     155.0 * DEG,
                     300.0 * DEG,
                 ],
-                // UR10e user manual.
-                speed_rad_s: [2.094, 2.094, 3.14, 3.14, 3.14, 3.14],
+                // UR10e user manual: 120°/s base and shoulder, 180°/s elbow and wrists.
+                speed_rad_s: [
+                    120.0 * DEG,
+                    120.0 * DEG,
+                    180.0 * DEG,
+                    180.0 * DEG,
+                    180.0 * DEG,
+                    180.0 * DEG,
+                ],
                 // Not published. URScript's default joint acceleration is 1.4 rad/s²; we allow
                 // twice that for the big joints and four times for the wrists, which the UR10e's
                 // motors reach comfortably at our payload (1 kg gripper + ≤ 1 kg object).
@@ -198,7 +205,8 @@ impl Ur10e {
     }
 
     /// Every inverse-kinematics solution for a world flange pose that lies inside the joint
-    /// limits, each joint taken at the 2π-equivalent nearest to `reference`; nearest first.
+    /// limits, each joint taken at the 2π-equivalent nearest to `reference`; cheapest to reach
+    /// from `reference` first ([`Joints::motion_cost`]).
     pub fn inverse_all(&self, flange: &Pose, reference: &Joints) -> Result<Vec<Joints>, IkError> {
         let raw = self.raw_solutions(&(world_from_dh_base().inverse() * flange), reference[5])?;
         let mut solutions: Vec<Joints> = raw
@@ -210,45 +218,17 @@ impl Ur10e {
             return Err(IkError::OutsideJointLimits);
         }
         solutions.sort_by(|a, b| {
-            a.distance(reference)
-                .partial_cmp(&b.distance(reference))
+            a.motion_cost(reference)
+                .partial_cmp(&b.motion_cost(reference))
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
         solutions.dedup_by(|a, b| a.distance(b) < 1e-9);
         Ok(solutions)
     }
 
-    /// The inverse-kinematics solution nearest to `reference` (in joint space).
+    /// The inverse-kinematics solution cheapest to reach from `reference`.
     pub fn inverse_nearest(&self, flange: &Pose, reference: &Joints) -> Result<Joints, IkError> {
         Ok(self.inverse_all(flange, reference)?[0])
-    }
-
-    /// The solution on the same branch (shoulder, elbow, wrist signs) as `branch_of`, nearest
-    /// to `reference`. Used along straight-line paths so the arm never flips mid-move.
-    pub fn inverse_on_branch(
-        &self,
-        flange: &Pose,
-        branch_of: &Joints,
-        reference: &Joints,
-    ) -> Result<Joints, IkError> {
-        let wanted = self.branch(branch_of);
-        self.inverse_all(flange, reference)?
-            .into_iter()
-            .find(|q| self.branch(q) == wanted)
-            .ok_or(IkError::OutsideJointLimits)
-    }
-
-    /// Which of the eight closed-form branches a configuration lies on.
-    pub fn branch(&self, q: &Joints) -> IkBranch {
-        let wrist_centre = (world_from_dh_base().inverse() * self.flange_pose(q))
-            * nalgebra::Point3::new(0.0, 0.0, -self.dh[5].d_m);
-        // Shoulder: which side of the base the wrist centre is on, relative to the pan angle.
-        let shoulder = (wrist_centre.y * q[0].cos() - wrist_centre.x * q[0].sin()) >= 0.0;
-        IkBranch {
-            shoulder_left: shoulder,
-            elbow_up: wrap_pi(q[2]) >= 0.0,
-            wrist_flipped: wrap_pi(q[4]) >= 0.0,
-        }
     }
 
     /// The eight closed-form solutions (Hawkins, "Analytic inverse kinematics for the Universal
@@ -348,14 +328,6 @@ impl Ur10e {
         }
         Some(Joints(out))
     }
-}
-
-/// One of the eight closed-form IK branches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct IkBranch {
-    pub shoulder_left: bool,
-    pub elbow_up: bool,
-    pub wrist_flipped: bool,
 }
 
 fn clamped_acos(x: f64) -> Option<f64> {

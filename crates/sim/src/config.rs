@@ -6,8 +6,19 @@ pub struct SimConfig {
     /// Physics step rate. 240 Hz is what the gripper was found to hold at (DESIGN.md) and
     /// divides the skin's 30 Hz exactly.
     pub physics_rate_hz: f64,
-    /// Solver iterations per step: 8–12 keep a 40 N squeeze from spitting the object out.
+    /// Solver iterations per step, and the stiffness of contacts between moving bodies (the
+    /// natural frequency of the solver's contact spring; rapier's default is 30 Hz, twice that
+    /// against fixed bodies). Chosen by a sweep of lateral 40 N grasps on the five objects,
+    /// lifted and carried 0.5 m at 0.5 m/s (BENCHMARKS.md): at 30 Hz the fingers sink up to
+    /// 7 mm into the block; 60 Hz with 12 iterations kept every object with under 4 mm of slip
+    /// and about 1.5 mm of penetration, at 20 % more cost per step than 8 iterations.
     pub solver_iterations: usize,
+    pub contact_natural_frequency_hz: f64,
+    /// One Coulomb friction constraint per contact point, solved in the stabilization pass
+    /// too, instead of rapier's default simplified model (one per four contacts plus a twist):
+    /// with the default, objects held still crept 2–6 mm in the jaws within 1.5 s; with this,
+    /// about 1 mm.
+    pub coulomb_friction: bool,
     /// AIRSKIN through the lab's custom controller (the paper).
     pub skin_rate_hz: f64,
     /// From a pad's sample to the stop command reaching the arm: one controller cycle plus ROS
@@ -47,7 +58,9 @@ impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             physics_rate_hz: 240.0,
-            solver_iterations: 8,
+            solver_iterations: 12,
+            contact_natural_frequency_hz: 60.0,
+            coulomb_friction: true,
             skin_rate_hz: 30.0,
             skin_latency_s: 0.02,
             skin_gain_per_m: 1.0e4,

@@ -6,8 +6,10 @@ use blindgrasp_model::gripper::Rg6;
 use crate::config::SimConfig;
 use crate::world::{Finger, World};
 
-/// Gain that pulls each finger back to the fingers' mean opening, 1/s.
-const COUPLING_GAIN_PER_S: f64 = 30.0;
+/// Gain that pulls each finger back to the fingers' mean opening, 1/s. Low enough not to
+/// fight a squeeze: at 30/s held objects crept up to 8 mm in the jaws, at 5/s under 3 mm,
+/// and one finger still pushes an off-centre object towards the middle.
+const COUPLING_GAIN_PER_S: f64 = 5.0;
 /// Gain of the opening position loop, 1/s.
 const POSITION_GAIN_PER_S: f64 = 20.0;
 

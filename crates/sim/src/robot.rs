@@ -368,7 +368,7 @@ impl SimRobot {
                 ));
             }
         }
-        if self.ticks % self.ticks_per_skin_sample() == 0 {
+        if self.ticks.is_multiple_of(self.ticks_per_skin_sample()) {
             let frames = self.arm.link_frames(&self.joints);
             let reading = self.skin.sample(now, &frames, &self.world);
             self.stats.skin_samples += 1;

@@ -109,16 +109,10 @@ impl SkinSensor {
             }
         }
         // The gripper channel: contact within a thin band of the gripper's rigid surface.
-        for gripper_part in world.gripper_colliders() {
-            let bounds = gripper_part.compute_aabb();
+        for (pose, shape) in world.gripper_shapes() {
+            let bounds = shape.compute_aabb(&pose);
             for (_, collider) in world.object_shapes() {
-                if let Some(d) = penetration(
-                    gripper_part.position(),
-                    gripper_part.shape(),
-                    &bounds,
-                    collider,
-                    self.gripper_band_m,
-                ) {
+                if let Some(d) = penetration(&pose, shape, &bounds, collider, self.gripper_band_m) {
                     let depth = &mut compression[GRIPPER_PAD];
                     *depth = depth.max(d + self.gripper_band_m);
                 }

@@ -1,6 +1,10 @@
 //! The rapier world: table, basket, robot base, the arm's links as kinematic bodies, the RG6
 //! as dynamic bodies welded to the flange, and the objects.
 //!
+//! Friction coefficients multiply. The table's rubber mat and the finger pads are 1.0, so an
+//! object's own coefficient is its friction against rubber, and the scene's `friction` field
+//! means just that.
+//!
 //! The arm is position-controlled and stiff, so its links are kinematic bodies moved along the
 //! commanded trajectory: they push objects but nothing pushes them. The gripper is dynamic so
 //! that its fingers squeeze with a bounded force and the weld to the flange carries the wrist
@@ -71,6 +75,19 @@ impl World {
         physics.gravity = Vector::new(0.0, 0.0, -9.81);
         physics.integration_parameters.dt = config.physics_dt_s() as f32;
         physics.integration_parameters.num_solver_iterations = config.solver_iterations;
+        let hz = config.contact_natural_frequency_hz as f32;
+        physics
+            .integration_parameters
+            .contact_softness
+            .natural_frequency = hz;
+        physics
+            .integration_parameters
+            .static_contact_softness
+            .natural_frequency = 2.0 * hz;
+        if config.coulomb_friction {
+            physics.integration_parameters.friction_model = FrictionModel::Coulomb;
+            physics.integration_parameters.friction_in_bias_pass = true;
+        }
         let workcell = Workcell::default();
         build_fixed(&mut physics, &workcell);
 
@@ -183,6 +200,7 @@ impl World {
                             .position(to_engine_pose(&local))
                             .mass(model.mass_kg as f32 * volume / total)
                             .friction(model.friction as f32)
+                            .friction_combine_rule(CoefficientCombineRule::Multiply)
                             .collision_groups(groups(OBJECT, FIXED | ARM | GRIPPER | OBJECT));
                         physics.insert_collider(collider, Some(body))
                     })
@@ -381,19 +399,24 @@ impl World {
             })
     }
 
-    pub fn gripper_colliders(&self) -> impl Iterator<Item = &Collider> + '_ {
-        self.gripper_colliders
-            .iter()
-            .filter_map(|h| self.physics.colliders.get(*h))
+    /// The gripper's shapes with their world poses, taken from the bodies: a collider's own
+    /// pose lags a teleport until the next step.
+    pub fn gripper_shapes(&self) -> impl Iterator<Item = (rapier3d::math::Pose, &dyn Shape)> + '_ {
+        self.gripper_colliders.iter().filter_map(|h| {
+            let collider = self.physics.colliders.get(*h)?;
+            let body = self.physics.bodies.get(collider.parent()?)?;
+            let local = collider.position_wrt_parent().copied().unwrap_or_default();
+            Some((*body.position() * local, collider.shape()))
+        })
     }
 
     pub fn gripper_object_gap_m(&self) -> f64 {
         let mut gap = f64::INFINITY;
-        for part in self.gripper_colliders() {
+        for (pose, shape) in self.gripper_shapes() {
             for (_, object) in self.object_shapes() {
                 if let Ok(d) = rapier3d::parry::query::distance(
-                    part.position(),
-                    part.shape(),
+                    &pose,
+                    shape,
                     object.position(),
                     object.shape(),
                 ) {
@@ -524,6 +547,7 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
                 centre[2] as f32,
             ))
             .friction(friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Multiply)
             .collision_groups(fixed_groups);
         physics.insert_collider(collider, Some(ground));
     };

@@ -1,0 +1,106 @@
+//! How firmly the simulated RG6 holds each object, for a set of solver settings: the
+//! measurement behind `SimConfig`'s contact stiffness, iterations and friction model.
+//!
+//! Each object stands at (0.25, 0.75); a lateral grasp at 0.10 m approaches along +x, closes,
+//! lifts 0.2 m and carries 0.5 m at 0.5 m/s. Slip is the motion of the object's grasp point
+//! relative to the gripper body during the carry.
+//!
+//! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,12,40,coulomb 30,8,40,simple
+
+use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::Pose;
+use blindgrasp_model::gripper::{Rg6, lateral};
+use blindgrasp_model::objects::{ObjectKind, ObjectModel};
+use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_sim::{SimConfig, SimRobot};
+use nalgebra::{Point3, Translation3, Vector2, Vector3};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let settings: Vec<String> = std::env::args().skip(1).collect();
+    if settings.is_empty() {
+        return Err("give settings as HZ,ITERATIONS,FORCE_N,coulomb|simple".into());
+    }
+    for setting in settings {
+        let fields: Vec<&str> = setting.split(',').collect();
+        let [hz, iterations, force, friction] = fields[..] else {
+            return Err(format!("bad setting `{setting}`").into());
+        };
+        let config = SimConfig {
+            contact_natural_frequency_hz: hz.parse()?,
+            solver_iterations: iterations.parse()?,
+            coulomb_friction: friction == "coulomb",
+            ..SimConfig::default()
+        };
+        let force_n: f64 = force.parse()?;
+        let mut worst_mm = 0.0f64;
+        let mut lost = 0;
+        for kind in ObjectKind::YCB {
+            let slip_mm = carry(kind, config, force_n)?;
+            match slip_mm {
+                Some(mm) => worst_mm = worst_mm.max(mm),
+                None => lost += 1,
+            }
+            println!(
+                "  {:16} slip {:>6}",
+                kind.name(),
+                slip_mm.map_or("lost".into(), |mm| format!("{mm:.2} mm"))
+            );
+        }
+        println!("{setting}: worst slip {worst_mm:.2} mm, {lost} lost");
+    }
+    Ok(())
+}
+
+fn carry(
+    kind: ObjectKind,
+    config: SimConfig,
+    force_n: f64,
+) -> Result<Option<f64>, Box<dyn std::error::Error>> {
+    let scene = Scene {
+        seed: 2,
+        time_limit_s: 600.0,
+        objects: vec![PlacedObject {
+            model: ObjectModel::ycb(kind).ok_or("not a YCB kind")?,
+            x_m: 0.25,
+            y_m: 0.75,
+            yaw_rad: 0.0,
+        }],
+        sensors: SensorSettings {
+            skin_noise: 0.0,
+            skin_dropout: 0.0,
+            ft_noise_n: 0.0,
+        },
+    };
+    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME)?;
+    robot.open_gripper(0.15)?;
+    let centre = Point3::new(0.25, 0.75, 0.10);
+    let approach = Pose::from_parts(
+        Translation3::from(centre.coords - Vector3::x() * 0.25),
+        lateral(Vector2::x()),
+    );
+    let q = robot.arm().inverse_nearest(
+        &(approach * Rg6::default().flange_from_tcp().inverse()),
+        &robot.joints(),
+    )?;
+    robot.move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)?;
+    let slow = LinearMoveSettings::at_speed(0.1);
+    robot.move_linear(centre, slow, StopWhen::NEVER)?;
+    robot.close_gripper(force_n)?;
+    let lifted = centre + Vector3::z() * 0.2;
+    robot.move_linear(lifted, slow, StopWhen::NEVER)?;
+    let grasp_point = |robot: &SimRobot| {
+        (robot.objects()[0].pose * Point3::new(0.0, 0.0, 0.10)).coords - robot.palm_origin().coords
+    };
+    let before = grasp_point(&robot);
+    robot.move_linear(
+        lifted + Vector3::x() * 0.5,
+        LinearMoveSettings::at_speed(0.5),
+        StopWhen::NEVER,
+    )?;
+    let after = grasp_point(&robot);
+    Ok(robot
+        .gripper()
+        .grip_detected
+        .then(|| (after - before).norm() * 1e3))
+}

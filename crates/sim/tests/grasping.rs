@@ -1,0 +1,127 @@
+//! The RG6 on the five objects: hold, carry, release into the basket; and failures that are
+//! physics, not rules.
+
+mod support;
+
+use blindgrasp_hardware::Robot;
+use blindgrasp_model::objects::ObjectKind;
+use blindgrasp_model::ur10e::Ur10e;
+use nalgebra::{Point3, Vector2, Vector3};
+use support::*;
+
+/// Squeeze per finger: a third of the RG6's 120 N.
+const GRIP_FORCE_N: f64 = 40.0;
+
+/// Grasp height on the objects' bodies.
+const GRASP_HEIGHT_M: f64 = 0.10;
+
+/// Lateral grasp at `centre`: tool horizontal, approaching along +x from 0.25 m away, jaws
+/// closing along world y.
+fn lateral_grasp(
+    robot: &mut blindgrasp_sim::SimRobot,
+    centre: Point3<f64>,
+) -> blindgrasp_hardware::GripperState {
+    robot.open_gripper(0.15).unwrap();
+    go_lateral(robot, centre - Vector3::x() * 0.25, Vector2::x());
+    line(robot, centre, 0.1);
+    robot.close_gripper(GRIP_FORCE_N).unwrap()
+}
+
+#[test]
+fn each_object_is_held_carried_and_released_into_the_basket() {
+    for kind in ObjectKind::YCB {
+        let scene = scene(vec![placed(kind, 0.25, 0.75, 0.0)], NO_NOISE, 2);
+        let mut robot = robot_at(&scene, Ur10e::HOME);
+        let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
+        assert!(grip.grip_detected, "{kind:?}: {grip:?}");
+        assert!(grip.width_m > 0.05, "{kind:?}: {grip:?}");
+
+        let lifted = tcp(&robot) + Vector3::z() * 0.2;
+        line(&mut robot, lifted, 0.1);
+        // Slip: the object's motion relative to the gripper body itself.
+        let offset_before = robot.objects()[0].pose.translation.vector - robot.palm_origin().coords;
+        line(&mut robot, lifted + Vector3::x() * 0.5, 0.5);
+        let offset_after = robot.objects()[0].pose.translation.vector - robot.palm_origin().coords;
+        let slip = (offset_after - offset_before).norm();
+        assert!(
+            slip < 0.005,
+            "{kind:?} slipped {:.1} mm while carried",
+            slip * 1e3
+        );
+        assert!(
+            robot.gripper().grip_detected,
+            "{kind:?}: lost while carried"
+        );
+
+        robot.open_gripper(0.15).unwrap();
+        robot.wait(1.5).unwrap();
+        assert!(
+            robot.objects()[0].in_basket,
+            "{kind:?}: {:?}",
+            robot.objects()[0]
+        );
+    }
+}
+
+#[test]
+fn closing_on_nothing_reports_no_grip() {
+    let scene = scene(vec![], NO_NOISE, 2);
+    let mut robot = robot_at(&scene, Ur10e::HOME);
+    let state = robot.close_gripper(GRIP_FORCE_N).unwrap();
+    assert!(!state.grip_detected);
+    assert!(state.width_m < 0.002, "{state:?}");
+    let state = robot.open_gripper(0.10).unwrap();
+    assert!((state.width_m - 0.10).abs() < 0.002, "{state:?}");
+}
+
+#[test]
+fn an_off_centre_grasp_pushes_the_object_before_it_closes() {
+    let scene = scene(
+        vec![placed(ObjectKind::ChipsCan, 0.25, 0.75, 0.0)],
+        NO_NOISE,
+        2,
+    );
+    let mut robot = robot_at(&scene, Ur10e::HOME);
+    // Jaws centred 3 cm beside the can along their closing axis: the open fingers clear it on
+    // the way in, then one meets it first and pushes it towards the jaws' centre.
+    lateral_grasp(&mut robot, Point3::new(0.25, 0.78, GRASP_HEIGHT_M));
+    let moved = robot.objects()[0].pose.translation.vector - Vector3::new(0.25, 0.75, 0.0);
+    assert!(
+        moved.y > 0.015,
+        "the finger did not push the can: moved {moved:?}"
+    );
+}
+
+/// Squeezed across its diagonal at 40°, the block's corner contacts form a couple that only
+/// friction resists (tangential/normal force ≈ 0.09 at 40°).
+#[test]
+fn friction_decides_whether_a_diagonal_grasp_on_the_block_holds() {
+    let yaw_after_grasp = |friction: f64| {
+        let mut block = placed(ObjectKind::WoodBlock, 0.25, 0.75, 40.0);
+        block.model.friction = friction;
+        let scene = scene(vec![block], NO_NOISE, 2);
+        let mut robot = robot_at(&scene, Ur10e::HOME);
+        let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
+        (
+            robot.objects()[0]
+                .pose
+                .rotation
+                .euler_angles()
+                .2
+                .to_degrees(),
+            grip,
+        )
+    };
+    // Rubber on wood: the first finger turns it a little, then it is held by its edges, the
+    // jaws wider than any face.
+    let (yaw, grip) = yaw_after_grasp(0.8);
+    assert!(
+        grip.grip_detected && grip.width_m > 0.10,
+        "{grip:?} at yaw {yaw:.1}°"
+    );
+    // Slippery: the couple wins and the block turns square in the jaws, a face grasp.
+    let (yaw, grip) = yaw_after_grasp(0.05);
+    let off_square = (yaw.rem_euclid(90.0) + 45.0).rem_euclid(90.0) - 45.0;
+    assert!(off_square.abs() < 5.0, "yaw {yaw:.1}°");
+    assert!(grip.grip_detected && grip.width_m < 0.09, "{grip:?}");
+}

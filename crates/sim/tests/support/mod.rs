@@ -1,0 +1,97 @@
+//! Shared set-ups for the workcell tests.
+#![allow(dead_code)]
+
+use std::f64::consts::PI;
+
+use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::gripper::{lateral, tool_down};
+use blindgrasp_model::objects::{ObjectKind, ObjectModel};
+use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::{Joints, Pose};
+use blindgrasp_sim::{SimConfig, SimRobot};
+use nalgebra::{Point3, Translation3, Vector2};
+
+pub const NO_NOISE: SensorSettings = SensorSettings {
+    skin_noise: 0.0,
+    skin_dropout: 0.0,
+    ft_noise_n: 0.0,
+};
+
+pub fn placed(kind: ObjectKind, x_m: f64, y_m: f64, yaw_deg: f64) -> PlacedObject {
+    PlacedObject {
+        model: ObjectModel::ycb(kind).expect("a YCB kind"),
+        x_m,
+        y_m,
+        yaw_rad: yaw_deg.to_radians(),
+    }
+}
+
+pub fn scene(objects: Vec<PlacedObject>, sensors: SensorSettings, seed: u64) -> Scene {
+    Scene {
+        seed,
+        time_limit_s: 600.0,
+        objects,
+        sensors,
+    }
+}
+
+pub fn robot_at(scene: &Scene, start: Joints) -> SimRobot {
+    SimRobot::new(scene, SimConfig::default(), start).expect("a valid start")
+}
+
+/// The arm stretched forward over the table at `pan_rad`, raised by `raise_rad` (0 is
+/// horizontal, the 10 cm safety height of the pads), tool pointing up out of the way.
+pub fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
+    Joints([pan_rad, -raise_rad, 0.0, -PI / 2.0, PI / 2.0, 0.0])
+}
+
+/// Joints that put the tool centre point at `tcp`, pointing down, fingers opening along
+/// `fingers_along`, nearest to `reference`.
+pub fn tool_down_at(tcp: Point3<f64>, fingers_along: Vector2<f64>, reference: &Joints) -> Joints {
+    let arm = Ur10e::default();
+    let tcp_pose = Pose::from_parts(Translation3::from(tcp.coords), tool_down(fingers_along));
+    let flange = tcp_pose
+        * blindgrasp_model::gripper::Rg6::default()
+            .flange_from_tcp()
+            .inverse();
+    arm.inverse_nearest(&flange, reference).expect("reachable")
+}
+
+/// Joints that put the tool centre point at `tcp` in a lateral grasp pose approaching along
+/// `approach`, nearest to `reference`.
+pub fn lateral_at(tcp: Point3<f64>, approach: Vector2<f64>, reference: &Joints) -> Joints {
+    let arm = Ur10e::default();
+    let tcp_pose = Pose::from_parts(Translation3::from(tcp.coords), lateral(approach));
+    let flange = tcp_pose
+        * blindgrasp_model::gripper::Rg6::default()
+            .flange_from_tcp()
+            .inverse();
+    arm.inverse_nearest(&flange, reference).expect("reachable")
+}
+
+/// Moves the robot (not touching anything) to a lateral pose at `tcp`.
+pub fn go_lateral(robot: &mut SimRobot, tcp: Point3<f64>, approach: Vector2<f64>) {
+    let q = lateral_at(tcp, approach, &robot.joints());
+    robot
+        .move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)
+        .expect("free motion");
+}
+
+/// Moves the robot (not touching anything) to a tool-down pose at `tcp`.
+pub fn go_tool_down(robot: &mut SimRobot, tcp: Point3<f64>, fingers_along: Vector2<f64>) {
+    let q = tool_down_at(tcp, fingers_along, &robot.joints());
+    robot
+        .move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)
+        .expect("free motion");
+}
+
+pub fn line(robot: &mut SimRobot, to: Point3<f64>, speed_m_s: f64) {
+    robot
+        .move_linear(to, LinearMoveSettings::at_speed(speed_m_s), StopWhen::NEVER)
+        .expect("free motion");
+}
+
+pub fn tcp(robot: &SimRobot) -> Point3<f64> {
+    Point3::from(robot.tcp_pose().translation.vector)
+}
