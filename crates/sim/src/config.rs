@@ -13,6 +13,9 @@ pub struct SimConfig {
     /// 7 mm into the block; 60 Hz with 12 iterations kept every object with under 4 mm of slip
     /// and about 1.5 mm of penetration, at 20 % more cost per step than 8 iterations.
     pub solver_iterations: usize,
+    /// Iterations while the gripper neither squeezes nor is near any object: the arm's pushes
+    /// need fewer (the gripper's three joints are most of the solver's work).
+    pub solver_iterations_free_gripper: usize,
     pub contact_natural_frequency_hz: f64,
     /// One Coulomb friction constraint per contact point, solved in the stabilization pass
     /// too, instead of rapier's default simplified model (one per four contacts plus a twist):
@@ -59,6 +62,7 @@ impl Default for SimConfig {
         SimConfig {
             physics_rate_hz: 240.0,
             solver_iterations: 12,
+            solver_iterations_free_gripper: 6,
             contact_natural_frequency_hz: 60.0,
             coulomb_friction: true,
             skin_rate_hz: 30.0,

@@ -2,6 +2,7 @@
 //! over a table with YCB objects, on rapier3d. It implements `blindgrasp_hardware::Robot`;
 //! nothing of the engine leaves this crate.
 
+pub mod bench;
 mod config;
 mod convert;
 mod ft;

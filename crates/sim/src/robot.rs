@@ -253,7 +253,14 @@ impl SimRobot {
                 let dt = self.tick_s();
                 self.gripper.drive(&mut self.world, dt, &self.config);
                 self.world.drive_arm(&frames_next);
-                self.world.step();
+                let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
+                    || !self.gripper_clear_of_objects(&frames_now, &frames_next);
+                let iterations = if gripper_busy {
+                    self.config.solver_iterations
+                } else {
+                    self.config.solver_iterations_free_gripper
+                };
+                self.world.step(iterations);
                 self.stats.physics_steps += 1;
                 if self.world.has_non_finite_state() {
                     return Err(HardwareError::Physics(format!(
@@ -319,6 +326,21 @@ impl SimRobot {
         !robot
             .iter()
             .any(|r| objects.iter().any(|o| r.intersects(o)))
+    }
+
+    /// The gripper's envelope cannot come within the free-space margin of any object between
+    /// the two poses.
+    fn gripper_clear_of_objects(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
+        let (a, b) = (frames_now.flange(), frames_next.flange());
+        let sweep_m = (a.translation.vector - b.translation.vector).norm()
+            + a.rotation.angle_to(&b.rotation) * self.rg6.finger_centre_z_m;
+        let Some(envelope) = robot_bounds(frames_now, &self.rg6).pop() else {
+            return true;
+        };
+        self.world
+            .object_bounds(self.config.free_space_margin_m + sweep_m)
+            .iter()
+            .all(|o| !o.intersects(&envelope))
     }
 
     /// Takes every sensor sample that fell due by now; returns what fired, if anything.

@@ -226,7 +226,8 @@ impl World {
         }
     }
 
-    pub fn step(&mut self) {
+    pub fn step(&mut self, solver_iterations: usize) {
+        self.physics.integration_parameters.num_solver_iterations = solver_iterations;
         self.physics.step();
     }
 

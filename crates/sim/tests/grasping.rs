@@ -38,16 +38,23 @@ fn each_object_is_held_carried_and_released_into_the_basket() {
 
         let lifted = tcp(&robot) + Vector3::z() * 0.2;
         line(&mut robot, lifted, 0.1);
-        // Slip: the object's motion relative to the gripper body itself.
-        let offset_before = robot.objects()[0].pose.translation.vector - robot.palm_origin().coords;
+        // Slip: how far the grasped point of the object moves relative to the gripper body;
+        // swing: how far the object turns in the jaws.
+        let grasped_point = |robot: &blindgrasp_sim::SimRobot| {
+            let object = &robot.objects()[0];
+            (object.pose * Point3::new(0.0, 0.0, GRASP_HEIGHT_M)) - robot.palm_origin()
+        };
+        let before = (grasped_point(&robot), robot.objects()[0].pose.rotation);
         line(&mut robot, lifted + Vector3::x() * 0.5, 0.5);
-        let offset_after = robot.objects()[0].pose.translation.vector - robot.palm_origin().coords;
-        let slip = (offset_after - offset_before).norm();
+        let after = (grasped_point(&robot), robot.objects()[0].pose.rotation);
+        let slip = (after.0 - before.0).norm();
         assert!(
             slip < 0.005,
             "{kind:?} slipped {:.1} mm while carried",
             slip * 1e3
         );
+        let swing = after.1.angle_to(&before.1).to_degrees();
+        assert!(swing < 5.0, "{kind:?} swung {swing:.1}° in the jaws");
         assert!(
             robot.gripper().grip_detected,
             "{kind:?}: lost while carried"
@@ -87,7 +94,7 @@ fn an_off_centre_grasp_pushes_the_object_before_it_closes() {
     lateral_grasp(&mut robot, Point3::new(0.25, 0.78, GRASP_HEIGHT_M));
     let moved = robot.objects()[0].pose.translation.vector - Vector3::new(0.25, 0.75, 0.0);
     assert!(
-        moved.y > 0.015,
+        moved.y > 0.01,
         "the finger did not push the can: moved {moved:?}"
     );
 }

@@ -1,0 +1,150 @@
+//! Honest physics: objects rest, fast pushes disturb more than slow ones, runs repeat.
+
+mod support;
+
+use std::f64::consts::FRAC_PI_2;
+
+use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::objects::ObjectKind;
+use blindgrasp_model::scene::{Scene, SensorSettings};
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_sim::{SimConfig, SimRobot};
+use nalgebra::{Point3, Vector2, Vector3};
+use support::*;
+
+#[test]
+fn each_object_settles_upright_and_stays_put() {
+    // The solver runs every step: the free-space fast path would freeze resting objects and
+    // prove nothing.
+    let config = SimConfig {
+        free_space_fast_path: false,
+        ..SimConfig::default()
+    };
+    let objects = ObjectKind::YCB
+        .iter()
+        .enumerate()
+        .map(|(i, kind)| placed(*kind, -0.3 + 0.15 * i as f64, 0.6, 20.0 * i as f64))
+        .collect();
+    let scene = scene(objects, NO_NOISE, 1);
+    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME).unwrap();
+    let settled = robot.objects();
+    robot.wait(2.0).unwrap();
+    assert!(robot.stats().free_space_ticks == 0);
+    for (before, after) in settled.iter().zip(robot.objects()) {
+        let drift = (after.pose.translation.vector - before.pose.translation.vector).norm();
+        assert!(after.tilt_rad.to_degrees() < 2.0, "{:?} tilts", after.kind);
+        assert!(
+            drift < 0.001,
+            "{:?} drifted {:.2} mm",
+            after.kind,
+            drift * 1e3
+        );
+    }
+}
+
+/// The open gripper's leading finger swept along −x into a standing chips can at
+/// `speed_m_s`, low (below the can's tipping height r/μ ≈ 4.7 cm), stopping when the wrist
+/// feels it; how far the can ends from where it stood, and its tilt.
+fn push_can(speed_m_s: f64) -> (f64, f64) {
+    let scene = scene(
+        vec![placed(ObjectKind::ChipsCan, 0.0, 0.6, 0.0)],
+        NO_NOISE,
+        4,
+    );
+    let mut robot = robot_at(&scene, Ur10e::HOME);
+    robot.open_gripper(0.15).unwrap();
+    let height = 0.04;
+    go_tool_down(
+        &mut robot,
+        Point3::new(0.25, 0.6, height + 0.2),
+        Vector2::x(),
+    );
+    line(&mut robot, Point3::new(0.25, 0.6, height), 0.2);
+    let push = LinearMoveSettings {
+        speed_m_s,
+        accel_m_s2: 8.0,
+    };
+    let outcome = robot
+        .move_linear(
+            Point3::new(-0.1, 0.6, height),
+            push,
+            StopWhen::force_against(-Vector3::x(), 3.0),
+        )
+        .unwrap();
+    assert!(outcome.detection.is_some(), "the push was not felt");
+    robot.wait(2.0).unwrap();
+    let can = &robot.objects()[0];
+    let moved = (can.pose.translation.vector - Vector3::new(0.0, 0.6, 0.0)).norm();
+    (moved, can.tilt_rad.to_degrees())
+}
+
+#[test]
+fn a_fast_push_disturbs_a_light_object_more_than_a_slow_one() {
+    let (slow_moved, slow_tilt) = push_can(0.05);
+    let (fast_moved, fast_tilt) = push_can(1.0);
+    // Slowly, the arm stops within millimetres of touching: the can barely moves.
+    assert!(
+        slow_moved < 0.01,
+        "the slow push moved the can {slow_moved:.3} m"
+    );
+    assert!(
+        slow_tilt < 5.0,
+        "the slow push tipped the can ({slow_tilt:.0}°)"
+    );
+    // Fast, the same detection comes later in distance and the braking is longer: the can is
+    // shoved centimetres, or knocked over.
+    assert!(
+        fast_moved > slow_moved + 0.02 || fast_tilt > 45.0,
+        "fast: {fast_moved:.3} m, {fast_tilt:.0}°; slow: {slow_moved:.3} m, {slow_tilt:.0}°"
+    );
+}
+
+/// A short scripted session touching everything: skin descent onto an object, a tool sweep
+/// with force detection, a grasp.
+fn session(scene: &Scene) -> (Vec<u32>, Vec<f64>) {
+    let mut robot = robot_at(scene, stretched(FRAC_PI_2, 0.35));
+    let mut readings = Vec::new();
+    let descent = JointMoveSettings {
+        speed_rad_s: 0.3,
+        accel_rad_s2: 1.4,
+    };
+    robot
+        .move_joints(stretched(FRAC_PI_2, 0.0), descent, StopWhen::skin())
+        .unwrap();
+    readings.extend(robot.skin().pads.iter().filter_map(|p| p.value));
+    robot
+        .move_joints(stretched(FRAC_PI_2, 0.35), descent, StopWhen::NEVER)
+        .unwrap();
+    robot
+        .move_joints(Ur10e::HOME, JointMoveSettings::default(), StopWhen::NEVER)
+        .unwrap();
+    robot.open_gripper(0.15).unwrap();
+    go_tool_down(&mut robot, Point3::new(0.0, 0.8, 0.245), Vector2::y());
+    line(&mut robot, Point3::new(0.0, 0.8, 0.045), 0.2);
+    robot
+        .move_linear(
+            Point3::new(0.0, 0.5, 0.045),
+            LinearMoveSettings::at_speed(0.05),
+            StopWhen::force_against(-Vector3::y(), 3.0),
+        )
+        .unwrap();
+    let wrench = robot.wrench();
+    readings.extend(wrench.force_n.iter().chain(wrench.torque_nm.iter()));
+    readings.push(robot.time_s());
+    (robot.state_bits(), readings)
+}
+
+#[test]
+fn the_same_scene_and_seed_give_bit_identical_runs_and_another_seed_other_noise() {
+    let objects = vec![placed(ObjectKind::MustardBottle, 0.0, 0.6, 30.0)];
+    let first = session(&scene(objects.clone(), SensorSettings::default(), 42));
+    let again = session(&scene(objects.clone(), SensorSettings::default(), 42));
+    assert_eq!(first.0, again.0, "body states differ");
+    assert_eq!(
+        first.1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        again.1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        "sensor readings differ"
+    );
+    let other = session(&scene(objects, SensorSettings::default(), 43));
+    assert_ne!(first.1, other.1, "another seed must change the noise");
+}
