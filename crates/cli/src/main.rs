@@ -121,6 +121,10 @@ fn bench(json: bool) -> Result<(), Failure> {
             report.steps_per_s,
             100.0 * report.free_space_fraction
         );
+        println!(
+            "the same script over an empty table: {:.0}× real time",
+            report.empty_table_real_time_factor
+        );
     }
     Ok(())
 }

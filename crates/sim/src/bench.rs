@@ -35,6 +35,8 @@ pub struct BenchReport {
     pub free_space_fraction: f64,
     pub skin_samples: u64,
     pub ft_samples: u64,
+    /// The same script over an empty table: what free-space motion costs.
+    pub empty_table_real_time_factor: f64,
 }
 
 fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
@@ -44,7 +46,8 @@ fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
 pub fn bench_scene() -> Scene {
     Scene {
         seed: 7,
-        time_limit_s: BENCH_SIM_TIME_S + 30.0,
+        // One round of the script lasts up to ~50 s; the last one may run past the minute.
+        time_limit_s: BENCH_SIM_TIME_S * 3.0,
         objects: ObjectKind::YCB
             .iter()
             .enumerate()
@@ -59,11 +62,39 @@ pub fn bench_scene() -> Scene {
     }
 }
 
-/// Runs the scenario with `config`.
+/// Runs the scenario with `config`, then the same script over an empty table.
 pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
     let started = Instant::now();
-    let scene = bench_scene();
-    let mut robot = SimRobot::new(&scene, config, stretched(PI / 2.0, 0.4))?;
+    let robot = run_script(&bench_scene(), config)?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let empty_started = Instant::now();
+    let empty = run_script(
+        &Scene {
+            objects: Vec::new(),
+            ..bench_scene()
+        },
+        config,
+    )?;
+    let empty_table_real_time_factor = empty.time_s() / empty_started.elapsed().as_secs_f64();
+    let stats = robot.stats();
+    let sim_time_s = robot.time_s();
+    Ok(BenchReport {
+        sim_time_s,
+        wall_time_s,
+        real_time_factor: sim_time_s / wall_time_s,
+        physics_steps: stats.physics_steps,
+        steps_per_s: stats.physics_steps as f64 / wall_time_s,
+        free_space_fraction: stats.free_space_ticks as f64
+            / (stats.free_space_ticks + stats.physics_steps).max(1) as f64,
+        skin_samples: stats.skin_samples,
+        ft_samples: stats.ft_samples,
+        empty_table_real_time_factor,
+    })
+}
+
+/// The scripted session, until the simulated minute is over.
+fn run_script(scene: &Scene, config: SimConfig) -> Result<SimRobot, HardwareError> {
+    let mut robot = SimRobot::new(scene, config, stretched(PI / 2.0, 0.4))?;
     let descent = JointMoveSettings {
         speed_rad_s: 0.3,
         accel_rad_s2: 1.4,
@@ -104,20 +135,7 @@ pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
             StopWhen::NEVER,
         )?;
     }
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let stats = robot.stats();
-    let sim_time_s = robot.time_s();
-    Ok(BenchReport {
-        sim_time_s,
-        wall_time_s,
-        real_time_factor: sim_time_s / wall_time_s,
-        physics_steps: stats.physics_steps,
-        steps_per_s: stats.physics_steps as f64 / wall_time_s,
-        free_space_fraction: stats.free_space_ticks as f64
-            / (stats.free_space_ticks + stats.physics_steps).max(1) as f64,
-        skin_samples: stats.skin_samples,
-        ft_samples: stats.ft_samples,
-    })
+    Ok(robot)
 }
 
 #[cfg(test)]

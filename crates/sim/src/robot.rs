@@ -355,25 +355,24 @@ impl SimRobot {
         let mut fired = None;
         let now = self.now();
         let gripper_mass = self.rg6.total_mass_kg();
+        // The weld's load, held over the samples of this step: from the solver, or, when no
+        // solver step carried the gripper, its weight and inertia at the step's end.
+        let flange = self.arm.flange_pose(&self.joints);
+        let com_lever = flange.rotation * Vector3::new(0.0, 0.0, self.rg6_com_from_flange_m());
+        let gravity_torque = com_lever.cross(&(gripper_mass * GRAVITY_M_S2));
+        let (force, torque) = if fast {
+            let accel = flange_accel(&self.arm, trajectory, now - start_s);
+            let load = gripper_mass * (accel - GRAVITY_M_S2);
+            (load, com_lever.cross(&load))
+        } else {
+            self.world.weld_wrench_on_gripper()
+        };
         loop {
             let t_sample = self.ft_samples_taken as f64 / self.config.ft_rate_hz;
             if t_sample > now + 1e-12 {
                 break;
             }
             self.ft_samples_taken += 1;
-            let flange = self
-                .arm
-                .flange_pose(&trajectory.joints_at(t_sample - start_s));
-            let com_lever = flange.rotation * Vector3::new(0.0, 0.0, self.rg6_com_from_flange_m());
-            let gravity_torque = com_lever.cross(&(gripper_mass * GRAVITY_M_S2));
-            let (force, torque) = if fast {
-                // No solver ran: the weld carries the gripper's weight and inertia only.
-                let accel = flange_accel(&self.arm, trajectory, t_sample - start_s);
-                let load = gripper_mass * (accel - GRAVITY_M_S2);
-                (load, com_lever.cross(&load))
-            } else {
-                self.world.weld_wrench_on_gripper()
-            };
             let reading = self.ft.sample(t_sample, force, torque, gravity_torque);
             self.stats.ft_samples += 1;
             if fired.is_none()

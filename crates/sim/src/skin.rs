@@ -137,6 +137,13 @@ fn penetration(
     {
         return None;
     }
+    // A boolean overlap test is far cheaper than a penetration depth; most near pairs miss.
+    if prediction_m == 0.0
+        && query::intersection_test(pose, shape, collider.position(), collider.shape())
+            .is_ok_and(|test| !test.intersecting)
+    {
+        return None;
+    }
     query::contact(
         pose,
         shape,

@@ -1,0 +1,97 @@
+//! The binary as a user meets it: exit statuses and one-line errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn blindgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A scene file with `text`, in a folder of this test's own.
+fn scene_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_valid_scene_is_summarized() {
+    let path = scene_file(
+        "ok.toml",
+        "seed = 3\n[[object]]\nkind = \"wood_block\"\nx = 0.0\ny = 0.6\nyaw_deg = 45.0\n",
+    );
+    let out = blindgrasp(&["scene", "check", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("valid") && text.contains("wood_block"),
+        "{text}"
+    );
+    assert!(text.contains("+45.0°"), "{text}");
+}
+
+#[test]
+fn every_bad_scene_gets_one_line_naming_the_field_and_status_2() {
+    let cases = [
+        ("unknown_key.toml", "colour = \"red\"\n", "colour"),
+        (
+            "unknown_kind.toml",
+            "[[object]]\nkind = \"teapot\"\nx = 0.0\ny = 0.6\n",
+            "object[0].kind",
+        ),
+        (
+            "nan.toml",
+            "[[object]]\nkind = \"chips_can\"\nx = nan\ny = 0.6\n",
+            "object[0].x",
+        ),
+        (
+            "off_table.toml",
+            "[[object]]\nkind = \"chips_can\"\nx = 0.5\ny = 0.6\n",
+            "off the table",
+        ),
+        (
+            "out_of_reach.toml",
+            "[[object]]\nkind = \"chips_can\"\nx = 0.38\ny = 1.05\n",
+            "out of reach",
+        ),
+        (
+            "overlap.toml",
+            "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\n[[object]]\nkind = \"mustard_bottle\"\nx = 0.02\ny = 0.62\n",
+            "overlaps object[0]",
+        ),
+        ("syntax.toml", "seed = = 1\n", "line 1"),
+    ];
+    for (name, text, names) in cases {
+        let path = scene_file(name, text);
+        let out = blindgrasp(&["scene", "check", path.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{name}: {out:?}");
+        let stderr = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(stderr.lines().count(), 1, "{name}: {stderr}");
+        assert!(stderr.contains(names), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+    }
+}
+
+#[test]
+fn a_missing_file_and_bad_arguments_are_input_errors() {
+    let out = blindgrasp(&["scene", "check", "/nonexistent/scene.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(String::from_utf8(out.stderr).unwrap().lines().count(), 1);
+    let out = blindgrasp(&["bench", "--frobnicate"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn bench_reports_json() {
+    let out = blindgrasp(&["bench", "--json"]);
+    assert!(out.status.success(), "{out:?}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(report["sim_time_s"].as_f64().unwrap() >= 60.0);
+    assert!(report["real_time_factor"].as_f64().unwrap() > 0.0);
+    assert!(report["steps_per_s"].as_f64().unwrap() > 0.0);
+}
