@@ -13,12 +13,13 @@ pub struct LinkCapsule {
     pub radius_m: f64,
 }
 
-/// Collision proxies of the bare arm (the skin pads sense but do not collide; they sit 15–20 mm
-/// outside these, which is the air cushion a touch compresses).
+/// Collision proxies of the bare arm, radii from MuJoCo Menagerie's `ur10e.xml`.
 ///
-/// Radii from MuJoCo Menagerie's `ur10e.xml`; placement along the `ur_description` link
-/// frames from the pad extents of `spec/workcell.md` (the tubes run along each link's −x at
-/// the pads' axis height).
+/// Every capsule lies inside the pad that covers its part of the arm (pyUR's pad boxes, see
+/// `skin.rs`), so the arm cannot touch an object anywhere but through its skin: the pads sense
+/// but do not collide, and an object has pushed 15–30 mm into a pad's air cushion before it
+/// meets the rigid arm underneath. Only the flange (`Wrist3`) has no pad; the gripper beyond it
+/// has its own channel.
 pub fn arm_capsules() -> Vec<LinkCapsule> {
     let cap = |link, a: [f64; 3], b: [f64; 3], radius_m| LinkCapsule {
         link,
@@ -27,39 +28,42 @@ pub fn arm_capsules() -> Vec<LinkCapsule> {
         radius_m,
     };
     vec![
-        // Shoulder joint housing, along the lift axis (upper-arm z).
-        cap(Link::UpperArm, [0.0, 0.0, 0.0], [0.0, 0.0, 0.27], 0.075),
-        // Upper-arm tube.
+        // Shoulder joint housing, along the lift axis (upper-arm z), inside pad 0.
+        cap(Link::UpperArm, [0.0, 0.0, 0.16], [0.0, 0.0, 0.21], 0.075),
+        // Upper-arm tube, inside pads 1 and 2.
         cap(
             Link::UpperArm,
-            [-0.10, 0.0, 0.175],
-            [-0.53, 0.0, 0.175],
+            [-0.184, 0.0, 0.175],
+            [-0.458, 0.0, 0.175],
             0.06,
         ),
-        // Elbow housing.
+        // Elbow housing of the upper arm, inside pad 3.
         cap(
             Link::UpperArm,
-            [-0.6127, 0.0, 0.12],
-            [-0.6127, 0.0, 0.24],
+            [-0.6127, 0.0, 0.169],
+            [-0.6127, 0.0, 0.201],
             0.058,
         ),
-        cap(Link::Forearm, [0.0, 0.0, -0.03], [0.0, 0.0, 0.09], 0.058),
-        // Forearm tube.
+        // Elbow housing of the forearm, inside pad 4.
+        cap(Link::Forearm, [0.0, 0.0, 0.014], [0.0, 0.0, 0.047], 0.058),
+        // Forearm tube, inside pads 5 and 6.
         cap(
             Link::Forearm,
-            [-0.08, 0.0, 0.047],
-            [-0.50, 0.0, 0.047],
+            [-0.137, 0.0, 0.047],
+            [-0.441, 0.0, 0.047],
             0.043,
         ),
-        // Wrist-end cap of the forearm.
+        // Wrist end of the forearm, inside pad 7.
         cap(
             Link::Forearm,
-            [-0.5716, 0.0, 0.0],
-            [-0.5716, 0.0, 0.09],
+            [-0.5716, 0.0, 0.017],
+            [-0.5716, 0.0, 0.063],
             0.045,
         ),
-        cap(Link::Wrist1, [0.0, 0.0, -0.045], [0.0, 0.0, 0.045], 0.048),
-        cap(Link::Wrist2, [0.0, 0.0, -0.035], [0.0, 0.0, 0.055], 0.046),
+        // Wrist 1 and wrist 2, inside pads 8 and 9.
+        cap(Link::Wrist1, [0.0, 0.0, -0.009], [0.0, 0.0, 0.009], 0.048),
+        cap(Link::Wrist2, [0.0, 0.0, -0.001], [0.0, 0.0, 0.021], 0.046),
+        // The flange.
         cap(Link::Wrist3, [0.0, 0.0, -0.03], [0.0, 0.0, -0.005], 0.046),
     ]
 }
@@ -69,6 +73,38 @@ pub const BASE_RADIUS_M: f64 = 0.095;
 pub const BASE_HEIGHT_M: f64 = 0.17;
 
 /// An axis-aligned rectangle on the table plane.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skin::arm_pads;
+
+    #[test]
+    fn every_padded_capsule_lies_inside_a_pad() {
+        let pads = arm_pads();
+        for capsule in arm_capsules().iter().filter(|c| c.link != Link::Wrist3) {
+            let inside = pads.iter().any(|pad| {
+                pad.link == capsule.link
+                    && [capsule.a, capsule.b].iter().all(|end| {
+                        (0..3).all(|i| {
+                            end[i] - capsule.radius_m >= pad.min[i] - 1e-9
+                                && end[i] + capsule.radius_m <= pad.max[i] + 1e-9
+                        })
+                    })
+            });
+            // The tubes span two half-shells: inside their union.
+            let in_shells = pads.iter().filter(|p| p.link == capsule.link).any(|pad| {
+                [capsule.a, capsule.b].iter().all(|end| {
+                    end.x - capsule.radius_m >= pad.min.x - 1e-9
+                        && end.x + capsule.radius_m <= pad.max.x + 1e-9
+                        && end.z - capsule.radius_m >= pad.min.z - 1e-9
+                        && end.z + capsule.radius_m <= pad.max.z + 1e-9
+                })
+            });
+            assert!(inside || in_shells, "{capsule:?} sticks out of its pads");
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Rect {
     pub min: Point2<f64>,

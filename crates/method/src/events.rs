@@ -1,0 +1,83 @@
+//! What the method did, as a timeline: phases, touches, sweeps, estimates, grasps.
+
+use nalgebra::{Point2, Vector2};
+use serde::Serialize;
+
+use crate::geometry::{GraspPose, OrientedRect, Sweep};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    RoughScan,
+    Localization,
+    Grasping,
+    Placing,
+    BaselineSweeps,
+    Done,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    Phase {
+        phase: Phase,
+    },
+    /// One descent of the rough scan at a pan angle.
+    Descent {
+        pan_rad: f64,
+        touched: bool,
+    },
+    /// A pad fired; its footprint (inflated) is the area to search.
+    SkinTouch {
+        pad: usize,
+        area: OrientedRect,
+        pad_lowest_m: f64,
+    },
+    /// A probe sweep and where it felt something, if it did.
+    Sweep {
+        sweep: Sweep,
+        contact: Option<Point2<f64>>,
+    },
+    /// Two contacts and the centre their rays give.
+    CentreEstimate {
+        p1: Point2<f64>,
+        v1: Vector2<f64>,
+        p2: Point2<f64>,
+        v2: Vector2<f64>,
+        centre: Point2<f64>,
+        grasp_height_m: f64,
+    },
+    /// The area held nothing the probe could find.
+    NothingFound,
+    GraspAttempt {
+        attempt: usize,
+        pose: GraspPose,
+        width_m: f64,
+        success: bool,
+    },
+    /// A grasp pose the arm cannot reach; skipped.
+    GraspUnreachable {
+        attempt: usize,
+        pose: GraspPose,
+    },
+    Released,
+    GaveUp,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimedEvent {
+    pub time_s: f64,
+    #[serde(flatten)]
+    pub event: Event,
+}
+
+/// Sees every event as it happens, with the robot in the state it is then in (the simulator's
+/// runner uses this to compare estimates with the truth).
+pub trait Observer<R> {
+    fn on_event(&mut self, robot: &R, event: &TimedEvent);
+}
+
+/// An observer that looks at nothing.
+impl<R> Observer<R> for () {
+    fn on_event(&mut self, _: &R, _: &TimedEvent) {}
+}

@@ -1,0 +1,126 @@
+//! One run of the method on one robot: the robot, the parameters, the timeline, and the tool
+//! motions every phase uses.
+
+use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
+
+use blindgrasp_hardware::{
+    HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
+};
+use blindgrasp_model::gripper::{lateral, tool_down};
+use blindgrasp_model::{Joints, Pose};
+
+use crate::config::MethodConfig;
+use crate::events::{Event, Observer, TimedEvent};
+
+pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
+    pub robot: &'a mut R,
+    pub config: &'a MethodConfig,
+    observer: &'a mut O,
+    pub timeline: Vec<TimedEvent>,
+}
+
+/// A motion failed for a reason that ends only this step of the method (unreachable pose),
+/// or the whole run (time limit, physics).
+pub(crate) type Step<T> = Result<T, HardwareError>;
+
+pub(crate) fn is_unreachable(error: &HardwareError) -> bool {
+    matches!(error, HardwareError::Plan(_))
+}
+
+impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
+    pub fn new(robot: &'a mut R, config: &'a MethodConfig, observer: &'a mut O) -> Self {
+        Session {
+            robot,
+            config,
+            observer,
+            timeline: Vec::new(),
+        }
+    }
+
+    pub fn emit(&mut self, event: Event) {
+        let timed = TimedEvent {
+            time_s: self.robot.time_s(),
+            event,
+        };
+        self.observer.on_event(self.robot, &timed);
+        self.timeline.push(timed);
+    }
+
+    fn joints_for(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
+        let pose = Pose::from_parts(Translation3::from(tcp.coords), rotation);
+        let flange = pose * self.robot.gripper_model().flange_from_tcp().inverse();
+        self.robot
+            .arm()
+            .inverse_nearest(&flange, &self.robot.joints())
+            .map_err(|e| HardwareError::Plan(PlanError::from(e)))
+    }
+
+    fn travel(&mut self, target: Joints) -> Step<MotionOutcome> {
+        self.robot
+            .move_joints(target, self.config.travel, StopWhen::NEVER)
+    }
+
+    pub fn move_joints(
+        &mut self,
+        target: Joints,
+        settings: JointMoveSettings,
+        stop: StopWhen,
+    ) -> Step<MotionOutcome> {
+        self.robot.move_joints(target, settings, stop)
+    }
+
+    /// Straight up from where the tool is to the travel height.
+    pub fn rise(&mut self) -> Step<()> {
+        let tcp = self.robot.tcp_pose().translation.vector;
+        if tcp.z < self.config.travel_height_m - 1e-3 {
+            let up = Point3::new(tcp.x, tcp.y, self.config.travel_height_m);
+            self.robot.move_linear(
+                up,
+                LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+                StopWhen::NEVER,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Over the table at travel height to `at`, then straight down to `height_m`, with the
+    /// tool in `rotation`. The way down stops on a force (something under the tool).
+    pub fn place_tool(
+        &mut self,
+        at: Point2<f64>,
+        height_m: f64,
+        rotation: UnitQuaternion<f64>,
+    ) -> Step<MotionOutcome> {
+        self.rise()?;
+        let above = Point3::new(at.x, at.y, self.config.travel_height_m);
+        let q = self.joints_for(above, rotation)?;
+        // Check the way down is possible before going there.
+        self.joints_for(Point3::new(at.x, at.y, height_m), rotation)?;
+        self.travel(q)?;
+        self.robot.move_linear(
+            Point3::new(at.x, at.y, height_m),
+            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+            StopWhen::force_above(2.0 * self.config.contact_force_n),
+        )
+    }
+
+    /// The probe orientation for a sweep along `direction`: tool down, fingers opening along
+    /// the sweep so one leads.
+    pub fn probe_rotation(direction: Vector2<f64>) -> UnitQuaternion<f64> {
+        tool_down(direction)
+    }
+
+    /// The lateral grasp orientation approaching along `approach`.
+    pub fn grasp_rotation(approach: Vector2<f64>) -> UnitQuaternion<f64> {
+        lateral(approach)
+    }
+
+    /// Joint configuration for a tool pose; `Err` when out of reach.
+    pub fn reach(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
+        self.joints_for(tcp, rotation)
+    }
+
+    pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
+        self.travel(target)
+    }
+}
