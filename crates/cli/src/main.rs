@@ -8,6 +8,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use blindgrasp_experiments::{RunResult, run_scene};
+use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_sim::SimConfig;
 use blindgrasp_sim::bench::run_bench;
@@ -25,6 +27,22 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Clear a table: the default scene is one chips can at (0, 0.6).
+    Run {
+        /// Scene file (TOML); the default scene when absent.
+        scene: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = MethodArg::Paper)]
+        method: MethodArg,
+        /// Replaces the scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write result.json (and trace.png) into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the run result as JSON instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Scene files.
     Scene {
         #[command(subcommand)]
@@ -36,6 +54,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    /// Whole-body skin scan, then the wrist force sensor (the paper's method).
+    Paper,
+    /// The wrist force sensor alone over the whole table.
+    Baseline,
 }
 
 #[derive(Subcommand)]
@@ -53,6 +79,13 @@ enum Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run {
+            scene,
+            method,
+            seed,
+            out,
+            json,
+        } => run(scene.as_deref(), method, seed, out.as_deref(), json),
         Command::Scene {
             command: SceneCommand::Check { scene },
         } => check_scene(&scene),
@@ -75,6 +108,86 @@ fn load_scene(path: &Path) -> Result<Scene, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
     Scene::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+fn run(
+    scene: Option<&Path>,
+    method: MethodArg,
+    seed: Option<u64>,
+    out: Option<&Path>,
+    json: bool,
+) -> Result<(), Failure> {
+    let mut scene = match scene {
+        Some(path) => load_scene(path)?,
+        None => Scene::default(),
+    };
+    if let Some(seed) = seed {
+        scene.seed = seed;
+    }
+    let strategy = match method {
+        MethodArg::Paper => Strategy::Paper,
+        MethodArg::Baseline => Strategy::Baseline,
+    };
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Input(format!("--out {}: {e}", dir.display())))?;
+    }
+    let result = run_scene(
+        &scene,
+        strategy,
+        &MethodConfig::default(),
+        SimConfig::default(),
+    );
+    if let Some(dir) = out {
+        let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
+        let path = dir.join("result.json");
+        std::fs::write(&path, text)
+            .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+    }
+    if json {
+        let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
+        println!("{text}");
+    } else {
+        print_summary(&result);
+    }
+    match &result.failure {
+        Some(reason) => Err(Failure::Run(anyhow::anyhow!("the run failed: {reason}"))),
+        None => Ok(()),
+    }
+}
+
+fn print_summary(result: &RunResult) {
+    println!(
+        "{:?} method, seed {}: {} of {} object(s) in the basket after {:.1} simulated s ({:.1} s wall), {}",
+        result.method,
+        result.seed,
+        result.objects_in_basket,
+        result.objects_total,
+        result.sim_time_s,
+        result.wall_time_s,
+        match &result.end {
+            RunEnd::Completed => "scan completed".to_string(),
+            RunEnd::TimeLimit => "time limit reached".to_string(),
+            RunEnd::Failed { reason } => format!("failed: {reason}"),
+        }
+    );
+    for object in &result.objects {
+        let found = match object.localization_error_m {
+            Some(error) => format!("found ({:.0} mm off)", error * 1e3),
+            None => "not found".to_string(),
+        };
+        let fate = match object.time_in_basket_s {
+            Some(t) => format!("in the basket at {t:.1} s"),
+            None => format!(
+                "left at ({:+.3}, {:+.3}, {:+.3})",
+                object.final_x, object.final_y, object.final_z
+            ),
+        };
+        println!(
+            "  {:<16} at ({:+.3}, {:+.3}) yaw {:+.0}°: {found}, {} grasp attempt(s), {fate}",
+            object.kind, object.x, object.y, object.yaw_deg, object.grasp_attempts
+        );
+    }
 }
 
 fn check_scene(path: &Path) -> Result<(), Failure> {

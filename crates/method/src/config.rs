@@ -8,6 +8,20 @@ use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
 const DEG: f64 = PI / 180.0;
 
+/// How the centre of an object follows from the two contacts of Algorithm 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CentreEstimate {
+    /// The paper: the intersection of the rays p1 + s·v1 and p2 + s·v2. Across the first sweep
+    /// it only knows which sweep line hit: off by up to the object's radius plus half the
+    /// finger (≈ 5 cm), and that error lies along the grasp's approach.
+    RayIntersection,
+    /// Ours: the first contact is often a glancing hit on a corner, so a third sweep along v1
+    /// runs straight through the provisional centre and meets the object head-on. The centre
+    /// is then each surface found plus a typical radius behind it: along v1 from the third
+    /// contact, along v2 from the second. Off by the object's radius less `radius_m`.
+    SurfacesPlusRadius { radius_m: f64 },
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct MethodConfig {
     // --- Rough scan (paper II-B, Fig. 3) ---
@@ -33,6 +47,8 @@ pub struct MethodConfig {
     pub scan_descent: blindgrasp_hardware::JointMoveSettings,
     /// Free joint moves (URScript defaults).
     pub travel: blindgrasp_hardware::JointMoveSettings,
+    /// The move to the basket with an object in hand, a straight line at `carry_height_m`.
+    pub carry: blindgrasp_hardware::LinearMoveSettings,
 
     // --- Pad projection (II-C) ---
     /// Inflation of the touched pad's footprint, for objects that hit the pad's edge. The paper
@@ -64,6 +80,8 @@ pub struct MethodConfig {
     /// The orthogonal sweep runs this far nearer the base than p1's tool centre: the finger's
     /// lead (10.6 cm) plus a typical object radius (4 cm), to cross the object's middle.
     pub orthogonal_depth_m: f64,
+    /// How the two contacts become a centre.
+    pub centre_estimate: CentreEstimate,
     /// Height for moving the tool over the table between sweeps and grasps.
     pub travel_height_m: f64,
     /// Vertical moves down to the probe or grasp height.
@@ -87,6 +105,9 @@ pub struct MethodConfig {
     /// Lift after a successful grasp, and where the object is let go (above the basket's
     /// middle, tool horizontal along +x).
     pub lift_m: f64,
+    /// The held object is lifted at least to this height before the transfer, clear of the
+    /// robot's base and the other objects.
+    pub carry_height_m: f64,
     pub drop_point: Point3<f64>,
 
     // --- Baseline (II-E) ---
@@ -113,6 +134,10 @@ impl Default for MethodConfig {
                 accel_rad_s2: 2.8,
             },
             travel: blindgrasp_hardware::JointMoveSettings::default(),
+            carry: blindgrasp_hardware::LinearMoveSettings {
+                speed_m_s: 0.5,
+                accel_m_s2: 0.8,
+            },
             pad_margin_m: 0.04,
             probe_height_m: 0.04,
             probe_opening_m: 0.15,
@@ -121,6 +146,9 @@ impl Default for MethodConfig {
             contact_force_n: 3.0,
             sweep_clearance_m: 0.07,
             orthogonal_depth_m: finger_lead_m + 0.04,
+            // Measured on the five objects at (0, 0.6): the paper's estimate was 60–86 mm off
+            // and cleared 4 of 10 runs; this one (BENCHMARKS.md).
+            centre_estimate: CentreEstimate::SurfacesPlusRadius { radius_m: 0.04 },
             travel_height_m: 0.36,
             descend_speed_m_s: 0.15,
             grasp_depth_below_pad_m: 0.10,
@@ -131,7 +159,8 @@ impl Default for MethodConfig {
             min_grip_width_m: 0.02,
             grasp_offsets: grasp_offsets(),
             lift_m: 0.15,
-            drop_point: Point3::new(0.75, 0.85, 0.30),
+            carry_height_m: 0.45,
+            drop_point: Point3::new(0.75, 0.85, 0.45),
             baseline_area: OrientedRect {
                 centre: Point2::new(0.0, 0.65),
                 rear: Vector2::y(),

@@ -162,6 +162,29 @@ pub fn ray_intersection(
     p1 + v1 * s
 }
 
+/// The point `depth_m` past the first contact along `v1` and `depth_m` past the second along
+/// `v2`, for perpendicular sweeps: each contact fixes the centre along its own direction.
+pub fn surfaces_plus_radius(
+    p1: Point2<f64>,
+    v1: Vector2<f64>,
+    p2: Point2<f64>,
+    v2: Vector2<f64>,
+    depth_m: f64,
+) -> Point2<f64> {
+    let (v1, v2) = (v1.normalize(), v2.normalize());
+    let along_v1 = (p1 + v1 * depth_m).coords.dot(&v1);
+    let along_v2 = (p2 + v2 * depth_m).coords.dot(&v2);
+    // Solve c·v1 = along_v1, c·v2 = along_v2.
+    let det = v1.x * v2.y - v1.y * v2.x;
+    if det.abs() < 1e-9 {
+        return nalgebra::center(&p1, &p2);
+    }
+    Point2::new(
+        (along_v1 * v2.y - along_v2 * v1.y) / det,
+        (v1.x * along_v2 - v2.x * along_v1) / det,
+    )
+}
+
 /// A grasp pose on the table plane: where the jaws' centre goes and the direction the
 /// gripper approaches along.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -247,6 +270,20 @@ mod tests {
             Vector2::new(-1.0, 1.0),
         );
         assert!((c - Point2::new(1.0, 1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn surfaces_plus_radius_puts_the_centre_behind_both_contacts() {
+        // First contact moving −y at (0.03, 0.7): the surface is there, the centre 5 cm on.
+        // Second contact moving +x at (−0.09, 0.62): the centre 5 cm further in x.
+        let c = surfaces_plus_radius(
+            Point2::new(0.03, 0.7),
+            -Vector2::y(),
+            Point2::new(-0.09, 0.62),
+            Vector2::x(),
+            0.05,
+        );
+        assert!((c - Point2::new(-0.04, 0.65)).norm() < 1e-12, "{c}");
     }
 
     #[test]

@@ -111,8 +111,21 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
             StopWhen::NEVER,
         )?;
-        let drop = self.reach(self.config.drop_point, Self::grasp_rotation(Vector2::x()))?;
-        self.travel_to(drop)?;
+        // A straight line at the carry height keeps the object level and high (a joint move
+        // dips between its ends, and a wide object then clips the table's edge); a joint move
+        // only where the line cannot be driven.
+        let carried =
+            self.robot
+                .move_linear(self.config.drop_point, self.config.carry, StopWhen::NEVER);
+        match carried {
+            Ok(_) => {}
+            Err(e) if is_unreachable(&e) => {
+                let drop =
+                    self.reach(self.config.drop_point, Self::grasp_rotation(Vector2::x()))?;
+                self.move_joints(drop, self.config.travel, StopWhen::NEVER)?;
+            }
+            Err(e) => return Err(e),
+        }
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
         self.robot.wait(0.5)?;

@@ -4,8 +4,11 @@ use nalgebra::{Point2, Point3, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 
+use crate::config::CentreEstimate;
 use crate::events::{Event, Observer};
-use crate::geometry::{OrientedRect, Sweep, orthogonal_sweep, ray_intersection, sweep};
+use crate::geometry::{
+    OrientedRect, Sweep, orthogonal_sweep, ray_intersection, surfaces_plus_radius, sweep,
+};
 use crate::session::{Session, Step, is_unreachable};
 
 /// How far a sweep's start moves back when the probe lands on something, and how far at most.
@@ -130,12 +133,28 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 orthogonal_sweep(area, p1, self.config.orthogonal_depth_m, lead, clearance);
             if let Some(p2) = self.probe_sweep(orthogonal, threshold_n)? {
                 let v2 = orthogonal.direction();
+                let centre = match self.config.centre_estimate {
+                    CentreEstimate::RayIntersection => ray_intersection(p1, v1, p2, v2),
+                    CentreEstimate::SurfacesPlusRadius { radius_m } => {
+                        let depth = lead + radius_m;
+                        let provisional = surfaces_plus_radius(p1, v1, p2, v2, depth);
+                        let back = lead + clearance + radius_m;
+                        let head_on = Sweep {
+                            start: provisional - v1 * (depth + back),
+                            end: provisional + v1 * radius_m * 2.0,
+                        };
+                        match self.probe_sweep(head_on, threshold_n)? {
+                            Some(p3) => surfaces_plus_radius(p3, v1, p2, v2, depth),
+                            None => provisional,
+                        }
+                    }
+                };
                 return Ok(Some(Localization {
                     p1,
                     v1,
                     p2,
                     v2,
-                    centre: ray_intersection(p1, v1, p2, v2),
+                    centre,
                 }));
             }
         }

@@ -24,6 +24,9 @@ use blindgrasp_model::ur10e::{Link, LinkFrames};
 use crate::config::SimConfig;
 use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
 
+/// The floor under the table (pyUR's table stands 0.75 m high).
+const FLOOR_Z_M: f64 = -0.75;
+
 const FIXED: Group = Group::GROUP_1;
 const ARM: Group = Group::GROUP_2;
 const GRIPPER: Group = Group::GROUP_3;
@@ -587,6 +590,8 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
             0.6,
         );
     }
+    // The lab floor, for whatever is pushed off the table.
+    add_box([0.0, 0.5, FLOOR_Z_M - 0.05], [3.0, 3.0, 0.05], 0.8);
     let base = ColliderBuilder::cylinder((BASE_HEIGHT_M / 2.0) as f32, BASE_RADIUS_M as f32)
         .position(to_engine_pose(&Pose::new(
             Vector3::new(0.0, 0.0, BASE_HEIGHT_M / 2.0),

@@ -1,0 +1,6 @@
+//! Runs of the method in the simulated workcell, judged against what only the simulator
+//! knows: where the objects really are.
+
+pub mod run;
+
+pub use run::{ObjectResult, RunResult, run_scene};

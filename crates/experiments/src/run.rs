@@ -1,0 +1,176 @@
+//! One run: a scene, a strategy, a seed → the run result (DESIGN.md "Run result").
+
+use std::time::Instant;
+
+use nalgebra::Point2;
+use serde::Serialize;
+
+use blindgrasp_hardware::Robot;
+use blindgrasp_method::{Event, MethodConfig, Observer, RunEnd, Strategy, TimedEvent};
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_sim::{SimConfig, SimRobot};
+
+/// What became of one object.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectResult {
+    pub kind: String,
+    /// As placed.
+    pub x: f64,
+    pub y: f64,
+    pub yaw_deg: f64,
+    /// A centre estimate was made for it.
+    pub found: bool,
+    pub in_basket: bool,
+    pub grasp_attempts: usize,
+    /// First estimated centre against the true centre at that moment, m.
+    pub localization_error_m: Option<f64>,
+    pub time_in_basket_s: Option<f64>,
+    /// Where it ended.
+    pub final_x: f64,
+    pub final_y: f64,
+    pub final_z: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    pub method: Strategy,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub objects_total: usize,
+    pub objects_in_basket: usize,
+    pub success_rate: f64,
+    /// `None` when the run ended normally (scan completed or time limit reached).
+    pub failure: Option<String>,
+    pub end: RunEnd,
+    pub objects: Vec<ObjectResult>,
+    pub timeline: Vec<TimedEvent>,
+}
+
+/// Follows the run with the truth at hand: which object each estimate and grasp was about,
+/// and when each object reached the basket.
+struct Judge {
+    objects: Vec<ObjectResult>,
+    /// The object the current grasps are aimed at.
+    target: Option<usize>,
+}
+
+impl Judge {
+    fn note_basket(&mut self, robot: &SimRobot, time_s: f64) {
+        for (result, truth) in self.objects.iter_mut().zip(robot.objects()) {
+            if truth.in_basket && result.time_in_basket_s.is_none() {
+                result.time_in_basket_s = Some(time_s);
+            }
+        }
+    }
+}
+
+impl Observer<SimRobot> for Judge {
+    fn on_event(&mut self, robot: &SimRobot, event: &TimedEvent) {
+        match &event.event {
+            Event::CentreEstimate { centre, .. } => {
+                let nearest = robot
+                    .objects()
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, o)| !o.in_basket)
+                    .map(|(i, o)| {
+                        let p = o.pose.translation.vector;
+                        (i, (Point2::new(p.x, p.y) - centre).norm())
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                self.target = nearest.map(|(i, _)| i);
+                if let Some((i, error)) = nearest {
+                    let result = &mut self.objects[i];
+                    result.found = true;
+                    result.localization_error_m.get_or_insert(error);
+                }
+            }
+            Event::GraspAttempt { .. } => {
+                if let Some(i) = self.target {
+                    self.objects[i].grasp_attempts += 1;
+                }
+            }
+            _ => {}
+        }
+        self.note_basket(robot, event.time_s);
+    }
+}
+
+/// Runs `strategy` on `scene` (its seed replaced by `seed` when given) in the simulator.
+pub fn run_scene(
+    scene: &Scene,
+    strategy: Strategy,
+    config: &MethodConfig,
+    sim: SimConfig,
+) -> RunResult {
+    let started = Instant::now();
+    let mut judge = Judge {
+        objects: scene
+            .objects
+            .iter()
+            .map(|o| ObjectResult {
+                kind: o.model.kind.name().to_string(),
+                x: o.x_m,
+                y: o.y_m,
+                yaw_deg: o.yaw_rad.to_degrees(),
+                found: false,
+                in_basket: false,
+                grasp_attempts: 0,
+                localization_error_m: None,
+                time_in_basket_s: None,
+                final_x: o.x_m,
+                final_y: o.y_m,
+                final_z: 0.0,
+            })
+            .collect(),
+        target: None,
+    };
+    let (log, sim_time_s, truth) = match SimRobot::new(scene, sim, Ur10e::HOME) {
+        Ok(mut robot) => {
+            let log = blindgrasp_method::run(&mut robot, strategy, config, &mut judge);
+            judge.note_basket(&robot, robot.time_s());
+            (log, robot.time_s(), robot.objects())
+        }
+        Err(e) => (
+            blindgrasp_method::RunLog {
+                end: RunEnd::Failed {
+                    reason: e.to_string(),
+                },
+                timeline: Vec::new(),
+            },
+            0.0,
+            Vec::new(),
+        ),
+    };
+    let mut objects = judge.objects;
+    for (result, truth) in objects.iter_mut().zip(&truth) {
+        let p = truth.pose.translation.vector;
+        result.in_basket = truth.in_basket;
+        (result.final_x, result.final_y, result.final_z) = (p.x, p.y, p.z);
+    }
+    let objects_in_basket = objects.iter().filter(|o| o.in_basket).count();
+    let objects_total = objects.len();
+    let failure = match &log.end {
+        RunEnd::Failed { reason } => Some(reason.clone()),
+        _ => None,
+    };
+    RunResult {
+        method: strategy,
+        seed: scene.seed,
+        sim_time_s,
+        wall_time_s: started.elapsed().as_secs_f64(),
+        objects_total,
+        objects_in_basket,
+        success_rate: if objects_total == 0 {
+            1.0
+        } else {
+            objects_in_basket as f64 / objects_total as f64
+        },
+        failure,
+        end: log.end,
+        objects,
+        timeline: log.timeline,
+    }
+}
