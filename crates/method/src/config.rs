@@ -15,11 +15,12 @@ pub enum CentreEstimate {
     /// it only knows which sweep line hit: off by up to the object's radius plus half the
     /// finger (≈ 5 cm), and that error lies along the grasp's approach.
     RayIntersection,
-    /// Ours: the first contact is often a glancing hit on a corner, so a third sweep along v1
-    /// runs straight through the provisional centre and meets the object head-on. The centre
-    /// is then each surface found plus a typical radius behind it: along v1 from the third
-    /// contact, along v2 from the second. Off by the object's radius less `radius_m`.
-    SurfacesPlusRadius { radius_m: f64 },
+    /// Ours: each contact fixes the centre along its own direction (the surface it found
+    /// plus a typical radius behind it). The first contacts are often glancing hits on an
+    /// object's side, so `refinements` more sweeps run through the estimate, alternately
+    /// along v1 and v2, each meeting the object nearer head-on and fixing its coordinate
+    /// again. Off by the object's radius less `radius_m`.
+    SurfacesPlusRadius { radius_m: f64, refinements: usize },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -88,9 +89,11 @@ pub struct MethodConfig {
     pub descend_speed_m_s: f64,
 
     // --- Grasping (II-D) ---
-    /// The paper grasps at the touched pad's lowest point. That is the object's top, where
-    /// the RG6's 25 mm finger pads find nothing to hold; we grasp this far below it (below the
-    /// bottles' necks and the Windex head), never lower than `min_grasp_height_m`.
+    /// The paper grasps at the touched pad's lowest point, near the object's top, where the
+    /// RG6's 25 mm finger pads find little to hold; we grasp this far below it (below the
+    /// bottles' necks and the Windex head), never lower than `min_grasp_height_m`. (Taking the
+    /// pad's underside above the estimated centre instead was tried: it raised grasps into
+    /// poses the arm could not reach and cleared fewer runs.)
     pub grasp_depth_below_pad_m: f64,
     pub min_grasp_height_m: f64,
     /// Squeeze per finger (RG6: up to 120 N); a third of it holds every object firmly.
@@ -148,7 +151,10 @@ impl Default for MethodConfig {
             orthogonal_depth_m: finger_lead_m + 0.04,
             // Measured on the five objects at (0, 0.6): the paper's estimate was 60–86 mm off
             // and cleared 4 of 10 runs; this one (BENCHMARKS.md).
-            centre_estimate: CentreEstimate::SurfacesPlusRadius { radius_m: 0.04 },
+            centre_estimate: CentreEstimate::SurfacesPlusRadius {
+                radius_m: 0.04,
+                refinements: 1,
+            },
             travel_height_m: 0.36,
             descend_speed_m_s: 0.15,
             grasp_depth_below_pad_m: 0.10,

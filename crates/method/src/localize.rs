@@ -135,19 +135,10 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 let v2 = orthogonal.direction();
                 let centre = match self.config.centre_estimate {
                     CentreEstimate::RayIntersection => ray_intersection(p1, v1, p2, v2),
-                    CentreEstimate::SurfacesPlusRadius { radius_m } => {
-                        let depth = lead + radius_m;
-                        let provisional = surfaces_plus_radius(p1, v1, p2, v2, depth);
-                        let back = lead + clearance + radius_m;
-                        let head_on = Sweep {
-                            start: provisional - v1 * (depth + back),
-                            end: provisional + v1 * radius_m * 2.0,
-                        };
-                        match self.probe_sweep(head_on, threshold_n)? {
-                            Some(p3) => surfaces_plus_radius(p3, v1, p2, v2, depth),
-                            None => provisional,
-                        }
-                    }
+                    CentreEstimate::SurfacesPlusRadius {
+                        radius_m,
+                        refinements,
+                    } => self.refine(p1, v1, p2, v2, lead + radius_m, refinements, threshold_n)?,
                 };
                 return Ok(Some(Localization {
                     p1,
@@ -160,5 +151,41 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         }
         self.emit(Event::NothingFound);
         Ok(None)
+    }
+
+    /// Sweeps through the estimate, alternately along `v1` and `v2`; each contact replaces
+    /// the one that fixed its coordinate. `depth_m`: from the tool centre at a contact to the
+    /// object's assumed centre.
+    #[allow(clippy::too_many_arguments)]
+    fn refine(
+        &mut self,
+        p1: Point2<f64>,
+        v1: Vector2<f64>,
+        p2: Point2<f64>,
+        v2: Vector2<f64>,
+        depth_m: f64,
+        refinements: usize,
+        threshold_n: f64,
+    ) -> Step<Point2<f64>> {
+        let (mut along, mut across) = (p1, p2);
+        let mut centre = surfaces_plus_radius(along, v1, across, v2, depth_m);
+        let back = depth_m + self.config.sweep_clearance_m;
+        for k in 0..refinements {
+            let v = if k % 2 == 0 { v1 } else { v2 };
+            let line = Sweep {
+                start: centre - v * (depth_m + back),
+                end: centre + v * 0.1,
+            };
+            let Some(contact) = self.probe_sweep(line, threshold_n)? else {
+                break;
+            };
+            if k % 2 == 0 {
+                along = contact;
+            } else {
+                across = contact;
+            }
+            centre = surfaces_plus_radius(along, v1, across, v2, depth_m);
+        }
+        Ok(centre)
     }
 }

@@ -7,6 +7,7 @@ use blindgrasp_hardware::{
     HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
 use blindgrasp_model::gripper::{lateral, tool_down};
+use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::{Joints, Pose};
 
 use crate::config::MethodConfig;
@@ -91,11 +92,18 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         height_m: f64,
         rotation: UnitQuaternion<f64>,
     ) -> Step<MotionOutcome> {
-        self.rise()?;
         let above = Point3::new(at.x, at.y, self.config.travel_height_m);
         let q = self.joints_for(above, rotation)?;
-        // Check the way down is possible before going there.
-        self.joints_for(Point3::new(at.x, at.y, height_m), rotation)?;
+        // Plan the way down before going there: a pose found unreachable only after the arm
+        // has swung over the table is a knocked-over object.
+        Trajectory::linear_move(
+            self.robot.arm(),
+            q,
+            &self.robot.gripper_model().flange_from_tcp(),
+            Point3::new(at.x, at.y, height_m),
+            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+        )?;
+        self.rise()?;
         self.travel(q)?;
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
