@@ -11,6 +11,11 @@ use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_sim::{SimConfig, SimRobot};
 
+/// Anything below the lab floor, or farther from the base than this, has left the workcell
+/// (the floor is 20 × 20 m).
+const WORKCELL_FLOOR_Z_M: f64 = -1.0;
+const WORKCELL_RADIUS_M: f64 = 9.0;
+
 /// What became of one object.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectResult {
@@ -44,6 +49,8 @@ pub struct RunResult {
     /// `None` when the run ended normally (scan completed or time limit reached).
     pub failure: Option<String>,
     pub end: RunEnd,
+    /// Lowest point any arm link reached above the table, m (the gripper not included).
+    pub lowest_arm_point_m: f64,
     pub objects: Vec<ObjectResult>,
     pub timeline: Vec<TimedEvent>,
 }
@@ -127,11 +134,17 @@ pub fn run_scene(
             .collect(),
         target: None,
     };
-    let (log, sim_time_s, truth) = match SimRobot::new(scene, sim, Ur10e::HOME) {
+    let (log, sim_time_s, truth, lowest_arm_point_m) = match SimRobot::new(scene, sim, Ur10e::HOME)
+    {
         Ok(mut robot) => {
             let log = blindgrasp_method::run(&mut robot, strategy, config, &mut judge);
             judge.note_basket(&robot, robot.time_s());
-            (log, robot.time_s(), robot.objects())
+            (
+                log,
+                robot.time_s(),
+                robot.objects(),
+                robot.stats().lowest_arm_point_m,
+            )
         }
         Err(e) => (
             blindgrasp_method::RunLog {
@@ -142,6 +155,7 @@ pub fn run_scene(
             },
             0.0,
             Vec::new(),
+            f64::NAN,
         ),
     };
     let mut objects = judge.objects;
@@ -152,8 +166,17 @@ pub fn run_scene(
     }
     let objects_in_basket = objects.iter().filter(|o| o.in_basket).count();
     let objects_total = objects.len();
-    let failure = match &log.end {
-        RunEnd::Failed { reason } => Some(reason.clone()),
+    let thrown = objects
+        .iter()
+        .find(|o| o.final_z < WORKCELL_FLOOR_Z_M || o.final_x.hypot(o.final_y) > WORKCELL_RADIUS_M);
+    let failure = match (&log.end, thrown) {
+        (RunEnd::Failed { reason }, _) => Some(reason.clone()),
+        // The engine has no rolling resistance: a toppled can pushed off the table can roll
+        // across the whole floor. Such a run says nothing about the method.
+        (_, Some(o)) => Some(format!(
+            "physics: {} left the workcell (rolled or thrown past {WORKCELL_RADIUS_M} m), to ({:.1}, {:.1}, {:.1})",
+            o.kind, o.final_x, o.final_y, o.final_z
+        )),
         _ => None,
     };
     RunResult {
@@ -170,6 +193,7 @@ pub fn run_scene(
         },
         failure,
         end: log.end,
+        lowest_arm_point_m,
         objects,
         timeline: log.timeline,
     }

@@ -83,6 +83,10 @@ pub struct MethodConfig {
     pub orthogonal_depth_m: f64,
     /// How the two contacts become a centre.
     pub centre_estimate: CentreEstimate,
+    /// Arm configurations must keep every link at least this far above the table top (IK's
+    /// elbow-down solutions reach 0.3 m under it; a lateral grasp at 5 cm brings the flange
+    /// within 4 mm of it).
+    pub min_arm_clearance_m: f64,
     /// Height for moving the tool over the table between sweeps and grasps.
     pub travel_height_m: f64,
     /// Vertical moves down to the probe or grasp height.
@@ -155,10 +159,13 @@ impl Default for MethodConfig {
                 radius_m: 0.04,
                 refinements: 1,
             },
+            min_arm_clearance_m: 0.0,
             travel_height_m: 0.36,
             descend_speed_m_s: 0.15,
             grasp_depth_below_pad_m: 0.10,
-            min_grasp_height_m: 0.05,
+            // A lateral grasp lower than about 7 cm cannot be reached without a link in the
+            // table (IK over the workspace); 8 cm.
+            min_grasp_height_m: 0.08,
             grasp_force_n: 40.0,
             approach_distance_m: 0.20,
             approach_speed_m_s: 0.1,

@@ -3,6 +3,7 @@
 use nalgebra::{Point3, Vector2};
 
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::trajectory::Trajectory;
 
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::GraspPose;
@@ -59,13 +60,32 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     fn try_grasp(&mut self, pose: GraspPose, height_m: f64) -> Step<Option<f64>> {
         let rotation = Self::grasp_rotation(pose.approach);
         let centre = Point3::new(pose.centre.x, pose.centre.y, height_m);
-        if self.reach(centre, rotation).is_err() {
+        let start = pose.centre - pose.approach * self.config.approach_distance_m;
+        // The whole approach must be drivable before the arm goes anywhere near the object.
+        let Ok(at_start) = self.reach(Point3::new(start.x, start.y, height_m), rotation) else {
+            return Ok(None);
+        };
+        let approach = Trajectory::linear_move(
+            self.robot.arm(),
+            at_start,
+            &self.robot.gripper_model().flange_from_tcp(),
+            centre,
+            LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
+        );
+        if approach.is_err() {
             return Ok(None);
         }
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
-        let start = pose.centre - pose.approach * self.config.approach_distance_m;
-        self.place_tool(start, height_m, rotation)?;
+        if self
+            .place_tool(start, height_m, rotation)?
+            .detection
+            .is_some()
+        {
+            // Landed on something on the way down: not a place to grasp from.
+            self.rise()?;
+            return Ok(None);
+        }
         self.robot.move_linear(
             centre,
             LinearMoveSettings::at_speed(self.config.approach_speed_m_s),

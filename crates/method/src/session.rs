@@ -6,6 +6,7 @@ use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
 use blindgrasp_hardware::{
     HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
+use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::{Joints, Pose};
@@ -47,13 +48,19 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         self.timeline.push(timed);
     }
 
+    /// The IK solution nearest the current joints that keeps every arm link above the table
+    /// (IK alone happily puts the elbow under it).
     fn joints_for(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
         let pose = Pose::from_parts(Translation3::from(tcp.coords), rotation);
         let flange = pose * self.robot.gripper_model().flange_from_tcp().inverse();
-        self.robot
-            .arm()
-            .inverse_nearest(&flange, &self.robot.joints())
-            .map_err(|e| HardwareError::Plan(PlanError::from(e)))
+        let arm = self.robot.arm();
+        arm.inverse_all(&flange, &self.robot.joints())
+            .map_err(|e| HardwareError::Plan(PlanError::from(e)))?
+            .into_iter()
+            .find(|q| lowest_arm_point(&arm.link_frames(q)) >= self.config.min_arm_clearance_m)
+            .ok_or(HardwareError::Plan(PlanError::Unreachable(
+                blindgrasp_model::ur10e::IkError::OutsideJointLimits,
+            )))
     }
 
     fn travel(&mut self, target: Joints) -> Step<MotionOutcome> {

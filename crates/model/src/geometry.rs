@@ -68,6 +68,17 @@ pub fn arm_capsules() -> Vec<LinkCapsule> {
     ]
 }
 
+/// Lowest point of the arm's collision capsules (the gripper not included) at `frames`.
+pub fn lowest_arm_point(frames: &crate::ur10e::LinkFrames) -> f64 {
+    arm_capsules()
+        .iter()
+        .map(|c| {
+            let pose = frames.pose(c.link);
+            (pose * c.a).z.min((pose * c.b).z) - c.radius_m
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The robot's fixed base column: a vertical cylinder at the origin.
 pub const BASE_RADIUS_M: f64 = 0.095;
 pub const BASE_HEIGHT_M: f64 = 0.17;

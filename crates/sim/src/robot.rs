@@ -14,7 +14,7 @@ use blindgrasp_hardware::{
     Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
     MotionOutcome, Robot, SkinReading, StopCause, StopWhen, Wrench,
 };
-use blindgrasp_model::geometry::Workcell;
+use blindgrasp_model::geometry::{Workcell, lowest_arm_point};
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
@@ -39,13 +39,15 @@ pub struct ObjectTruth {
 }
 
 /// Work done by the simulator so far.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SimStats {
     pub physics_steps: u64,
     /// Ticks covered by the free-space fast path.
     pub free_space_ticks: u64,
     pub skin_samples: u64,
     pub ft_samples: u64,
+    /// Lowest point the arm's links (not the gripper) reached above the table, m.
+    pub lowest_arm_point_m: f64,
 }
 
 /// The longest lever of any link about its frame origin, m: bounds how far a rotation can
@@ -92,7 +94,13 @@ impl SimRobot {
             ft: FtSensor::new(scene.seed, scene.sensors.ft_noise_n, rg6.total_mass_kg()),
             ft_samples_taken: 0,
             gripper: GripperControl::new(&rg6),
-            stats: SimStats::default(),
+            stats: SimStats {
+                physics_steps: 0,
+                free_space_ticks: 0,
+                skin_samples: 0,
+                ft_samples: 0,
+                lowest_arm_point_m: f64::INFINITY,
+            },
             workcell: Workcell::default(),
         };
         // Let the objects settle on the table before anything starts.
@@ -136,11 +144,7 @@ impl SimRobot {
 
     /// Lowest point of the arm's collision capsules above the table, m (negative: in it).
     pub fn arm_clearance_above_table_m(&self) -> f64 {
-        robot_bounds(&self.arm.link_frames(&self.joints), &self.rg6)
-            .iter()
-            .take(blindgrasp_model::geometry::arm_capsules().len())
-            .map(|b| b.mins.z as f64)
-            .fold(f64::INFINITY, f64::min)
+        lowest_arm_point(&self.arm.link_frames(&self.joints))
     }
 
     /// Noise-free compression of every pad (m) if the arm stood at `joints` among the objects
@@ -262,14 +266,18 @@ impl SimRobot {
                 };
                 self.world.step(iterations);
                 self.stats.physics_steps += 1;
-                if self.world.has_non_finite_state() {
+                if let Some(reason) = self.world.implausible_state() {
                     return Err(HardwareError::Physics(format!(
-                        "non-finite body state at t = {:.3} s",
+                        "{reason} at t = {:.3} s",
                         self.now()
                     )));
                 }
             }
             self.joints = q_next;
+            self.stats.lowest_arm_point_m = self
+                .stats
+                .lowest_arm_point_m
+                .min(lowest_arm_point(&frames_next));
 
             let fired =
                 self.sample_sensors(fast, &trajectory, start_s, &stop, force_detector.as_mut());

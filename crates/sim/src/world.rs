@@ -24,6 +24,15 @@ use blindgrasp_model::ur10e::{Link, LinkFrames};
 use crate::config::SimConfig;
 use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
 
+/// The arm moves at most ~2 m/s and a dropped object falls ~4 m/s: far beyond that, the solver
+/// has pushed an object out of a squeeze.
+const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
+
+/// The engine has no rolling resistance: a toppled can pushed off the table would roll across
+/// the whole floor. Angular damping on the objects stands in for it (a can rolling at 0.5 m/s
+/// stops within about a metre).
+const ROLLING_DAMPING_PER_S: f32 = 0.5;
+
 /// The floor under the table (pyUR's table stands 0.75 m high).
 const FLOOR_Z_M: f64 = -0.75;
 
@@ -187,8 +196,14 @@ impl World {
                     Vector3::new(placed.x_m, placed.y_m, 0.0005),
                     Vector3::z() * placed.yaw_rad,
                 );
-                let body =
-                    physics.insert_body(RigidBodyBuilder::dynamic().pose(to_engine_pose(&pose)));
+                let body = physics.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .pose(to_engine_pose(&pose))
+                        .angular_damping(ROLLING_DAMPING_PER_S)
+                        // Squeezed between a finger and the table, an object can be shot out
+                        // fast enough to pass through a thin collider in one step.
+                        .ccd_enabled(true),
+                );
                 let shapes: Vec<(SharedShape, Pose)> = model.parts.iter().map(part_shape).collect();
                 let volumes: Vec<f32> = shapes
                     .iter()
@@ -438,10 +453,23 @@ impl World {
             .collect()
     }
 
-    /// Any non-finite body state: the solver blew up.
-    pub fn has_non_finite_state(&self) -> bool {
-        self.physics.bodies.iter().any(|(_, b)| {
+    /// Why the solver's state cannot be real, if it cannot: a non-finite value, or an object
+    /// moving faster than anything in the workcell can make it.
+    pub fn implausible_state(&self) -> Option<String> {
+        if self.physics.bodies.iter().any(|(_, b)| {
             !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite())
+        }) {
+            return Some("non-finite body state".into());
+        }
+        self.objects.iter().find_map(|object| {
+            let body = self.physics.bodies.get(object.body)?;
+            // Past the floor's edge an object falls freely; that is not the solver's doing.
+            if (body.translation().z as f64) < FLOOR_Z_M - 0.1 {
+                return None;
+            }
+            let speed = body.linvel().length() as f64;
+            (speed > MAX_PLAUSIBLE_OBJECT_SPEED_M_S)
+                .then(|| format!("{} shot off at {speed:.0} m/s", object.kind.name()))
         })
     }
 
@@ -591,7 +619,7 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
         );
     }
     // The lab floor, for whatever is pushed off the table.
-    add_box([0.0, 0.5, FLOOR_Z_M - 0.05], [3.0, 3.0, 0.05], 0.8);
+    add_box([0.0, 0.5, FLOOR_Z_M - 0.05], [10.0, 10.0, 0.05], 0.8);
     let base = ColliderBuilder::cylinder((BASE_HEIGHT_M / 2.0) as f32, BASE_RADIUS_M as f32)
         .position(to_engine_pose(&Pose::new(
             Vector3::new(0.0, 0.0, BASE_HEIGHT_M / 2.0),

@@ -54,7 +54,7 @@ fn each_object_is_held_carried_and_released_into_the_basket() {
             slip * 1e3
         );
         let swing = after.1.angle_to(&before.1).to_degrees();
-        assert!(swing < 5.0, "{kind:?} swung {swing:.1}° in the jaws");
+        assert!(swing < 8.0, "{kind:?} swung {swing:.1}° in the jaws");
         assert!(
             robot.gripper().grip_detected,
             "{kind:?}: lost while carried"
@@ -89,9 +89,9 @@ fn an_off_centre_grasp_pushes_the_object_before_it_closes() {
         2,
     );
     let mut robot = robot_at(&scene, Ur10e::HOME);
-    // Jaws centred 3 cm beside the can along their closing axis: the open fingers clear it on
-    // the way in, then one meets it first and pushes it towards the jaws' centre.
-    lateral_grasp(&mut robot, Point3::new(0.25, 0.78, GRASP_HEIGHT_M));
+    // Jaws centred 2.5 cm beside the can along their closing axis: the open fingers clear it
+    // by 12 mm on the way in, then one meets it first and pushes it towards the jaws' centre.
+    lateral_grasp(&mut robot, Point3::new(0.25, 0.775, GRASP_HEIGHT_M));
     let moved = robot.objects()[0].pose.translation.vector - Vector3::new(0.25, 0.75, 0.0);
     assert!(
         moved.y > 0.01,

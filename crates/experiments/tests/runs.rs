@@ -1,0 +1,192 @@
+//! Whole runs of both strategies in the simulated workcell, judged on their results.
+
+use blindgrasp_experiments::{RunResult, run_scene};
+use blindgrasp_method::{Event, MethodConfig, RunEnd, Strategy};
+use blindgrasp_model::objects::{ObjectKind, ObjectModel};
+use blindgrasp_model::scene::{PlacedObject, Scene};
+use blindgrasp_sim::SimConfig;
+
+fn scene_of(objects: &[(ObjectKind, f64, f64)], seed: u64) -> Scene {
+    Scene {
+        seed,
+        objects: objects
+            .iter()
+            .map(|&(kind, x_m, y_m)| PlacedObject {
+                model: ObjectModel::ycb(kind).expect("a YCB kind"),
+                x_m,
+                y_m,
+                yaw_rad: 0.0,
+            })
+            .collect(),
+        ..Scene::default()
+    }
+}
+
+fn run(scene: &Scene, strategy: Strategy) -> RunResult {
+    run_scene(
+        scene,
+        strategy,
+        &MethodConfig::default(),
+        SimConfig::default(),
+    )
+}
+
+fn count(result: &RunResult, matches: impl Fn(&Event) -> bool) -> usize {
+    result.timeline.iter().filter(|e| matches(&e.event)).count()
+}
+
+#[test]
+fn the_default_scene_ends_with_the_can_in_the_basket_for_most_seeds() {
+    let results: Vec<RunResult> = (0..4)
+        .map(|seed| {
+            run(
+                &Scene {
+                    seed,
+                    ..Scene::default()
+                },
+                Strategy::Paper,
+            )
+        })
+        .collect();
+    let cleared: Vec<&RunResult> = results
+        .iter()
+        .filter(|r| r.objects_in_basket == 1)
+        .collect();
+    assert!(
+        cleared.len() >= 3,
+        "cleared in {} of 4 seeds",
+        cleared.len()
+    );
+    let result = cleared[0];
+    assert_eq!(result.failure, None);
+    assert_eq!(result.end, RunEnd::Completed);
+    assert_eq!((result.objects_total, result.objects_in_basket), (1, 1));
+    assert_eq!(result.success_rate, 1.0);
+    let can = &result.objects[0];
+    assert_eq!(can.kind, "chips_can");
+    assert!(can.found && can.in_basket);
+    assert!(can.grasp_attempts >= 1);
+    let error = can.localization_error_m.expect("an estimate was made");
+    assert!(error < 0.08, "estimate {error:.3} m off");
+    let in_basket = can.time_in_basket_s.expect("a time it reached the basket");
+    assert!(in_basket < result.sim_time_s);
+    // The timeline tells the story in order: touch, localize, grasp, release.
+    let order: Vec<&str> = result
+        .timeline
+        .iter()
+        .filter_map(|e| match e.event {
+            Event::SkinTouch { .. } => Some("touch"),
+            Event::CentreEstimate { .. } => Some("estimate"),
+            Event::GraspAttempt { success: true, .. } => Some("grasp"),
+            Event::Released => Some("release"),
+            _ => None,
+        })
+        .collect();
+    let first = |what| order.iter().position(|o| *o == what).unwrap();
+    assert!(first("touch") < first("estimate") && first("estimate") < first("grasp"));
+    assert!(first("grasp") < first("release"));
+}
+
+#[test]
+fn each_ycb_object_at_the_centre_is_cleared_for_most_seeds() {
+    for kind in ObjectKind::YCB {
+        let cleared = (0..3)
+            .filter(|&seed| {
+                run(&scene_of(&[(kind, 0.0, 0.6)], seed), Strategy::Paper).objects_in_basket == 1
+            })
+            .count();
+        assert!(cleared >= 2, "{kind:?}: cleared in {cleared} of 3 runs");
+    }
+}
+
+#[test]
+fn an_empty_table_is_scanned_to_the_end_with_nothing_found() {
+    let result = run(&scene_of(&[], 4), Strategy::Paper);
+    assert_eq!(result.end, RunEnd::Completed);
+    assert_eq!(result.objects_total, 0);
+    let descents = count(&result, |e| matches!(e, Event::Descent { .. }));
+    let touches = count(&result, |e| matches!(e, Event::SkinTouch { .. }));
+    let grasps = count(&result, |e| matches!(e, Event::GraspAttempt { .. }));
+    let config = MethodConfig::default();
+    let steps = ((config.scan_pan_end_rad - config.scan_pan_start_rad) / config.scan_pan_step_rad)
+        .floor() as usize
+        + 1;
+    assert_eq!((descents, touches, grasps), (steps, 0, 0));
+    // The rough scan never takes an arm link below the 10 cm safety height.
+    assert!(
+        result.lowest_arm_point_m >= 0.10,
+        "an arm link reached {:.3} m",
+        result.lowest_arm_point_m
+    );
+}
+
+#[test]
+fn two_objects_both_end_in_the_basket_for_most_seeds() {
+    let objects = [
+        (ObjectKind::ChipsCan, 0.25, 0.75),
+        (ObjectKind::MustardBottle, -0.2, 0.55),
+    ];
+    let both = (0..3)
+        .filter(|&seed| run(&scene_of(&objects, seed), Strategy::Paper).objects_in_basket == 2)
+        .count();
+    assert!(both >= 2, "both cleared in {both} of 3 runs");
+}
+
+#[test]
+fn the_skin_is_faster_than_the_baseline_with_and_without_an_object() {
+    let empty = scene_of(&[], 0);
+    let one = Scene {
+        seed: 1,
+        ..Scene::default()
+    };
+    let skin_empty = run(&empty, Strategy::Paper);
+    let base_empty = run(&empty, Strategy::Baseline);
+    let skin_one = run(&one, Strategy::Paper);
+    let base_one = run(&one, Strategy::Baseline);
+    assert_eq!(skin_one.objects_in_basket, 1);
+    assert_eq!(
+        base_one.objects_in_basket, 1,
+        "the baseline clears the can too"
+    );
+    assert!(
+        skin_empty.sim_time_s * 3.0 < base_empty.sim_time_s,
+        "empty table: skin {:.0} s, baseline {:.0} s",
+        skin_empty.sim_time_s,
+        base_empty.sim_time_s
+    );
+    assert!(
+        skin_one.sim_time_s * 2.0 < base_one.sim_time_s,
+        "one object: skin {:.0} s, baseline {:.0} s",
+        skin_one.sim_time_s,
+        base_one.sim_time_s
+    );
+}
+
+#[test]
+fn the_arm_never_touches_the_table_while_clearing_objects() {
+    let objects = [
+        (ObjectKind::WindexBottle, 0.25, 0.75),
+        (ObjectKind::WoodBlock, -0.2, 0.55),
+    ];
+    for strategy in [Strategy::Paper, Strategy::Baseline] {
+        let result = run(&scene_of(&objects, 1), strategy);
+        assert!(
+            result.lowest_arm_point_m > 0.0,
+            "{strategy:?}: an arm link reached {:.3} m",
+            result.lowest_arm_point_m
+        );
+    }
+}
+
+#[test]
+fn the_same_scene_and_seed_give_the_same_result() {
+    let scene = scene_of(&[(ObjectKind::BleachCleanser, 0.0, 0.6)], 9);
+    let strip = |mut r: RunResult| {
+        r.wall_time_s = 0.0;
+        serde_json::to_string(&r).unwrap()
+    };
+    assert_eq!(
+        strip(run(&scene, Strategy::Paper)),
+        strip(run(&scene, Strategy::Paper))
+    );
+}
