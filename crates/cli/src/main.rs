@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use blindgrasp_experiments::{RunResult, run_scene};
+use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_sim::SimConfig;
@@ -143,6 +143,7 @@ fn run(
         let path = dir.join("result.json");
         std::fs::write(&path, text)
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+        draw_trace(&result, &dir.join("trace.png")).map_err(|e| Failure::Run(e.into()))?;
     }
     if json {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;

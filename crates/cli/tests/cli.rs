@@ -95,3 +95,64 @@ fn bench_reports_json() {
     assert!(report["real_time_factor"].as_f64().unwrap() > 0.0);
     assert!(report["steps_per_s"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn run_writes_its_result_and_a_picture() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-run-{}", std::process::id()));
+    let out = blindgrasp(&["run", "--seed", "1", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{out:?}");
+    let summary = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        summary.contains("chips_can") && summary.contains("in the basket"),
+        "{summary}"
+    );
+    let result: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(result["objects_in_basket"], 1);
+    assert_eq!(result["method"], "paper");
+    assert!(result["failure"].is_null());
+    assert!(result["timeline"].as_array().unwrap().len() > 10);
+    let png = std::fs::read(dir.join("trace.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 20_000, "a picture with something in it");
+}
+
+#[test]
+fn run_json_prints_the_result_and_a_bad_scene_is_refused() {
+    let out = blindgrasp(&["run", "--method", "baseline", "--json", "--seed", "1"]);
+    assert!(out.status.success(), "{out:?}");
+    let result: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(result["method"], "baseline");
+    for field in [
+        "seed",
+        "sim_time_s",
+        "wall_time_s",
+        "objects_total",
+        "success_rate",
+        "objects",
+        "timeline",
+    ] {
+        assert!(!result[field].is_null(), "{field} missing");
+    }
+    let object = &result["objects"][0];
+    for field in [
+        "kind",
+        "x",
+        "y",
+        "yaw_deg",
+        "found",
+        "in_basket",
+        "grasp_attempts",
+        "localization_error_m",
+        "time_in_basket_s",
+    ] {
+        assert!(object.get(field).is_some(), "objects[0].{field} missing");
+    }
+    let path = scene_file(
+        "bad_run.toml",
+        "[[object]]\nkind = \"chips_can\"\nx = 9.0\ny = 0.6\n",
+    );
+    let out = blindgrasp(&["run", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(String::from_utf8(out.stderr).unwrap().lines().count(), 1);
+}

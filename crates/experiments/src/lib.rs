@@ -2,5 +2,7 @@
 //! knows: where the objects really are.
 
 pub mod run;
+pub mod trace;
 
 pub use run::{ObjectResult, RunResult, run_scene};
+pub use trace::draw_trace;

@@ -30,6 +30,8 @@ pub struct ObjectResult {
     pub grasp_attempts: usize,
     /// First estimated centre against the true centre at that moment, m.
     pub localization_error_m: Option<f64>,
+    /// Where the object's centre really was at that first estimate.
+    pub true_centre_at_estimate: Option<[f64; 2]>,
     pub time_in_basket_s: Option<f64>,
     /// Where it ended.
     pub final_x: f64,
@@ -84,14 +86,17 @@ impl Observer<SimRobot> for Judge {
                     .filter(|(_, o)| !o.in_basket)
                     .map(|(i, o)| {
                         let p = o.pose.translation.vector;
-                        (i, (Point2::new(p.x, p.y) - centre).norm())
+                        (i, Point2::new(p.x, p.y))
                     })
-                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                    .min_by(|a, b| (a.1 - centre).norm().total_cmp(&(b.1 - centre).norm()));
                 self.target = nearest.map(|(i, _)| i);
-                if let Some((i, error)) = nearest {
+                if let Some((i, truth)) = nearest {
                     let result = &mut self.objects[i];
                     result.found = true;
-                    result.localization_error_m.get_or_insert(error);
+                    if result.localization_error_m.is_none() {
+                        result.localization_error_m = Some((truth - centre).norm());
+                        result.true_centre_at_estimate = Some([truth.x, truth.y]);
+                    }
                 }
             }
             Event::GraspAttempt { .. } => {
@@ -126,6 +131,7 @@ pub fn run_scene(
                 in_basket: false,
                 grasp_attempts: 0,
                 localization_error_m: None,
+                true_centre_at_estimate: None,
                 time_in_basket_s: None,
                 final_x: o.x_m,
                 final_y: o.y_m,
