@@ -142,7 +142,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             Err(e) if is_unreachable(&e) => {
                 let drop =
                     self.reach(self.config.drop_point, Self::grasp_rotation(Vector2::x()))?;
-                self.move_joints(drop, self.config.travel, StopWhen::NEVER)?;
+                self.robot
+                    .move_joints(drop, self.config.travel, StopWhen::NEVER)?;
             }
             Err(e) => return Err(e),
         }

@@ -20,7 +20,6 @@ use blindgrasp_hardware::{HardwareError, Robot};
 
 pub use config::MethodConfig;
 pub use events::{Event, Observer, Phase, TimedEvent};
-pub use scan::stretched;
 
 use session::Session;
 

@@ -1,8 +1,6 @@
 //! The whole-body rough scan (paper II-B, Fig. 3): the stretched arm steps from right to left
 //! and descends at every step, watching every pad.
 
-use std::f64::consts::FRAC_PI_2;
-
 use blindgrasp_hardware::{Detection, Robot, StopCause, StopWhen};
 use blindgrasp_model::Joints;
 use blindgrasp_model::skin::arm_pads;
@@ -11,12 +9,6 @@ use blindgrasp_model::ur10e::Ur10e;
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{GraspPose, pad_footprint};
 use crate::session::{Session, Step};
-
-/// The arm stretched forward at `pan_rad`, raised by `raise_rad` above horizontal, the tool
-/// pointing up out of the way.
-pub fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
-    Joints([pan_rad, -raise_rad, 0.0, -FRAC_PI_2, FRAC_PI_2, 0.0])
-}
 
 /// Touches met while getting back to a scan pose before giving up on it.
 const MAX_TOUCHES_PER_MOVE: usize = 3;
@@ -32,10 +24,10 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             .floor() as usize;
         for k in 0..=steps {
             let pan = config.scan_pan_start_rad + k as f64 * config.scan_pan_step_rad;
-            let raised = stretched(pan, config.scan_raise_rad);
+            let raised = Ur10e::stretched(pan, config.scan_raise_rad);
             self.reach_scan_pose(raised)?;
-            let down = self.move_joints(
-                stretched(pan, config.scan_lowest_raise_rad),
+            let down = self.robot.move_joints(
+                Ur10e::stretched(pan, config.scan_lowest_raise_rad),
                 config.scan_descent,
                 StopWhen::skin(),
             )?;
@@ -45,14 +37,16 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             });
             match down.detection {
                 Some(detection) => {
-                    self.move_joints(raised, config.scan_descent, StopWhen::NEVER)?;
+                    self.robot
+                        .move_joints(raised, config.scan_descent, StopWhen::NEVER)?;
                     self.search_and_clear(&detection)?;
                     self.emit(Event::Phase {
                         phase: Phase::RoughScan,
                     });
                 }
                 None => {
-                    self.move_joints(raised, config.travel, StopWhen::NEVER)?;
+                    self.robot
+                        .move_joints(raised, config.travel, StopWhen::NEVER)?;
                 }
             }
         }
@@ -62,13 +56,16 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
     fn reach_scan_pose(&mut self, raised: Joints) -> Step<()> {
         for _ in 0..MAX_TOUCHES_PER_MOVE {
-            let moved = self.move_joints(raised, self.config.travel, StopWhen::skin())?;
+            let moved = self
+                .robot
+                .move_joints(raised, self.config.travel, StopWhen::skin())?;
             let Some(detection) = moved.detection else {
                 return Ok(());
             };
             self.search_and_clear(&detection)?;
         }
-        self.move_joints(raised, self.config.travel, StopWhen::NEVER)?;
+        self.robot
+            .move_joints(raised, self.config.travel, StopWhen::NEVER)?;
         Ok(())
     }
 

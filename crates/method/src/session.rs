@@ -50,7 +50,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
 
     /// The IK solution nearest the current joints that keeps every arm link above the table
     /// (IK alone happily puts the elbow under it).
-    fn joints_for(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
+    pub fn reach(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
         let pose = Pose::from_parts(Translation3::from(tcp.coords), rotation);
         let flange = pose * self.robot.gripper_model().flange_from_tcp().inverse();
         let arm = self.robot.arm();
@@ -63,18 +63,10 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             )))
     }
 
-    fn travel(&mut self, target: Joints) -> Step<MotionOutcome> {
+    /// A free joint move (nothing is near).
+    pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
         self.robot
             .move_joints(target, self.config.travel, StopWhen::NEVER)
-    }
-
-    pub fn move_joints(
-        &mut self,
-        target: Joints,
-        settings: JointMoveSettings,
-        stop: StopWhen,
-    ) -> Step<MotionOutcome> {
-        self.robot.move_joints(target, settings, stop)
     }
 
     /// Straight up from where the tool is to the travel height.
@@ -100,7 +92,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         rotation: UnitQuaternion<f64>,
     ) -> Step<MotionOutcome> {
         let above = Point3::new(at.x, at.y, self.config.travel_height_m);
-        let q = self.joints_for(above, rotation)?;
+        let q = self.reach(above, rotation)?;
         // Plan the way down before going there: a pose found unreachable only after the arm
         // has swung over the table is a knocked-over object.
         Trajectory::linear_move(
@@ -111,7 +103,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
         )?;
         self.rise()?;
-        self.travel(q)?;
+        self.travel_to(q)?;
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
             LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
@@ -128,14 +120,5 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// The lateral grasp orientation approaching along `approach`.
     pub fn grasp_rotation(approach: Vector2<f64>) -> UnitQuaternion<f64> {
         lateral(approach)
-    }
-
-    /// Joint configuration for a tool pose; `Err` when out of reach.
-    pub fn reach(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
-        self.joints_for(tcp, rotation)
-    }
-
-    pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
-        self.travel(target)
     }
 }

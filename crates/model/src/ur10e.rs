@@ -175,6 +175,13 @@ impl Ur10e {
     /// with the wrist turned down).
     pub const HOME: Joints = Joints([PI / 2.0, -PI / 2.0, PI / 2.0, -PI / 2.0, -PI / 2.0, 0.0]);
 
+    /// The arm stretched forward at `pan_rad`, raised by `raise_rad` above horizontal (0 is
+    /// horizontal: its pads over the table then hang 10.3 cm above it), the tool pointing up
+    /// out of the way. The rough scan's pose family.
+    pub fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
+        Joints([pan_rad, -raise_rad, 0.0, -PI / 2.0, PI / 2.0, 0.0])
+    }
+
     /// Poses of every link frame (`ur_description` conventions) in the world frame.
     pub fn link_frames(&self, q: &Joints) -> LinkFrames {
         let base = world_from_dh_base();

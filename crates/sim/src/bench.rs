@@ -12,11 +12,11 @@ use std::time::Instant;
 use nalgebra::{Point3, Translation3, Vector2, Vector3};
 
 use blindgrasp_hardware::{HardwareError, JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::Pose;
 use blindgrasp_model::gripper::tool_down;
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
-use blindgrasp_model::{Joints, Pose};
 
 use crate::{SimConfig, SimRobot};
 
@@ -37,10 +37,6 @@ pub struct BenchReport {
     pub ft_samples: u64,
     /// The same script over an empty table: what free-space motion costs.
     pub empty_table_real_time_factor: f64,
-}
-
-fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
-    Joints([pan_rad, -raise_rad, 0.0, -PI / 2.0, PI / 2.0, 0.0])
 }
 
 pub fn bench_scene() -> Scene {
@@ -94,7 +90,7 @@ pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
 
 /// The scripted session, until the simulated minute is over.
 fn run_script(scene: &Scene, config: SimConfig) -> Result<SimRobot, HardwareError> {
-    let mut robot = SimRobot::new(scene, config, stretched(PI / 2.0, 0.4))?;
+    let mut robot = SimRobot::new(scene, config, Ur10e::stretched(PI / 2.0, 0.4))?;
     let descent = JointMoveSettings {
         speed_rad_s: 0.3,
         accel_rad_s2: 1.4,
@@ -103,12 +99,12 @@ fn run_script(scene: &Scene, config: SimConfig) -> Result<SimRobot, HardwareErro
         for step in 0..7 {
             let pan = PI / 2.0 - 0.3 + 0.1 * step as f64;
             robot.move_joints(
-                stretched(pan, 0.4),
+                Ur10e::stretched(pan, 0.4),
                 JointMoveSettings::default(),
                 StopWhen::NEVER,
             )?;
-            robot.move_joints(stretched(pan, 0.0), descent, StopWhen::skin())?;
-            robot.move_joints(stretched(pan, 0.4), descent, StopWhen::NEVER)?;
+            robot.move_joints(Ur10e::stretched(pan, 0.0), descent, StopWhen::skin())?;
+            robot.move_joints(Ur10e::stretched(pan, 0.4), descent, StopWhen::NEVER)?;
         }
         robot.move_joints(Ur10e::HOME, JointMoveSettings::default(), StopWhen::NEVER)?;
         let tcp = |x: f64, z: f64| {
@@ -130,7 +126,7 @@ fn run_script(scene: &Scene, config: SimConfig) -> Result<SimRobot, HardwareErro
         let up = Point3::from(robot.tcp_pose().translation.vector + Vector3::z() * 0.2);
         robot.move_linear(up, slow, StopWhen::NEVER)?;
         robot.move_joints(
-            stretched(PI / 2.0, 0.4),
+            Ur10e::stretched(PI / 2.0, 0.4),
             JointMoveSettings::default(),
             StopWhen::NEVER,
         )?;

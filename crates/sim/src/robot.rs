@@ -182,13 +182,18 @@ impl SimRobot {
             .max(0.0) as u64
     }
 
-    fn hold_for(&mut self, duration_s: f64) -> Result<(), HardwareError> {
-        let hold = Trajectory::joint_move(
+    /// A motion that keeps the arm where it is.
+    fn standing_still(&self) -> Result<Trajectory, HardwareError> {
+        Ok(Trajectory::joint_move(
             &self.arm,
             self.joints,
             self.joints,
             JointMoveSettings::default(),
-        )?;
+        )?)
+    }
+
+    fn hold_for(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        let hold = self.standing_still()?;
         self.execute(hold, StopWhen::NEVER, duration_s, false)
             .map(|_| ())
     }
@@ -453,12 +458,7 @@ impl SimRobot {
 
     fn run_gripper(&mut self, mode: GripperMode) -> Result<GripperState, HardwareError> {
         self.gripper.command(mode);
-        let hold = Trajectory::joint_move(
-            &self.arm,
-            self.joints,
-            self.joints,
-            JointMoveSettings::default(),
-        )?;
+        let hold = self.standing_still()?;
         self.execute(hold, StopWhen::NEVER, 0.0, true)?;
         Ok(self.gripper_state())
     }

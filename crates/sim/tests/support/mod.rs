@@ -1,8 +1,6 @@
 //! Shared set-ups for the workcell tests.
 #![allow(dead_code)]
 
-use std::f64::consts::PI;
-
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
@@ -10,7 +8,7 @@ use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 use blindgrasp_sim::{SimConfig, SimRobot};
-use nalgebra::{Point3, Translation3, Vector2};
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2};
 
 pub const NO_NOISE: SensorSettings = SensorSettings {
     skin_noise: 0.0,
@@ -40,39 +38,26 @@ pub fn robot_at(scene: &Scene, start: Joints) -> SimRobot {
     SimRobot::new(scene, SimConfig::default(), start).expect("a valid start")
 }
 
-/// The arm stretched forward over the table at `pan_rad`, raised by `raise_rad` (0 is
-/// horizontal, the 10 cm safety height of the pads), tool pointing up out of the way.
+/// The arm stretched forward (see `Ur10e::stretched`).
 pub fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
-    Joints([pan_rad, -raise_rad, 0.0, -PI / 2.0, PI / 2.0, 0.0])
+    Ur10e::stretched(pan_rad, raise_rad)
 }
 
-/// Joints that put the tool centre point at `tcp`, pointing down, fingers opening along
-/// `fingers_along`, nearest to `reference`.
-pub fn tool_down_at(tcp: Point3<f64>, fingers_along: Vector2<f64>, reference: &Joints) -> Joints {
-    let arm = Ur10e::default();
-    let tcp_pose = Pose::from_parts(Translation3::from(tcp.coords), tool_down(fingers_along));
+/// Joints that put the tool centre point at `tcp` with `rotation`, nearest to `reference`.
+fn tool_at(tcp: Point3<f64>, rotation: UnitQuaternion<f64>, reference: &Joints) -> Joints {
+    let tcp_pose = Pose::from_parts(Translation3::from(tcp.coords), rotation);
     let flange = tcp_pose
         * blindgrasp_model::gripper::Rg6::default()
             .flange_from_tcp()
             .inverse();
-    arm.inverse_nearest(&flange, reference).expect("reachable")
-}
-
-/// Joints that put the tool centre point at `tcp` in a lateral grasp pose approaching along
-/// `approach`, nearest to `reference`.
-pub fn lateral_at(tcp: Point3<f64>, approach: Vector2<f64>, reference: &Joints) -> Joints {
-    let arm = Ur10e::default();
-    let tcp_pose = Pose::from_parts(Translation3::from(tcp.coords), lateral(approach));
-    let flange = tcp_pose
-        * blindgrasp_model::gripper::Rg6::default()
-            .flange_from_tcp()
-            .inverse();
-    arm.inverse_nearest(&flange, reference).expect("reachable")
+    Ur10e::default()
+        .inverse_nearest(&flange, reference)
+        .expect("reachable")
 }
 
 /// Moves the robot (not touching anything) to a lateral pose at `tcp`.
 pub fn go_lateral(robot: &mut SimRobot, tcp: Point3<f64>, approach: Vector2<f64>) {
-    let q = lateral_at(tcp, approach, &robot.joints());
+    let q = tool_at(tcp, lateral(approach), &robot.joints());
     robot
         .move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)
         .expect("free motion");
@@ -80,7 +65,7 @@ pub fn go_lateral(robot: &mut SimRobot, tcp: Point3<f64>, approach: Vector2<f64>
 
 /// Moves the robot (not touching anything) to a tool-down pose at `tcp`.
 pub fn go_tool_down(robot: &mut SimRobot, tcp: Point3<f64>, fingers_along: Vector2<f64>) {
-    let q = tool_down_at(tcp, fingers_along, &robot.joints());
+    let q = tool_at(tcp, tool_down(fingers_along), &robot.joints());
     robot
         .move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)
         .expect("free motion");
