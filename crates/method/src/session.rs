@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
 
 use blindgrasp_hardware::{
-    HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
+    HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
 use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::gripper::{lateral, tool_down};
