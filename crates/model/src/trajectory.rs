@@ -400,17 +400,6 @@ impl Trajectory {
         self.config_at_s(s).unwrap_or_else(|_| self.end_joints())
     }
 
-    /// Joint velocities at `t`, by differentiating the path.
-    pub fn velocities_at(&self, t: f64) -> [f64; 6] {
-        let state = self.profile.at(t);
-        let h = 1e-5;
-        let (lo, hi) = ((state.s - h).max(0.0), state.s + h);
-        match (self.config_at_s(lo), self.config_at_s(hi)) {
-            (Ok(a), Ok(b)) => std::array::from_fn(|i| (b[i] - a[i]) / (hi - lo) * state.ds),
-            _ => [0.0; 6],
-        }
-    }
-
     pub fn end_joints(&self) -> Joints {
         let s_end = self.profile.at(self.profile.duration()).s;
         match self.config_at_s(s_end) {

@@ -108,10 +108,6 @@ impl SimRobot {
         Ok(robot)
     }
 
-    pub fn config(&self) -> &SimConfig {
-        &self.config
-    }
-
     pub fn stats(&self) -> SimStats {
         self.stats
     }
