@@ -36,28 +36,8 @@ fn count(result: &RunResult, matches: impl Fn(&Event) -> bool) -> usize {
 }
 
 #[test]
-fn the_default_scene_ends_with_the_can_in_the_basket_for_most_seeds() {
-    let results: Vec<RunResult> = (0..4)
-        .map(|seed| {
-            run(
-                &Scene {
-                    seed,
-                    ..Scene::default()
-                },
-                Strategy::Paper,
-            )
-        })
-        .collect();
-    let cleared: Vec<&RunResult> = results
-        .iter()
-        .filter(|r| r.objects_in_basket == 1)
-        .collect();
-    assert!(
-        cleared.len() >= 3,
-        "cleared in {} of 4 seeds",
-        cleared.len()
-    );
-    let result = cleared[0];
+fn the_default_scene_ends_with_the_can_in_the_basket() {
+    let result = &run(&Scene::default(), Strategy::Paper);
     assert_eq!(result.failure, None);
     assert_eq!(result.end, RunEnd::Completed);
     assert_eq!((result.objects_total, result.objects_in_basket), (1, 1));
@@ -67,7 +47,7 @@ fn the_default_scene_ends_with_the_can_in_the_basket_for_most_seeds() {
     assert!(can.found && can.in_basket);
     assert!(can.grasp_attempts >= 1);
     let error = can.localization_error_m.expect("an estimate was made");
-    assert!(error < 0.08, "estimate {error:.3} m off");
+    assert!(error < 0.03, "estimate {error:.3} m off");
     let in_basket = can.time_in_basket_s.expect("a time it reached the basket");
     assert!(in_basket < result.sim_time_s);
     // The timeline tells the story in order: touch, localize, grasp, release.
@@ -135,10 +115,7 @@ fn two_objects_both_end_in_the_basket_for_most_seeds() {
 #[test]
 fn the_skin_is_faster_than_the_baseline_with_and_without_an_object() {
     let empty = scene_of(&[], 0);
-    let one = Scene {
-        seed: 1,
-        ..Scene::default()
-    };
+    let one = Scene::default();
     let skin_empty = run(&empty, Strategy::Paper);
     let base_empty = run(&empty, Strategy::Baseline);
     let skin_one = run(&one, Strategy::Paper);

@@ -15,11 +15,14 @@ pub enum CentreEstimate {
     /// it only knows which sweep line hit: off by up to the object's radius plus half the
     /// finger (≈ 5 cm), and that error lies along the grasp's approach.
     RayIntersection,
-    /// Ours: each contact fixes the centre along its own direction (the surface it found
-    /// plus a typical radius behind it). The first contacts are often glancing hits on an
-    /// object's side, so `refinements` more sweeps run through the estimate, alternately
-    /// along v1 and v2, each meeting the object nearer head-on and fixing its coordinate
-    /// again. Off by the object's radius less `radius_m`.
+    /// Ours: the first contact is often a graze on the object's flank, so the next sweep line
+    /// runs too. If it also touches, the object spans both lines and a circle of `radius_m`
+    /// through the two contacts (at least half a radius behind them: a flat face looks the
+    /// same) places the centre; the orthogonal sweep then runs through it and meets the object
+    /// head-on, and the centre is the surface it found plus `radius_m`. If only one line
+    /// touches (an object narrower than the step), `refinements` sweeps through the estimate,
+    /// alternately along v1 and v2, fix one coordinate each from the surface found plus
+    /// `radius_m`.
     SurfacesPlusRadius { radius_m: f64, refinements: usize },
 }
 
@@ -153,8 +156,8 @@ impl Default for MethodConfig {
             contact_force_n: 3.0,
             sweep_clearance_m: 0.07,
             orthogonal_depth_m: finger_lead_m + 0.04,
-            // Measured on the five objects at (0, 0.6): the paper's estimate was 60–86 mm off
-            // and cleared 4 of 10 runs; this one (BENCHMARKS.md).
+            // Measured on the five objects at (0, 0.6): the paper's estimate was 58–86 mm off
+            // and cleared 4 of 10 runs; this one 8–27 mm, 40 of 40 (BENCHMARKS.md).
             centre_estimate: CentreEstimate::SurfacesPlusRadius {
                 radius_m: 0.04,
                 refinements: 1,

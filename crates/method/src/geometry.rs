@@ -185,6 +185,33 @@ pub fn surfaces_plus_radius(
     )
 }
 
+/// The centre of a circle of radius `radius_m` through two surface points `a` and `b`, on the
+/// side `into` points to (into the object), but at least half a radius behind their chord:
+/// two contacts on a flat face look like two grazes on a circle's flanks, and the flat face's
+/// centre lies a half-size behind it.
+pub fn circle_through(
+    a: Point2<f64>,
+    b: Point2<f64>,
+    radius_m: f64,
+    into: Vector2<f64>,
+) -> Point2<f64> {
+    let mid = nalgebra::center(&a, &b);
+    let chord = b - a;
+    let half = chord.norm() / 2.0;
+    if half < 1e-9 {
+        return a + into.normalize() * radius_m;
+    }
+    let mut normal = Vector2::new(-chord.y, chord.x) / (2.0 * half);
+    if normal.dot(&into) < 0.0 {
+        normal = -normal;
+    }
+    mid + normal
+        * (radius_m * radius_m - half * half)
+            .max(0.0)
+            .sqrt()
+            .max(radius_m / 2.0)
+}
+
 /// A grasp pose on the table plane: where the jaws' centre goes and the direction the
 /// gripper approaches along.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -284,6 +311,25 @@ mod tests {
             0.05,
         );
         assert!((c - Point2::new(-0.04, 0.65)).norm() < 1e-12, "{c}");
+    }
+
+    #[test]
+    fn a_circle_through_two_grazes_finds_the_can() {
+        // A can of radius 0.04 at (0, 0.6), touched on its rear flank at ±30° by two sweeps
+        // moving −y.
+        let r = 0.04;
+        let at =
+            |deg: f64| Point2::new(r * deg.to_radians().sin(), 0.6 + r * deg.to_radians().cos());
+        let c = circle_through(at(-30.0), at(30.0), r, -Vector2::y());
+        assert!((c - Point2::new(0.0, 0.6)).norm() < 1e-12, "{c}");
+        // Wider than the diameter (a flat face): half a radius behind the middle.
+        let c = circle_through(
+            Point2::new(-0.05, 0.64),
+            Point2::new(0.05, 0.64),
+            r,
+            -Vector2::y(),
+        );
+        assert!((c - Point2::new(0.0, 0.62)).norm() < 1e-12, "{c}");
     }
 
     #[test]

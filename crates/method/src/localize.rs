@@ -7,7 +7,8 @@ use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 use crate::config::CentreEstimate;
 use crate::events::{Event, Observer};
 use crate::geometry::{
-    OrientedRect, Sweep, orthogonal_sweep, ray_intersection, surfaces_plus_radius, sweep,
+    OrientedRect, Sweep, circle_through, orthogonal_sweep, ray_intersection, surfaces_plus_radius,
+    sweep,
 };
 use crate::session::{Session, Step, is_unreachable};
 
@@ -129,16 +130,41 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 continue;
             };
             let v1 = line.direction();
-            let orthogonal =
-                orthogonal_sweep(area, p1, self.config.orthogonal_depth_m, lead, clearance);
+            // Ours: the next line too. If it also touches, the object spans both, and a circle
+            // of the assumed radius through the two contacts places its centre; the orthogonal
+            // sweep then runs through that centre and meets the object head-on.
+            let spanned = match self.config.centre_estimate {
+                CentreEstimate::SurfacesPlusRadius { radius_m, .. } => {
+                    match sweep(area, index + 1, step, lead, clearance) {
+                        Some(next) => self.probe_sweep(next, threshold_n)?.map(|p1b| {
+                            circle_through(p1 + v1 * lead, p1b + v1 * lead, radius_m, v1)
+                        }),
+                        None => None,
+                    }
+                }
+                CentreEstimate::RayIntersection => None,
+            };
+            let depth = match spanned {
+                Some(centre) => (centre - p1).dot(&v1),
+                None => self.config.orthogonal_depth_m,
+            };
+            let orthogonal = orthogonal_sweep(area, p1, depth, lead, clearance);
             if let Some(p2) = self.probe_sweep(orthogonal, threshold_n)? {
                 let v2 = orthogonal.direction();
-                let centre = match self.config.centre_estimate {
-                    CentreEstimate::RayIntersection => ray_intersection(p1, v1, p2, v2),
-                    CentreEstimate::SurfacesPlusRadius {
-                        radius_m,
-                        refinements,
-                    } => self.refine(p1, v1, p2, v2, lead + radius_m, refinements, threshold_n)?,
+                let centre = match (self.config.centre_estimate, spanned) {
+                    (CentreEstimate::RayIntersection, _) => ray_intersection(p1, v1, p2, v2),
+                    // Along v1 from the two-line fit, along v2 from the head-on contact.
+                    (CentreEstimate::SurfacesPlusRadius { radius_m, .. }, Some(fit)) => {
+                        let depth = lead + radius_m;
+                        surfaces_plus_radius(fit - v1 * depth, v1, p2, v2, depth)
+                    }
+                    (
+                        CentreEstimate::SurfacesPlusRadius {
+                            radius_m,
+                            refinements,
+                        },
+                        None,
+                    ) => self.refine(p1, v1, p2, v2, lead + radius_m, refinements, threshold_n)?,
                 };
                 return Ok(Some(Localization {
                     p1,
