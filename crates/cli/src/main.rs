@@ -178,6 +178,9 @@ fn print_summary(result: &RunResult) {
             None => "not found".to_string(),
         };
         let fate = match object.time_in_basket_s {
+            Some(t) if object.pushed_in => {
+                format!("in the basket at {t:.1} s (pushed off the table, not placed)")
+            }
             Some(t) => format!("in the basket at {t:.1} s"),
             None => format!(
                 "left at ({:+.3}, {:+.3}, {:+.3})",

@@ -33,6 +33,10 @@ pub struct ObjectResult {
     /// Where the object's centre really was at that first estimate.
     pub true_centre_at_estimate: Option<[f64; 2]>,
     pub time_in_basket_s: Option<f64>,
+    /// It reached the basket without being let go over it: pushed off the table (the basket
+    /// stands beside the table's +x edge). Counted in the basket all the same, as the paper
+    /// counts what ends there; said here so it is not mistaken for a grasp.
+    pub pushed_in: bool,
     /// Where it ended.
     pub final_x: f64,
     pub final_y: f64,
@@ -63,13 +67,22 @@ struct Judge {
     objects: Vec<ObjectResult>,
     /// The object the current grasps are aimed at.
     target: Option<usize>,
+    /// When the gripper last let go over the basket.
+    last_release_s: Option<f64>,
 }
+
+/// An object that reaches the basket this soon after a release was placed there.
+const PLACED_WITHIN_S: f64 = 3.0;
 
 impl Judge {
     fn note_basket(&mut self, robot: &SimRobot, time_s: f64) {
+        let placed = self
+            .last_release_s
+            .is_some_and(|released| time_s - released <= PLACED_WITHIN_S);
         for (result, truth) in self.objects.iter_mut().zip(robot.objects()) {
             if truth.in_basket && result.time_in_basket_s.is_none() {
                 result.time_in_basket_s = Some(time_s);
+                result.pushed_in = !placed;
             }
         }
     }
@@ -104,6 +117,7 @@ impl Observer<SimRobot> for Judge {
                     self.objects[i].grasp_attempts += 1;
                 }
             }
+            Event::Released => self.last_release_s = Some(event.time_s),
             _ => {}
         }
         self.note_basket(robot, event.time_s);
@@ -133,12 +147,14 @@ pub fn run_scene(
                 localization_error_m: None,
                 true_centre_at_estimate: None,
                 time_in_basket_s: None,
+                pushed_in: false,
                 final_x: o.x_m,
                 final_y: o.y_m,
                 final_z: 0.0,
             })
             .collect(),
         target: None,
+        last_release_s: None,
     };
     let (log, sim_time_s, truth, lowest_arm_point_m) = match SimRobot::new(scene, sim, Ur10e::HOME)
     {

@@ -44,7 +44,7 @@ fn the_default_scene_ends_with_the_can_in_the_basket() {
     assert_eq!(result.success_rate, 1.0);
     let can = &result.objects[0];
     assert_eq!(can.kind, "chips_can");
-    assert!(can.found && can.in_basket);
+    assert!(can.found && can.in_basket && !can.pushed_in);
     assert!(can.grasp_attempts >= 1);
     let error = can.localization_error_m.expect("an estimate was made");
     assert!(error < 0.03, "estimate {error:.3} m off");
@@ -106,10 +106,18 @@ fn two_objects_both_end_in_the_basket_for_most_seeds() {
         (ObjectKind::ChipsCan, 0.25, 0.75),
         (ObjectKind::MustardBottle, -0.2, 0.55),
     ];
+    // Placed by the gripper, not pushed off the table into the basket.
     let both = (0..3)
-        .filter(|&seed| run(&scene_of(&objects, seed), Strategy::Paper).objects_in_basket == 2)
+        .filter(|&seed| {
+            run(&scene_of(&objects, seed), Strategy::Paper)
+                .objects
+                .iter()
+                .filter(|o| o.in_basket && !o.pushed_in)
+                .count()
+                == 2
+        })
         .count();
-    assert!(both >= 2, "both cleared in {both} of 3 runs");
+    assert!(both >= 2, "both placed in {both} of 3 runs");
 }
 
 #[test]
