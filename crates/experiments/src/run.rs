@@ -57,6 +57,8 @@ pub struct RunResult {
     pub end: RunEnd,
     /// Lowest point any arm link reached above the table, m (the gripper not included).
     pub lowest_arm_point_m: f64,
+    /// Simulator ticks with a joint commanded outside its limits.
+    pub ticks_outside_joint_limits: u64,
     pub objects: Vec<ObjectResult>,
     pub timeline: Vec<TimedEvent>,
 }
@@ -156,17 +158,11 @@ pub fn run_scene(
         target: None,
         last_release_s: None,
     };
-    let (log, sim_time_s, truth, lowest_arm_point_m) = match SimRobot::new(scene, sim, Ur10e::HOME)
-    {
+    let (log, sim_time_s, truth, stats) = match SimRobot::new(scene, sim, Ur10e::HOME) {
         Ok(mut robot) => {
             let log = blindgrasp_method::run(&mut robot, strategy, config, &mut judge);
             judge.note_basket(&robot, robot.time_s());
-            (
-                log,
-                robot.time_s(),
-                robot.objects(),
-                robot.stats().lowest_arm_point_m,
-            )
+            (log, robot.time_s(), robot.objects(), Some(robot.stats()))
         }
         Err(e) => (
             blindgrasp_method::RunLog {
@@ -177,7 +173,7 @@ pub fn run_scene(
             },
             0.0,
             Vec::new(),
-            f64::NAN,
+            None,
         ),
     };
     let mut objects = judge.objects;
@@ -215,7 +211,8 @@ pub fn run_scene(
         },
         failure,
         end: log.end,
-        lowest_arm_point_m,
+        lowest_arm_point_m: stats.map_or(f64::NAN, |s| s.lowest_arm_point_m),
+        ticks_outside_joint_limits: stats.map_or(0, |s| s.ticks_outside_joint_limits),
         objects,
         timeline: log.timeline,
     }

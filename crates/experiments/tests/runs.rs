@@ -148,7 +148,7 @@ fn the_skin_is_faster_than_the_baseline_with_and_without_an_object() {
 }
 
 #[test]
-fn the_arm_never_touches_the_table_while_clearing_objects() {
+fn the_arm_never_touches_the_table_nor_leaves_its_joint_limits_while_clearing_objects() {
     let objects = [
         (ObjectKind::WindexBottle, 0.25, 0.75),
         (ObjectKind::WoodBlock, -0.2, 0.55),
@@ -160,6 +160,7 @@ fn the_arm_never_touches_the_table_while_clearing_objects() {
             "{strategy:?}: an arm link reached {:.3} m",
             result.lowest_arm_point_m
         );
+        assert_eq!(result.ticks_outside_joint_limits, 0, "{strategy:?}");
     }
 }
 

@@ -48,6 +48,8 @@ pub struct SimStats {
     pub ft_samples: u64,
     /// Lowest point the arm's links (not the gripper) reached above the table, m.
     pub lowest_arm_point_m: f64,
+    /// Ticks at which a commanded joint position lay outside its limits (should stay 0).
+    pub ticks_outside_joint_limits: u64,
 }
 
 /// The longest lever of any link about its frame origin, m: bounds how far a rotation can
@@ -100,6 +102,7 @@ impl SimRobot {
                 skin_samples: 0,
                 ft_samples: 0,
                 lowest_arm_point_m: f64::INFINITY,
+                ticks_outside_joint_limits: 0,
             },
             workcell: Workcell::default(),
         };
