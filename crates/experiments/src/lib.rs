@@ -1,6 +1,7 @@
 //! Runs of the method in the simulated workcell, judged against what only the simulator
 //! knows: where the objects really are.
 
+pub mod protocol;
 pub mod run;
 pub mod trace;
 
