@@ -8,11 +8,15 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use blindgrasp_experiments::campaign::Campaign;
+use blindgrasp_experiments::protocol::Experiment;
+use blindgrasp_experiments::summary::{read_records, summarize};
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_sim::SimConfig;
 use blindgrasp_sim::bench::run_bench;
+use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
 #[command(
@@ -43,6 +47,29 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl.
+    Experiment {
+        /// table1 | position | shape | pairs | triples | all
+        name: String,
+        #[arg(long, value_enum, default_value_t = MethodArg::Paper)]
+        method: MethodArg,
+        /// Repetitions per setting (default: the paper's).
+        #[arg(long)]
+        reps: Option<usize>,
+        /// Runs in parallel (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[arg(long, default_value = "results/campaign")]
+        out: PathBuf,
+        /// A small but complete version: a few settings of each, one repetition.
+        #[arg(long)]
+        quick: bool,
+        /// Only slice I of N of the settings (1-based), e.g. for a Slurm job array.
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Rebuild DIR/summary.json from DIR/runs.jsonl alone.
+    Report { dir: PathBuf },
     /// Scene files.
     Scene {
         #[command(subcommand)]
@@ -90,6 +117,16 @@ fn main() -> ExitCode {
             command: SceneCommand::Check { scene },
         } => check_scene(&scene),
         Command::Bench { json } => bench(json),
+        Command::Report { dir } => report(&dir),
+        Command::Experiment {
+            name,
+            method,
+            reps,
+            jobs,
+            out,
+            quick,
+            shard,
+        } => experiment(&name, method, reps, jobs, out, quick, shard.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -124,10 +161,7 @@ fn run(
     if let Some(seed) = seed {
         scene.seed = seed;
     }
-    let strategy = match method {
-        MethodArg::Paper => Strategy::Paper,
-        MethodArg::Baseline => Strategy::Baseline,
-    };
+    let strategy = strategy_of(method);
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Input(format!("--out {}: {e}", dir.display())))?;
@@ -155,6 +189,108 @@ fn run(
         Some(reason) => Err(Failure::Run(anyhow::anyhow!("the run failed: {reason}"))),
         None => Ok(()),
     }
+}
+
+fn strategy_of(method: MethodArg) -> Strategy {
+    match method {
+        MethodArg::Paper => Strategy::Paper,
+        MethodArg::Baseline => Strategy::Baseline,
+    }
+}
+
+fn experiment(
+    name: &str,
+    method: MethodArg,
+    reps: Option<usize>,
+    jobs: Option<usize>,
+    out: PathBuf,
+    quick: bool,
+    shard: Option<&str>,
+) -> Result<(), Failure> {
+    let experiments = match name {
+        "all" => Experiment::ALL.to_vec(),
+        one => vec![Experiment::from_name(one).ok_or_else(|| {
+            Failure::Input(format!(
+                "unknown experiment `{one}`, expected one of table1, position, shape, pairs, triples, all"
+            ))
+        })?],
+    };
+    let shard = shard.map(parse_shard).transpose()?;
+    if reps == Some(0) || jobs == Some(0) {
+        return Err(Failure::Input(
+            "--reps and --jobs must be at least 1".into(),
+        ));
+    }
+    let campaign = Campaign {
+        experiments,
+        strategy: strategy_of(method),
+        repetitions: reps,
+        quick,
+        shard,
+        jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out,
+        max_runs: None,
+    };
+    let planned = campaign.plan().len() as u64;
+    let bar = ProgressBar::new(planned);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, ETA {eta} ({msg})")
+            .map_err(|e| Failure::Run(e.into()))?,
+    );
+    let progress = campaign
+        .run(&|record| {
+            bar.inc(1);
+            bar.set_message(format!("{} {}", record.experiment, record.setting));
+        })
+        .map_err(|e| Failure::Run(e.into()))?;
+    bar.finish_and_clear();
+    println!(
+        "{} runs planned: {} already in {}, {} run now",
+        progress.planned,
+        progress.already_done,
+        campaign.runs_path().display(),
+        progress.ran
+    );
+    report(&campaign.out)
+}
+
+/// Summarizes DIR/runs.jsonl into DIR/summary.json and prints a line per experiment.
+fn report(dir: &Path) -> Result<(), Failure> {
+    let runs = dir.join("runs.jsonl");
+    let records =
+        read_records(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
+    let summary = summarize(&records);
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Run(e.into()))?;
+    let path = dir.join("summary.json");
+    std::fs::write(&path, text)
+        .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+    for (name, experiment) in &summary {
+        let overall = &experiment.overall;
+        println!(
+            "{name}: {} runs, success {:.1} % (95 %: {:.1}–{:.1} %), {} failed runs",
+            overall.runs,
+            100.0 * overall.success.rate,
+            100.0 * overall.success.low_95,
+            100.0 * overall.success.high_95,
+            overall.failed_runs
+        );
+    }
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// `I/N`, 1 ≤ I ≤ N, as a 0-based slice index and a count.
+fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
+    let bad = || Failure::Input(format!("--shard {text}: expected I/N with 1 ≤ I ≤ N"));
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i - 1, n))
 }
 
 fn print_summary(result: &RunResult) {

@@ -156,3 +156,54 @@ fn run_json_prints_the_result_and_a_bad_scene_is_refused() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(String::from_utf8(out.stderr).unwrap().lines().count(), 1);
 }
+
+#[test]
+fn an_experiment_resumes_and_its_report_is_rebuilt_from_the_runs() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-campaign-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = [
+        "experiment",
+        "table1",
+        "--quick",
+        "--reps",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let out = blindgrasp(&args);
+    assert!(out.status.success(), "{out:?}");
+    assert!(String::from_utf8(out.stdout).unwrap().contains("4 run now"));
+    let lines = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 4);
+    // Again: nothing to do, nothing duplicated.
+    let again = blindgrasp(&args);
+    assert!(
+        String::from_utf8(again.stdout)
+            .unwrap()
+            .contains("0 run now")
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("runs.jsonl")).unwrap(),
+        lines
+    );
+    // The summary comes from runs.jsonl alone.
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    let report = blindgrasp(&["report", dir.to_str().unwrap()]);
+    assert!(report.status.success(), "{report:?}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["table1"]["overall"]["runs"], 4);
+    assert_eq!(
+        summary["table1"]["settings"]["skin/object"]["success"]["rate"],
+        1.0
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    // Bad names and shards are input errors.
+    assert_eq!(blindgrasp(&["experiment", "fig9"]).status.code(), Some(2));
+    assert_eq!(
+        blindgrasp(&["experiment", "all", "--shard", "0/4"])
+            .status
+            .code(),
+        Some(2)
+    );
+}

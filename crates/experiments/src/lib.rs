@@ -1,8 +1,10 @@
 //! Runs of the method in the simulated workcell, judged against what only the simulator
 //! knows: where the objects really are.
 
+pub mod campaign;
 pub mod protocol;
 pub mod run;
+pub mod summary;
 pub mod trace;
 
 pub use run::{ObjectResult, RunResult, run_scene};

@@ -1,0 +1,281 @@
+//! Campaigns: every run of some experiments, in parallel, appended to `runs.jsonl` as each
+//! finishes, and resumable. Rerunning the same campaign in the same folder skips the runs
+//! already there, so a killed campaign loses at most the runs in flight.
+
+use std::collections::HashSet;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use blindgrasp_method::{MethodConfig, Strategy};
+use blindgrasp_sim::SimConfig;
+
+use crate::protocol::{Experiment, Setting, scene_of, settings, shard};
+use crate::run::{RunResult, run_scene};
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Campaign {
+    pub experiments: Vec<Experiment>,
+    pub strategy: Strategy,
+    /// Repetitions per setting; the paper's when `None`.
+    pub repetitions: Option<usize>,
+    /// A small but complete version: a few settings of each experiment, one repetition.
+    pub quick: bool,
+    /// Only the `index`-th of `count` slices of the settings.
+    pub shard: Option<(usize, usize)>,
+    pub jobs: usize,
+    pub out: PathBuf,
+    /// Stop after starting this many runs (the rest stay for the next invocation).
+    pub max_runs: Option<usize>,
+}
+
+/// One run as stored: one line of `runs.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub experiment: String,
+    pub setting: String,
+    pub repetition: usize,
+    pub seed: u64,
+    pub result: serde_json::Value,
+}
+
+impl RunRecord {
+    fn key(&self) -> (String, String, usize) {
+        (
+            self.experiment.clone(),
+            self.setting.clone(),
+            self.repetition,
+        )
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+/// How much a campaign did this time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    pub planned: usize,
+    pub already_done: usize,
+    pub ran: usize,
+}
+
+/// Settings `--quick` keeps of each experiment, spread evenly over its list.
+const QUICK_SETTINGS: usize = 4;
+
+impl Campaign {
+    /// Every (setting, repetition) of the campaign, in a fixed order.
+    pub fn plan(&self) -> Vec<(Setting, usize)> {
+        let mut runs = Vec::new();
+        for &experiment in &self.experiments {
+            let mut all = settings(experiment, self.strategy);
+            if self.quick {
+                let stride = all.len().div_ceil(QUICK_SETTINGS).max(1);
+                all = all
+                    .into_iter()
+                    .enumerate()
+                    .filter(|(i, _)| i % stride == 0)
+                    .map(|(_, s)| s)
+                    .collect();
+            }
+            if let Some((index, count)) = self.shard {
+                all = shard(all, index, count);
+            }
+            let reps = match (self.quick, self.repetitions) {
+                (_, Some(n)) => n,
+                (true, None) => 1,
+                (false, None) => experiment.repetitions(),
+            };
+            for setting in all {
+                for repetition in 0..reps {
+                    runs.push((setting.clone(), repetition));
+                }
+            }
+        }
+        runs
+    }
+
+    pub fn runs_path(&self) -> PathBuf {
+        self.out.join("runs.jsonl")
+    }
+
+    /// Runs what is not in `runs.jsonl` yet; `on_run` sees each finished run.
+    pub fn run(&self, on_run: &(dyn Fn(&RunRecord) + Sync)) -> Result<Progress, CampaignError> {
+        let io = |path: &Path| {
+            let path = path.display().to_string();
+            move |source| CampaignError::Io {
+                path: path.clone(),
+                source,
+            }
+        };
+        std::fs::create_dir_all(&self.out).map_err(io(&self.out))?;
+        let path = self.runs_path();
+        let done = read_done(&path).map_err(io(&path))?;
+        let plan = self.plan();
+        let mut pending: Vec<(Setting, usize)> = plan
+            .iter()
+            .filter(|(s, r)| !done.contains(&(s.experiment.name().to_string(), s.id.clone(), *r)))
+            .cloned()
+            .collect();
+        let already_done = plan.len() - pending.len();
+        if let Some(max) = self.max_runs {
+            pending.truncate(max);
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(io(&path))?;
+        let writer = Mutex::new(file);
+        let next = AtomicUsize::new(0);
+        let failure: Mutex<Option<CampaignError>> = Mutex::new(None);
+        let method = MethodConfig::default();
+        std::thread::scope(|scope| {
+            for _ in 0..self.jobs.max(1) {
+                scope.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::SeqCst);
+                        let Some((setting, repetition)) = pending.get(i) else {
+                            break;
+                        };
+                        let scene = scene_of(setting, *repetition);
+                        let result: RunResult =
+                            run_scene(&scene, setting.strategy, &method, SimConfig::default());
+                        let record = RunRecord {
+                            experiment: setting.experiment.name().to_string(),
+                            setting: setting.id.clone(),
+                            repetition: *repetition,
+                            seed: scene.seed,
+                            result: serde_json::to_value(&result).unwrap_or_default(),
+                        };
+                        let mut line = serde_json::to_string(&record).unwrap_or_default();
+                        line.push('\n');
+                        // One whole line per write, flushed: a kill leaves whole lines only,
+                        // or one torn last line, which the next start drops.
+                        let written = writer
+                            .lock()
+                            .map_err(|_| std::io::Error::other("writer poisoned"))
+                            .and_then(|mut f| {
+                                f.write_all(line.as_bytes())?;
+                                f.flush()
+                            });
+                        if let Err(e) = written {
+                            if let Ok(mut slot) = failure.lock() {
+                                slot.get_or_insert(io(&path)(e));
+                            }
+                            break;
+                        }
+                        on_run(&record);
+                    }
+                });
+            }
+        });
+        if let Some(error) = failure.into_inner().ok().flatten() {
+            return Err(error);
+        }
+        Ok(Progress {
+            planned: plan.len(),
+            already_done,
+            ran: pending.len(),
+        })
+    }
+}
+
+/// The keys of the runs already in `runs.jsonl`. A torn last line (a kill mid-write) is cut
+/// off the file so that new lines append cleanly.
+fn read_done(path: &Path) -> std::io::Result<HashSet<(String, String, usize)>> {
+    let mut done = HashSet::new();
+    let Ok(file) = File::open(path) else {
+        return Ok(done);
+    };
+    let mut good_bytes = 0u64;
+    let mut torn = false;
+    for line in BufReader::new(file).split(b'\n') {
+        let line = line?;
+        match serde_json::from_slice::<RunRecord>(&line) {
+            Ok(record) => {
+                done.insert(record.key());
+                good_bytes += line.len() as u64 + 1;
+            }
+            Err(_) => {
+                torn = true;
+                break;
+            }
+        }
+    }
+    if torn {
+        OpenOptions::new()
+            .write(true)
+            .open(path)?
+            .set_len(good_bytes)?;
+    }
+    Ok(done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn campaign(dir: &Path, max_runs: Option<usize>) -> Campaign {
+        Campaign {
+            experiments: vec![Experiment::Table1],
+            strategy: Strategy::Paper,
+            repetitions: Some(1),
+            quick: false,
+            shard: None,
+            jobs: 2,
+            out: dir.to_path_buf(),
+            max_runs,
+        }
+    }
+
+    fn records(dir: &Path) -> Vec<RunRecord> {
+        std::fs::read_to_string(dir.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn a_stopped_campaign_resumes_to_every_run_exactly_once() {
+        let dir = std::env::temp_dir().join(format!("blindgrasp-campaign-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // Two runs, then a kill that tears the last line mid-write.
+        let first = campaign(&dir, Some(2)).run(&|_| {}).unwrap();
+        assert_eq!((first.planned, first.already_done, first.ran), (4, 0, 2));
+        let mut file = OpenOptions::new()
+            .append(true)
+            .open(dir.join("runs.jsonl"))
+            .unwrap();
+        file.write_all(b"{\"experiment\":\"table1\",\"setting\":\"ba")
+            .unwrap();
+        drop(file);
+        // The rerun drops the torn line and runs only what is missing.
+        let second = campaign(&dir, None).run(&|_| {}).unwrap();
+        assert_eq!((second.already_done, second.ran), (2, 2));
+        let all = records(&dir);
+        let keys: HashSet<_> = all.iter().map(RunRecord::key).collect();
+        assert_eq!(all.len(), 4);
+        assert_eq!(keys.len(), 4, "a run was stored twice");
+        // Nothing left to do.
+        let third = campaign(&dir, None).run(&|_| {}).unwrap();
+        assert_eq!((third.already_done, third.ran), (4, 0));
+        // The results are real runs: the skin method's empty table was scanned to the end.
+        let empty = all.iter().find(|r| r.setting == "skin/empty").unwrap();
+        assert_eq!(empty.result["objects_total"], 0);
+        assert!(empty.result["sim_time_s"].as_f64().unwrap() > 60.0);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
