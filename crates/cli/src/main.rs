@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use blindgrasp_experiments::campaign::Campaign;
+use blindgrasp_experiments::campaign::{Campaign, merge};
 use blindgrasp_experiments::protocol::Experiment;
 use blindgrasp_experiments::summary::{read_records, summarize};
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
@@ -47,10 +47,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl.
+    /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl; or
+    /// `experiment merge OUT DIR...` to combine the runs of shards.
     Experiment {
-        /// table1 | position | shape | pairs | triples | all
+        /// table1 | position | shape | pairs | triples | all | merge
         name: String,
+        /// For merge: OUT, then the DIRs to combine.
+        paths: Vec<PathBuf>,
         #[arg(long, value_enum, default_value_t = MethodArg::Paper)]
         method: MethodArg,
         /// Repetitions per setting (default: the paper's).
@@ -118,8 +121,10 @@ fn main() -> ExitCode {
         } => check_scene(&scene),
         Command::Bench { json } => bench(json),
         Command::Report { dir } => report(&dir),
+        Command::Experiment { name, paths, .. } if name == "merge" => merge_runs(&paths),
         Command::Experiment {
             name,
+            paths: _,
             method,
             reps,
             jobs,
@@ -277,6 +282,25 @@ fn report(dir: &Path) -> Result<(), Failure> {
     }
     println!("wrote {}", path.display());
     Ok(())
+}
+
+fn merge_runs(paths: &[PathBuf]) -> Result<(), Failure> {
+    let [out, dirs @ ..] = paths else {
+        return Err(Failure::Input(
+            "usage: blindgrasp experiment merge OUT DIR...".into(),
+        ));
+    };
+    if dirs.is_empty() {
+        return Err(Failure::Input(
+            "usage: blindgrasp experiment merge OUT DIR...".into(),
+        ));
+    }
+    let runs = merge(out, dirs).map_err(|e| Failure::Input(e.to_string()))?;
+    println!(
+        "{runs} runs merged into {}",
+        out.join("runs.jsonl").display()
+    );
+    report(out)
 }
 
 /// `I/N`, 1 ≤ I ≤ N, as a 0-based slice index and a count.

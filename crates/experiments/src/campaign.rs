@@ -192,6 +192,41 @@ impl Campaign {
     }
 }
 
+/// Combines the `runs.jsonl` of `dirs` into `out/runs.jsonl`: every run once (the first copy
+/// met wins), in a stable order. Returns how many runs it holds.
+pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<usize, CampaignError> {
+    let mut seen = HashSet::new();
+    let mut merged: Vec<RunRecord> = Vec::new();
+    for dir in dirs {
+        let path = dir.join("runs.jsonl");
+        let records = crate::summary::read_records(&path).map_err(|source| CampaignError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        for record in records {
+            if seen.insert(record.key()) {
+                merged.push(record);
+            }
+        }
+    }
+    merged.sort_by_key(RunRecord::key);
+    std::fs::create_dir_all(out).map_err(|source| CampaignError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    let mut text = String::new();
+    for record in &merged {
+        text.push_str(&serde_json::to_string(record).unwrap_or_default());
+        text.push('\n');
+    }
+    let path = out.join("runs.jsonl");
+    std::fs::write(&path, text).map_err(|source| CampaignError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(merged.len())
+}
+
 /// The keys of the runs already in `runs.jsonl`. A torn last line (a kill mid-write) is cut
 /// off the file so that new lines append cleanly.
 fn read_done(path: &Path) -> std::io::Result<HashSet<(String, String, usize)>> {
@@ -226,6 +261,40 @@ fn read_done(path: &Path) -> std::io::Result<HashSet<(String, String, usize)>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_merged_equal_one_unsharded_campaign() {
+        let base = std::env::temp_dir().join(format!("blindgrasp-shards-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let quick = |out: PathBuf, shard| Campaign {
+            experiments: vec![Experiment::Table1, Experiment::Shape],
+            strategy: Strategy::Paper,
+            repetitions: Some(1),
+            quick: true,
+            shard,
+            jobs: 2,
+            out,
+            max_runs: None,
+        };
+        quick(base.join("whole"), None).run(&|_| {}).unwrap();
+        quick(base.join("a"), Some((0, 2))).run(&|_| {}).unwrap();
+        quick(base.join("b"), Some((1, 2))).run(&|_| {}).unwrap();
+        let n = merge(&base.join("merged"), &[base.join("a"), base.join("b")]).unwrap();
+        let comparable = |dir: &str| {
+            let mut runs: Vec<(String, String, usize, String)> = records(&base.join(dir))
+                .into_iter()
+                .map(|mut r| {
+                    r.result["wall_time_s"] = serde_json::Value::Null;
+                    (r.experiment, r.setting, r.repetition, r.result.to_string())
+                })
+                .collect();
+            runs.sort();
+            runs
+        };
+        assert_eq!(n, comparable("whole").len());
+        assert_eq!(comparable("merged"), comparable("whole"));
+        let _ = std::fs::remove_dir_all(&base);
+    }
 
     fn campaign(dir: &Path, max_runs: Option<usize>) -> Campaign {
         Campaign {
