@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 use blindgrasp_experiments::campaign::{Campaign, merge};
 use blindgrasp_experiments::protocol::Experiment;
+use blindgrasp_experiments::report::render;
 use blindgrasp_experiments::summary::{read_records, summarize};
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
@@ -71,7 +72,7 @@ enum Command {
         #[arg(long)]
         shard: Option<String>,
     },
-    /// Rebuild DIR/summary.json from DIR/runs.jsonl alone.
+    /// Rebuild DIR/summary.json and DIR/report.md from DIR/runs.jsonl alone.
     Report { dir: PathBuf },
     /// Scene files.
     Scene {
@@ -269,6 +270,15 @@ fn report(dir: &Path) -> Result<(), Failure> {
     let path = dir.join("summary.json");
     std::fs::write(&path, text)
         .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+    let provenance = format!(
+        "From `{}` ({} runs), by blindgrasp {}.",
+        runs.display(),
+        records.len(),
+        env!("CARGO_PKG_VERSION")
+    );
+    let report_path = dir.join("report.md");
+    std::fs::write(&report_path, render(&summary, &provenance))
+        .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", report_path.display())))?;
     for (name, experiment) in &summary {
         let overall = &experiment.overall;
         println!(
@@ -280,7 +290,7 @@ fn report(dir: &Path) -> Result<(), Failure> {
             overall.failed_runs
         );
     }
-    println!("wrote {}", path.display());
+    println!("wrote {} and {}", path.display(), report_path.display());
     Ok(())
 }
 

@@ -3,6 +3,7 @@
 
 pub mod campaign;
 pub mod protocol;
+pub mod report;
 pub mod run;
 pub mod summary;
 pub mod trace;

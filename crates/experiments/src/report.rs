@@ -1,0 +1,141 @@
+//! `report.md`: the paper's Table I and Table II with our numbers beside them, from a summary.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use crate::summary::{ExperimentSummary, Group};
+
+/// Table I of the paper: runtimes, s.
+const PAPER_TABLE1: [(&str, &str, f64); 4] = [
+    ("Baseline, no object", "baseline/empty", 1135.0),
+    ("Baseline, object", "baseline/object", 1198.0),
+    ("With skin, no object", "skin/empty", 87.0),
+    ("With skin, object", "skin/object", 197.0),
+];
+
+/// Table II of the paper: success rates, % (simulation, real world).
+const PAPER_TABLE2: [(&str, &str, f64, Option<f64>); 4] = [
+    ("Position variability (Fig. 5)", "position", 83.1, None),
+    ("Shape variability (Fig. 6)", "shape", 75.7, Some(85.7)),
+    ("Two objects at a time (Fig. 7)", "pairs", 85.5, Some(89.0)),
+    (
+        "Three objects at a time (Fig. 8)",
+        "triples",
+        81.5,
+        Some(88.0),
+    ),
+];
+
+fn mean_time(group: &Group) -> String {
+    group
+        .time_s
+        .as_ref()
+        .map_or("–".into(), |t| format!("{:.0} ± {:.0}", t.mean, t.sd))
+}
+
+/// The report's text. `provenance` says which command and commit made the runs.
+pub fn render(summary: &BTreeMap<String, ExperimentSummary>, provenance: &str) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# blindgrasp: the paper's experiments\n\n{provenance}\n"
+    );
+    let _ = writeln!(md, "## Table I: runtimes (simulated s, mean ± sd)\n");
+    let _ = writeln!(md, "| | ours | runs | paper |\n|---|---|---|---|");
+    for (label, setting, paper) in PAPER_TABLE1 {
+        let ours = summary.get("table1").and_then(|t| t.settings.get(setting));
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {} | {paper:.0} |",
+            ours.map_or("–".into(), mean_time),
+            ours.map_or(0, |g| g.runs)
+        );
+    }
+    let _ = writeln!(md, "\n## Table II: success rates (objects in the basket)\n");
+    let _ = writeln!(
+        md,
+        "| | ours (95 % interval) | runs | failed runs | paper, simulation | paper, real |\n|---|---|---|---|---|---|"
+    );
+    for (label, experiment, paper_sim, paper_real) in PAPER_TABLE2 {
+        let ours = summary.get(experiment).map(|e| &e.overall);
+        let rate = ours.map_or("–".into(), |g| {
+            format!(
+                "{:.1} % ({:.1}–{:.1} %)",
+                100.0 * g.success.rate,
+                100.0 * g.success.low_95,
+                100.0 * g.success.high_95
+            )
+        });
+        let _ = writeln!(
+            md,
+            "| {label} | {rate} | {} | {} | {paper_sim:.1} % | {} |",
+            ours.map_or(0, |g| g.runs),
+            ours.map_or(0, |g| g.failed_runs),
+            paper_real.map_or("–".into(), |r| format!("{r:.1} %"))
+        );
+    }
+    let _ = writeln!(md, "\n## Grasp attempts per found object (mean ± sd)\n");
+    let _ = writeln!(
+        md,
+        "| experiment | ours | paper, simulation |\n|---|---|---|"
+    );
+    for (name, experiment) in summary {
+        let attempts = experiment
+            .overall
+            .grasp_attempts
+            .as_ref()
+            .map_or("–".into(), |a| format!("{:.2} ± {:.2}", a.mean, a.sd));
+        let paper = if name == "shape" { "2.2 ± 1.9" } else { "–" };
+        let _ = writeln!(md, "| {name} | {attempts} | {paper} |");
+    }
+    let _ = writeln!(
+        md,
+        "\nPer-setting numbers are in `summary.json`. The figures (Fig. 5–8) are not drawn yet."
+    );
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::RunRecord;
+    use crate::summary::summarize;
+
+    #[test]
+    fn the_tables_carry_our_numbers_beside_the_papers() {
+        let run = |experiment: &str, setting: &str, time: f64, in_basket: u64| RunRecord {
+            experiment: experiment.into(),
+            setting: setting.into(),
+            repetition: 0,
+            seed: 0,
+            result: serde_json::json!({
+                "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
+                "sim_time_s": time, "objects": [{"found": true, "grasp_attempts": 1}],
+            }),
+        };
+        let summary = summarize(&[
+            run("table1", "skin/object", 140.0, 1),
+            run("table1", "baseline/object", 400.0, 1),
+            run("shape", "wood_block@+45", 200.0, 0),
+            run("shape", "chips_can@+0", 90.0, 1),
+        ]);
+        let md = render(&summary, "made by a test");
+        assert!(
+            md.contains("| With skin, object | 140 ± 0 | 1 | 197 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| Baseline, object | 400 ± 0 | 1 | 1198 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| Shape variability (Fig. 6) | 50.0 % ("),
+            "{md}"
+        );
+        assert!(md.contains("| 75.7 % | 85.7 % |"), "{md}");
+        assert!(
+            md.contains("| Position variability (Fig. 5) | – | 0 |"),
+            "{md}"
+        );
+    }
+}
