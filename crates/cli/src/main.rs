@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use blindgrasp_experiments::campaign::{Campaign, merge};
+use blindgrasp_experiments::figures::draw_figures;
 use blindgrasp_experiments::protocol::Experiment;
 use blindgrasp_experiments::report::render;
 use blindgrasp_experiments::summary::{read_records, summarize};
@@ -276,8 +277,13 @@ fn report(dir: &Path) -> Result<(), Failure> {
         records.len(),
         env!("CARGO_PKG_VERSION")
     );
+    let figures: Vec<String> = draw_figures(&summary, dir)
+        .map_err(|e| Failure::Run(e.into()))?
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
     let report_path = dir.join("report.md");
-    std::fs::write(&report_path, render(&summary, &provenance))
+    std::fs::write(&report_path, render(&summary, &provenance, &figures))
         .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", report_path.display())))?;
     for (name, experiment) in &summary {
         let overall = &experiment.overall;

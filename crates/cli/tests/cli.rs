@@ -159,6 +159,7 @@ fn run_json_prints_the_result_and_a_bad_scene_is_refused() {
 
 #[test]
 fn an_experiment_resumes_and_its_report_is_rebuilt_from_the_runs() {
+    // table1 has no figure; `all --quick` below draws them.
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-campaign-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let args = [
@@ -206,4 +207,41 @@ fn an_experiment_resumes_and_its_report_is_rebuilt_from_the_runs() {
             .code(),
         Some(2)
     );
+}
+
+#[test]
+fn experiment_all_quick_produces_every_file() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-all-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = blindgrasp(&[
+        "experiment",
+        "all",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    for file in ["runs.jsonl", "summary.json", "report.md"] {
+        assert!(dir.join(file).exists(), "{file} missing");
+    }
+    for figure in ["fig5_position", "fig6_shape", "fig7_pairs", "fig8_triples"] {
+        let png = std::fs::read(dir.join(format!("{figure}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{figure}");
+        let svg = std::fs::read_to_string(dir.join(format!("{figure}.svg"))).unwrap();
+        assert!(svg.contains("<svg"), "{figure}");
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("Table II") && report.contains("![fig8_triples.png]"),
+        "{report}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    for experiment in ["table1", "position", "shape", "pairs", "triples"] {
+        assert!(
+            summary[experiment]["overall"]["runs"].as_u64().unwrap() >= 1,
+            "{experiment}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,6 +2,7 @@
 //! knows: where the objects really are.
 
 pub mod campaign;
+pub mod figures;
 pub mod protocol;
 pub mod report;
 pub mod run;

@@ -33,8 +33,13 @@ fn mean_time(group: &Group) -> String {
         .map_or("–".into(), |t| format!("{:.0} ± {:.0}", t.mean, t.sd))
 }
 
-/// The report's text. `provenance` says which command and commit made the runs.
-pub fn render(summary: &BTreeMap<String, ExperimentSummary>, provenance: &str) -> String {
+/// The report's text. `provenance` says which command and commit made the runs; `figures`
+/// are the picture files beside the report.
+pub fn render(
+    summary: &BTreeMap<String, ExperimentSummary>,
+    provenance: &str,
+    figures: &[String],
+) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -88,9 +93,18 @@ pub fn render(summary: &BTreeMap<String, ExperimentSummary>, provenance: &str) -
         let paper = if name == "shape" { "2.2 ± 1.9" } else { "–" };
         let _ = writeln!(md, "| {name} | {attempts} | {paper} |");
     }
+    if !figures.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n## Figures\n\nSuccess is colour, red (0) to green (1); circle size is the mean run time.\n"
+        );
+        for figure in figures {
+            let _ = writeln!(md, "![{figure}]({figure})\n");
+        }
+    }
     let _ = writeln!(
         md,
-        "\nPer-setting numbers are in `summary.json`. The figures (Fig. 5–8) are not drawn yet."
+        "\nPer-setting numbers are in `summary.json` (also as SVG beside each PNG)."
     );
     md
 }
@@ -119,7 +133,8 @@ mod tests {
             run("shape", "wood_block@+45", 200.0, 0),
             run("shape", "chips_can@+0", 90.0, 1),
         ]);
-        let md = render(&summary, "made by a test");
+        let md = render(&summary, "made by a test", &["fig6_shape.png".into()]);
+        assert!(md.contains("![fig6_shape.png](fig6_shape.png)"), "{md}");
         assert!(
             md.contains("| With skin, object | 140 ± 0 | 1 | 197 |"),
             "{md}"

@@ -1,0 +1,315 @@
+//! The paper's figures from a campaign's summary, as PNG and SVG: the position heatmap
+//! (Fig. 5), the shape × rotation bubbles (Fig. 6), the pair matrix (Fig. 7) and the stacked
+//! bars of the triples (Fig. 8). Success is colour (red 0 → green 1); time is circle size.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+
+use blindgrasp_method::Strategy;
+use blindgrasp_model::objects::ObjectKind;
+
+use crate::protocol::{Experiment, Setting, settings};
+use crate::summary::{ExperimentSummary, Group};
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT_FAMILY: &str = "sans-serif";
+
+#[derive(Debug, thiserror::Error)]
+#[error("figure {path}: {message}")]
+pub struct FigureError {
+    path: String,
+    message: String,
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Success rate as a colour, red (0) through yellow to green (1).
+fn success_colour(rate: f64) -> RGBColor {
+    let r = rate.clamp(0.0, 1.0);
+    let (red, green) = if r < 0.5 {
+        (220.0, 60.0 + 2.0 * r * 160.0)
+    } else {
+        (220.0 - (r - 0.5) * 2.0 * 180.0, 220.0)
+    };
+    RGBColor(red as u8, green as u8, 60)
+}
+
+fn object_colour(kind: ObjectKind) -> RGBColor {
+    match kind {
+        ObjectKind::ChipsCan => RGBColor(200, 40, 40),
+        ObjectKind::MustardBottle => RGBColor(230, 190, 30),
+        ObjectKind::BleachCleanser => RGBColor(60, 120, 220),
+        ObjectKind::WindexBottle => RGBColor(60, 180, 200),
+        _ => RGBColor(150, 100, 50),
+    }
+}
+
+fn short(kind: ObjectKind) -> &'static str {
+    match kind {
+        ObjectKind::ChipsCan => "can",
+        ObjectKind::MustardBottle => "mustard",
+        ObjectKind::BleachCleanser => "bleach",
+        ObjectKind::WindexBottle => "windex",
+        ObjectKind::WoodBlock => "block",
+        other => other.name(),
+    }
+}
+
+/// Each setting of `experiment` with its group in the summary, if it ran.
+fn with_groups(experiment: Experiment, summary: &ExperimentSummary) -> Vec<(Setting, &Group)> {
+    settings(experiment, Strategy::Paper)
+        .into_iter()
+        .filter_map(|s| summary.settings.get(&s.id).map(|g| (s, g)))
+        .collect()
+}
+
+/// Draws every figure whose experiment is in `summary` into `dir`, as PNG and SVG; returns
+/// the PNG files written.
+pub fn draw_figures(
+    summary: &BTreeMap<String, ExperimentSummary>,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, FigureError> {
+    register_font(FONT_FAMILY, FontStyle::Normal, FONT).map_err(|_| FigureError {
+        path: dir.display().to_string(),
+        message: "the embedded font does not load".into(),
+    })?;
+    let figures = [
+        (Experiment::Position, "fig5_position", (760, 700)),
+        (Experiment::Shape, "fig6_shape", (760, 520)),
+        (Experiment::Pairs, "fig7_pairs", (640, 600)),
+        (Experiment::Triples, "fig8_triples", (1100, 520)),
+    ];
+    let mut written = Vec::new();
+    for (experiment, name, size) in figures {
+        let Some(data) = summary.get(experiment.name()) else {
+            continue;
+        };
+        let png_path = dir.join(format!("{name}.png"));
+        let svg_path = dir.join(format!("{name}.svg"));
+        let error = |path: &Path, e: Box<dyn std::error::Error>| FigureError {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        {
+            let root = BitMapBackend::new(&png_path, size).into_drawing_area();
+            draw_one(experiment, data, &root).map_err(|e| error(&png_path, e))?;
+            root.present().map_err(|e| error(&png_path, e.into()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg_path, size).into_drawing_area();
+            draw_one(experiment, data, &root).map_err(|e| error(&svg_path, e))?;
+            root.present().map_err(|e| error(&svg_path, e.into()))?;
+        }
+        written.push(png_path);
+    }
+    Ok(written)
+}
+
+fn draw_one<DB: DrawingBackend>(
+    experiment: Experiment,
+    data: &ExperimentSummary,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    match experiment {
+        Experiment::Position => position(data, root),
+        Experiment::Shape => shape(data, root),
+        Experiment::Pairs => pairs(data, root),
+        Experiment::Triples => triples(data, root),
+        Experiment::Table1 => Ok(()),
+    }
+}
+
+fn position<DB: DrawingBackend>(
+    data: &ExperimentSummary,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let caption = format!(
+        "Fig. 5: chips can by position, success {:.1} %",
+        100.0 * data.overall.success.rate
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT_FAMILY, 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(-0.32..0.32, 0.28..0.92)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style((FONT_FAMILY, 12))
+        .disable_mesh()
+        .draw()?;
+    for (setting, group) in with_groups(Experiment::Position, data) {
+        let (x, y) = (setting.objects[0].x_m, setting.objects[0].y_m);
+        chart.draw_series([Rectangle::new(
+            [(x - 0.02, y - 0.02), (x + 0.02, y + 0.02)],
+            success_colour(group.success.rate).filled(),
+        )])?;
+    }
+    Ok(())
+}
+
+fn shape<DB: DrawingBackend>(data: &ExperimentSummary, root: &DrawingArea<DB, Shift>) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let caption = format!(
+        "Fig. 6: shape × rotation, success {:.1} % (size: mean time)",
+        100.0 * data.overall.success.rate
+    );
+    let kinds = ObjectKind::YCB;
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT_FAMILY, 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..4.5, -112.5..112.5)?;
+    chart
+        .configure_mesh()
+        .x_labels(5)
+        .x_label_formatter(&|i: &f64| {
+            kinds
+                .get(i.round().max(0.0) as usize)
+                .map_or(String::new(), |k| short(*k).to_string())
+        })
+        .y_desc("rotation (°)")
+        .label_style((FONT_FAMILY, 12))
+        .disable_mesh()
+        .draw()?;
+    let groups = with_groups(Experiment::Shape, data);
+    let longest = groups
+        .iter()
+        .filter_map(|(_, g)| g.time_s.as_ref().map(|t| t.mean))
+        .fold(1.0, f64::max);
+    for (setting, group) in groups {
+        let placed = setting.objects[0];
+        let column = kinds.iter().position(|k| *k == placed.kind).unwrap_or(0) as f64;
+        let time = group.time_s.as_ref().map_or(0.0, |t| t.mean);
+        let radius = (8.0 + 22.0 * time / longest) as i32;
+        chart.draw_series([Circle::new(
+            (column, placed.yaw_deg),
+            radius,
+            success_colour(group.success.rate).filled(),
+        )])?;
+    }
+    Ok(())
+}
+
+fn pairs<DB: DrawingBackend>(data: &ExperimentSummary, root: &DrawingArea<DB, Shift>) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let caption = format!(
+        "Fig. 7: pairs (column met first), success {:.1} %",
+        100.0 * data.overall.success.rate
+    );
+    let kinds = ObjectKind::YCB;
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT_FAMILY, 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..4.5, -0.5..4.5)?;
+    let label = |i: &f64| {
+        kinds
+            .get(i.round().max(0.0) as usize)
+            .map_or(String::new(), |k| short(*k).to_string())
+    };
+    chart
+        .configure_mesh()
+        .x_labels(5)
+        .y_labels(5)
+        .x_label_formatter(&label)
+        .y_label_formatter(&label)
+        .label_style((FONT_FAMILY, 12))
+        .disable_mesh()
+        .draw()?;
+    let groups = with_groups(Experiment::Pairs, data);
+    let longest = groups
+        .iter()
+        .filter_map(|(_, g)| g.time_s.as_ref().map(|t| t.mean))
+        .fold(1.0, f64::max);
+    for (setting, group) in groups {
+        let index = |k: ObjectKind| kinds.iter().position(|x| *x == k).unwrap_or(0) as f64;
+        let (first, second) = (setting.objects[0].kind, setting.objects[1].kind);
+        let time = group.time_s.as_ref().map_or(0.0, |t| t.mean);
+        chart.draw_series([Circle::new(
+            (index(first), index(second)),
+            (8.0 + 22.0 * time / longest) as i32,
+            success_colour(group.success.rate).filled(),
+        )])?;
+    }
+    Ok(())
+}
+
+fn triples<DB: DrawingBackend>(
+    data: &ExperimentSummary,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let caption = format!(
+        "Fig. 8: triples (bottom: met first), success {:.1} %",
+        100.0 * data.overall.success.rate
+    );
+    let groups = with_groups(Experiment::Triples, data);
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT_FAMILY, 20))
+        .margin(15)
+        .x_label_area_size(20)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..groups.len().max(1) as f64, 0.0..1.0)?;
+    chart
+        .configure_mesh()
+        .y_desc("success rate")
+        .x_labels(0)
+        .label_style((FONT_FAMILY, 12))
+        .disable_mesh()
+        .draw()?;
+    for (i, (setting, group)) in groups.iter().enumerate() {
+        let segment = group.success.rate / 3.0;
+        for (k, object) in setting.objects.iter().enumerate() {
+            let (lo, hi) = (k as f64 * segment, (k + 1) as f64 * segment);
+            chart.draw_series([Rectangle::new(
+                [(i as f64 + 0.1, lo), (i as f64 + 0.9, hi)],
+                object_colour(object.kind).filled(),
+            )])?;
+        }
+    }
+    for (k, kind) in ObjectKind::YCB.iter().enumerate() {
+        let x = 20 + 120 * k as i32;
+        root.draw(&Rectangle::new(
+            [(x, 495), (x + 14, 507)],
+            object_colour(*kind).filled(),
+        ))?;
+        root.draw(&Text::new(short(*kind), (x + 18, 494), (FONT_FAMILY, 13)))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn success_runs_from_red_to_green() {
+        let (low, high) = (success_colour(0.0), success_colour(1.0));
+        assert!(low.0 > low.1 && high.1 > high.0, "{low:?} {high:?}");
+    }
+}
