@@ -176,3 +176,17 @@ fn the_same_scene_and_seed_give_the_same_result() {
         strip(run(&scene, Strategy::Paper))
     );
 }
+
+/// Found by the full campaign: a straight rise out of reach after a probe sweep ended the run
+/// as "pose out of reach of the arm".
+#[test]
+fn a_rise_out_of_reach_goes_home_instead_of_ending_the_run() {
+    use blindgrasp_experiments::protocol::{Experiment, scene_of, settings};
+    let setting = settings(Experiment::Triples, Strategy::Paper)
+        .into_iter()
+        .find(|s| s.id == "chips_can+bleach_cleanser+mustard_bottle")
+        .unwrap();
+    let result = run(&scene_of(&setting, 1), Strategy::Paper);
+    assert_eq!(result.failure, None);
+    assert_eq!(result.end, RunEnd::Completed);
+}

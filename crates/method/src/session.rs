@@ -9,6 +9,7 @@ use blindgrasp_hardware::{
 use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
+use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 
 use crate::config::MethodConfig;
@@ -69,18 +70,23 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             .move_joints(target, self.config.travel, StopWhen::NEVER)
     }
 
-    /// Straight up from where the tool is to the travel height.
+    /// Straight up from where the tool is to the travel height; where a straight rise cannot
+    /// be driven (near the base, or at the edge of reach), back to the home pose instead.
     pub fn rise(&mut self) -> Step<()> {
         let tcp = self.robot.tcp_pose().translation.vector;
-        if tcp.z < self.config.travel_height_m - 1e-3 {
-            let up = Point3::new(tcp.x, tcp.y, self.config.travel_height_m);
-            self.robot.move_linear(
-                up,
-                LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
-                StopWhen::NEVER,
-            )?;
+        if tcp.z >= self.config.travel_height_m - 1e-3 {
+            return Ok(());
         }
-        Ok(())
+        let up = Point3::new(tcp.x, tcp.y, self.config.travel_height_m);
+        match self.robot.move_linear(
+            up,
+            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+            StopWhen::NEVER,
+        ) {
+            Ok(_) => Ok(()),
+            Err(e) if is_unreachable(&e) => self.travel_to(Ur10e::HOME).map(|_| ()),
+            Err(e) => Err(e),
+        }
     }
 
     /// Over the table at travel height to `at`, then straight down to `height_m`, with the
