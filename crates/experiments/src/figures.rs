@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 
 use blindgrasp_method::Strategy;
 use blindgrasp_model::objects::ObjectKind;
@@ -15,8 +14,7 @@ use blindgrasp_model::objects::ObjectKind;
 use crate::protocol::{Experiment, Setting, settings};
 use crate::summary::{ExperimentSummary, Group};
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-const FONT_FAMILY: &str = "sans-serif";
+use crate::font::FAMILY as FONT_FAMILY;
 
 #[derive(Debug, thiserror::Error)]
 #[error("figure {path}: {message}")]
@@ -59,6 +57,18 @@ fn short(kind: ObjectKind) -> &'static str {
     }
 }
 
+/// Circle radius in pixels for a group's mean run time: 8 to 30, the longest the largest.
+fn bubble_sizes(groups: &[(Setting, &Group)]) -> impl Fn(&Group) -> i32 + use<> {
+    let longest = groups
+        .iter()
+        .filter_map(|(_, g)| g.time_s.as_ref().map(|t| t.mean))
+        .fold(1.0, f64::max);
+    move |group| {
+        let time = group.time_s.as_ref().map_or(0.0, |t| t.mean);
+        (8.0 + 22.0 * time / longest) as i32
+    }
+}
+
 /// Each setting of `experiment` with its group in the summary, if it ran.
 fn with_groups(experiment: Experiment, summary: &ExperimentSummary) -> Vec<(Setting, &Group)> {
     settings(experiment, Strategy::Paper)
@@ -73,10 +83,12 @@ pub fn draw_figures(
     summary: &BTreeMap<String, ExperimentSummary>,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, FigureError> {
-    register_font(FONT_FAMILY, FontStyle::Normal, FONT).map_err(|_| FigureError {
-        path: dir.display().to_string(),
-        message: "the embedded font does not load".into(),
-    })?;
+    if !crate::font::register() {
+        return Err(FigureError {
+            path: dir.display().to_string(),
+            message: "the embedded font does not load".into(),
+        });
+    }
     let figures = [
         (Experiment::Position, "fig5_position", (760, 700)),
         (Experiment::Shape, "fig6_shape", (760, 520)),
@@ -190,18 +202,13 @@ where
         .disable_mesh()
         .draw()?;
     let groups = with_groups(Experiment::Shape, data);
-    let longest = groups
-        .iter()
-        .filter_map(|(_, g)| g.time_s.as_ref().map(|t| t.mean))
-        .fold(1.0, f64::max);
+    let radius = bubble_sizes(&groups);
     for (setting, group) in groups {
         let placed = setting.objects[0];
         let column = kinds.iter().position(|k| *k == placed.kind).unwrap_or(0) as f64;
-        let time = group.time_s.as_ref().map_or(0.0, |t| t.mean);
-        let radius = (8.0 + 22.0 * time / longest) as i32;
         chart.draw_series([Circle::new(
             (column, placed.yaw_deg),
-            radius,
+            radius(group),
             success_colour(group.success.rate).filled(),
         )])?;
     }
@@ -239,17 +246,13 @@ where
         .disable_mesh()
         .draw()?;
     let groups = with_groups(Experiment::Pairs, data);
-    let longest = groups
-        .iter()
-        .filter_map(|(_, g)| g.time_s.as_ref().map(|t| t.mean))
-        .fold(1.0, f64::max);
+    let radius = bubble_sizes(&groups);
     for (setting, group) in groups {
         let index = |k: ObjectKind| kinds.iter().position(|x| *x == k).unwrap_or(0) as f64;
         let (first, second) = (setting.objects[0].kind, setting.objects[1].kind);
-        let time = group.time_s.as_ref().map_or(0.0, |t| t.mean);
         chart.draw_series([Circle::new(
             (index(first), index(second)),
-            (8.0 + 22.0 * time / longest) as i32,
+            radius(group),
             success_colour(group.success.rate).filled(),
         )])?;
     }

@@ -3,6 +3,7 @@
 
 pub mod campaign;
 pub mod figures;
+mod font;
 pub mod protocol;
 pub mod report;
 pub mod run;

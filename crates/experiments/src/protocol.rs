@@ -156,11 +156,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             .into_iter()
             .map(|kinds| {
                 setting(
-                    kinds
-                        .iter()
-                        .map(|k| short(*k))
-                        .collect::<Vec<_>>()
-                        .join("+"),
+                    joined(&kinds),
                     strategy,
                     vec![at(kinds[0], SECOND, 0.0), at(kinds[1], THIRD, 0.0)],
                 )
@@ -170,11 +166,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             .into_iter()
             .map(|kinds| {
                 setting(
-                    kinds
-                        .iter()
-                        .map(|k| short(*k))
-                        .collect::<Vec<_>>()
-                        .join("+"),
+                    joined(&kinds),
                     strategy,
                     vec![
                         at(kinds[0], SECOND, 0.0),
@@ -185,6 +177,11 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             })
             .collect(),
     }
+}
+
+/// A multi-object setting's id: its kinds in order, joined by `+`.
+fn joined(kinds: &[ObjectKind]) -> String {
+    kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join("+")
 }
 
 /// All ordered selections of `n` different YCB objects, in a fixed order. The object placed

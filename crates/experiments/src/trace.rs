@@ -6,15 +6,13 @@ use std::path::Path;
 
 use nalgebra::{Point2, Vector2};
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 
 use blindgrasp_method::Event;
 use blindgrasp_model::geometry::Workcell;
 
 use crate::run::RunResult;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-const FONT_FAMILY: &str = "sans-serif";
+use crate::font::FAMILY as FONT_FAMILY;
 
 #[derive(Debug, thiserror::Error)]
 #[error("trace {path}: {message}")]
@@ -33,9 +31,9 @@ pub fn draw_trace(result: &RunResult, path: &Path) -> Result<(), TraceError> {
         path: path.display().to_string(),
         message,
     };
-    // Registering twice is harmless; the font is static.
-    register_font(FONT_FAMILY, FontStyle::Normal, FONT)
-        .map_err(|_| error("the embedded font does not load".into()))?;
+    if !crate::font::register() {
+        return Err(error("the embedded font does not load".into()));
+    }
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     draw(result, &root).map_err(|e| error(e.to_string()))?;
     root.present().map_err(|e| error(e.to_string()))
