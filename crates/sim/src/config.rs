@@ -22,6 +22,13 @@ pub struct SimConfig {
     /// with the default, objects held still crept 2–6 mm in the jaws within 1.5 s; with this,
     /// about 1 mm.
     pub coulomb_friction: bool,
+    /// A contact pair whose relative pose drifted less than this since its last full update
+    /// keeps its old contact points and normal (rapier's contact recycling). rapier's default,
+    /// 5 cm, let a finger carry an edge contact of the table across a 4–20 mm gap: its stale
+    /// normal made the solver push with 100–370 N on nothing. Below half a millimetre a stale
+    /// contact cannot matter: fingers sink 1.5 mm into what they hold, and a pad fires at 2 mm.
+    /// Resting pairs keep the speed-up.
+    pub contact_recycle_distance_m: f64,
     /// AIRSKIN through the lab's custom controller (the paper).
     pub skin_rate_hz: f64,
     /// From a pad's sample to the stop command reaching the arm: one controller cycle plus ROS
@@ -65,6 +72,7 @@ impl Default for SimConfig {
             solver_iterations_free_gripper: 6,
             contact_natural_frequency_hz: 60.0,
             coulomb_friction: true,
+            contact_recycle_distance_m: 5e-4,
             skin_rate_hz: 30.0,
             skin_latency_s: 0.02,
             skin_gain_per_m: 1.0e4,

@@ -96,6 +96,9 @@ impl World {
             .integration_parameters
             .static_contact_softness
             .natural_frequency = 2.0 * hz;
+        physics
+            .integration_parameters
+            .normalized_contact_recycle_distance = config.contact_recycle_distance_m as f32;
         if config.coulomb_friction {
             physics.integration_parameters.friction_model = FrictionModel::Coulomb;
             physics.integration_parameters.friction_in_bias_pass = true;
