@@ -358,6 +358,10 @@ fn print_summary(result: &RunResult) {
                 format!("in the basket at {t:.1} s (pushed off the table, not placed)")
             }
             Some(t) => format!("in the basket at {t:.1} s"),
+            None if object.off_table => format!(
+                "off the table, on the floor at ({:+.3}, {:+.3})",
+                object.final_x, object.final_y
+            ),
             None => format!(
                 "left at ({:+.3}, {:+.3}, {:+.3})",
                 object.final_x, object.final_y, object.final_z

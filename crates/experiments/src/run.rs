@@ -11,11 +11,6 @@ use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_sim::{SimConfig, SimRobot};
 
-/// Anything below the lab floor, or farther from the base than this, has left the workcell
-/// (the floor is 20 × 20 m).
-const WORKCELL_FLOOR_Z_M: f64 = -1.0;
-const WORKCELL_RADIUS_M: f64 = 9.0;
-
 /// What became of one object.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectResult {
@@ -37,6 +32,8 @@ pub struct ObjectResult {
     /// stands beside the table's +x edge). Counted in the basket all the same, as the paper
     /// counts what ends there; said here so it is not mistaken for a grasp.
     pub pushed_in: bool,
+    /// It ended on the floor: pushed or dropped off the table, not into the basket.
+    pub off_table: bool,
     /// Where it ended.
     pub final_x: f64,
     pub final_y: f64,
@@ -150,6 +147,7 @@ pub fn run_scene(
                 true_centre_at_estimate: None,
                 time_in_basket_s: None,
                 pushed_in: false,
+                off_table: false,
                 final_x: o.x_m,
                 final_y: o.y_m,
                 final_z: 0.0,
@@ -180,21 +178,13 @@ pub fn run_scene(
     for (result, truth) in objects.iter_mut().zip(&truth) {
         let p = truth.pose.translation.vector;
         result.in_basket = truth.in_basket;
+        result.off_table = truth.off_table;
         (result.final_x, result.final_y, result.final_z) = (p.x, p.y, p.z);
     }
     let objects_in_basket = objects.iter().filter(|o| o.in_basket).count();
     let objects_total = objects.len();
-    let thrown = objects
-        .iter()
-        .find(|o| o.final_z < WORKCELL_FLOOR_Z_M || o.final_x.hypot(o.final_y) > WORKCELL_RADIUS_M);
-    let failure = match (&log.end, thrown) {
-        (RunEnd::Failed { reason }, _) => Some(reason.clone()),
-        // The engine has no rolling resistance: a toppled can pushed off the table can roll
-        // across the whole floor. Such a run says nothing about the method.
-        (_, Some(o)) => Some(format!(
-            "physics: {} left the workcell (rolled or thrown past {WORKCELL_RADIUS_M} m), to ({:.1}, {:.1}, {:.1})",
-            o.kind, o.final_x, o.final_y, o.final_z
-        )),
+    let failure = match &log.end {
+        RunEnd::Failed { reason } => Some(reason.clone()),
         _ => None,
     };
     RunResult {

@@ -34,6 +34,8 @@ pub struct ObjectTruth {
     pub kind: ObjectKind,
     pub pose: Pose,
     pub in_basket: bool,
+    /// Fallen off the table, and not into the basket: on the floor (or on its way there).
+    pub off_table: bool,
     /// Tilt of the object's up axis from vertical, rad.
     pub tilt_rad: f64,
 }
@@ -122,18 +124,33 @@ impl SimRobot {
                 let pose = self.world.object_pose(i);
                 let p = pose.translation.vector;
                 let up = pose.rotation * Vector3::z();
+                let in_basket = self
+                    .workcell
+                    .basket
+                    .contains(nalgebra::Point2::new(p.x, p.y))
+                    && p.z < self.workcell.basket_rim_z_m;
                 ObjectTruth {
                     kind: self.world.objects[i].kind,
-                    in_basket: self
-                        .workcell
-                        .basket
-                        .contains(nalgebra::Point2::new(p.x, p.y))
-                        && p.z < self.workcell.basket_rim_z_m,
+                    in_basket,
+                    off_table: !in_basket && p.z < -self.workcell.table_thickness_m,
                     tilt_rad: up.angle(&Vector3::z()),
                     pose,
                 }
             })
             .collect()
+    }
+
+    /// Sets object `i`'s pose and velocity, for tests that start from a state no scene file
+    /// can describe (a can already rolling).
+    pub fn set_object_state(
+        &mut self,
+        i: usize,
+        pose: &Pose,
+        linear_m_s: &Vector3<f64>,
+        angular_rad_s: &Vector3<f64>,
+    ) {
+        self.world
+            .set_object_state(i, pose, linear_m_s, angular_rad_s);
     }
 
     /// The bits of every body's state: equal for equal runs.

@@ -28,13 +28,6 @@ use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_en
 /// has pushed an object out of a squeeze.
 const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
 
-/// The engine has no rolling resistance: a toppled can pushed off the table would roll across
-/// the whole floor. Angular damping on the objects stands in for it (a can rolling at 0.5 m/s
-/// stops within about a metre).
-const ROLLING_DAMPING_PER_S: f32 = 0.5;
-
-/// The floor under the table (pyUR's table stands 0.75 m high).
-const FLOOR_Z_M: f64 = -0.75;
 
 const FIXED: Group = Group::GROUP_1;
 const ARM: Group = Group::GROUP_2;
@@ -78,6 +71,9 @@ pub(crate) struct World {
     finger_joints: [ImpulseJointHandle; 2],
     gripper_colliders: Vec<ColliderHandle>,
     pub objects: Vec<ObjectBody>,
+    /// Fixed surfaces that resist rolling, with their lever arms (m).
+    rolling_surfaces: Vec<(ColliderHandle, f64)>,
+    workcell: Workcell,
     rg6: Rg6,
 }
 
@@ -104,7 +100,7 @@ impl World {
             physics.integration_parameters.friction_in_bias_pass = true;
         }
         let workcell = Workcell::default();
-        build_fixed(&mut physics, &workcell);
+        let rolling_surfaces = build_fixed(&mut physics, &workcell);
 
         let links = Link::ALL.map(|link| {
             let body = physics.insert_body(
@@ -202,7 +198,6 @@ impl World {
                 let body = physics.insert_body(
                     RigidBodyBuilder::dynamic()
                         .pose(to_engine_pose(&pose))
-                        .angular_damping(ROLLING_DAMPING_PER_S)
                         // Squeezed between a finger and the table, an object can be shot out
                         // fast enough to pass through a thin collider in one step.
                         .ccd_enabled(true),
@@ -243,13 +238,69 @@ impl World {
             finger_joints,
             gripper_colliders,
             objects,
+            rolling_surfaces,
+            workcell,
             rg6: *rg6,
         }
     }
 
     pub fn step(&mut self, solver_iterations: usize) {
         self.physics.integration_parameters.num_solver_iterations = solver_iterations;
+        self.resist_rolling();
         self.physics.step();
+    }
+
+    /// The engine has no rolling resistance: without it a toppled can rolls off the table and
+    /// across the floor. Each object resting on a fixed surface gets the torque impulse b·N·dt
+    /// against its rolling (its angular velocity about horizontal axes), N from the last
+    /// step's contact impulses, never more than stops the rolling.
+    fn resist_rolling(&mut self) {
+        for i in 0..self.objects.len() {
+            let torque_impulse = self.rolling_resistance_impulse(i);
+            if torque_impulse <= 0.0 {
+                continue;
+            }
+            let Some(body) = self.physics.bodies.get_mut(self.objects[i].body) else {
+                continue;
+            };
+            let angvel = from_engine_vector(body.angvel());
+            let rolling = Vector3::new(angvel.x, angvel.y, 0.0);
+            let Some(axis) = rolling.try_normalize(1e-9) else {
+                continue;
+            };
+            body.apply_torque_impulse(to_engine_vector(&(-axis * torque_impulse)), true);
+            let after = from_engine_vector(body.angvel());
+            if after.dot(&axis) < 0.0 {
+                // Resistance stops rolling; it never reverses it.
+                body.set_angvel(to_engine_vector(&(after - axis * after.dot(&axis))), true);
+            }
+        }
+    }
+
+    /// Σ b·N·dt over object `i`'s contacts with rolling surfaces, N·m·s.
+    fn rolling_resistance_impulse(&self, i: usize) -> f64 {
+        let mut impulse = 0.0;
+        for &collider in &self.objects[i].colliders {
+            for pair in self.physics.narrow_phase.contact_pairs_with(collider) {
+                let other = if pair.collider1 == collider {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let Some(&(_, lever_m)) = self.rolling_surfaces.iter().find(|(h, _)| *h == other)
+                else {
+                    continue;
+                };
+                let normal_impulse: f64 = pair
+                    .solver_manifolds()
+                    .iter()
+                    .flat_map(|m| m.points.iter())
+                    .map(|p| p.data.impulse.abs() as f64)
+                    .sum();
+                impulse += lever_m * normal_impulse;
+            }
+        }
+        impulse
     }
 
     /// Where the link bodies must be at the end of the next step.
@@ -389,6 +440,26 @@ impl World {
         object_collider(pair.collider1) || object_collider(pair.collider2)
     }
 
+    /// Puts object `i` at `pose` moving with the given velocities (of its frame's origin).
+    pub fn set_object_state(
+        &mut self,
+        i: usize,
+        pose: &Pose,
+        linear_m_s: &Vector3<f64>,
+        angular_rad_s: &Vector3<f64>,
+    ) {
+        let Some(object) = self.objects.get(i) else {
+            return;
+        };
+        if let Some(body) = self.physics.bodies.get_mut(object.body) {
+            body.set_position(to_engine_pose(pose), true);
+            let com = pose.rotation * from_engine_vector(body.local_center_of_mass());
+            let com_velocity = linear_m_s + angular_rad_s.cross(&com);
+            body.set_linvel(to_engine_vector(&com_velocity), true);
+            body.set_angvel(to_engine_vector(angular_rad_s), true);
+        }
+    }
+
     /// Pose of object `i`'s frame (footprint centre on its base).
     pub fn object_pose(&self, i: usize) -> Pose {
         self.physics
@@ -466,9 +537,16 @@ impl World {
         }
         self.objects.iter().find_map(|object| {
             let body = self.physics.bodies.get(object.body)?;
-            // Past the floor's edge an object falls freely; that is not the solver's doing.
-            if (body.translation().z as f64) < FLOOR_Z_M - 0.1 {
-                return None;
+            let p = from_engine_vector(body.translation());
+            let cell = &self.workcell;
+            if p.z < cell.floor_z_m - 0.1 || !cell.fence.contains(nalgebra::Point2::new(p.x, p.y)) {
+                return Some(format!(
+                    "{} passed through the floor or the fence, to ({:.2}, {:.2}, {:.2})",
+                    object.kind.name(),
+                    p.x,
+                    p.y,
+                    p.z
+                ));
             }
             let speed = body.linvel().length() as f64;
             (speed > MAX_PLAUSIBLE_OBJECT_SPEED_M_S)
@@ -570,8 +648,9 @@ fn part_shape(part: &Part) -> (SharedShape, Pose) {
     }
 }
 
-/// Table, basket and the robot's base column.
-fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
+/// Table, basket, the robot's base column, and the fenced floor; the surfaces that resist
+/// rolling, with their lever arms.
+fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) -> Vec<(ColliderHandle, f64)> {
     let fixed_groups = groups(FIXED, GRIPPER | OBJECT);
     let ground = physics.insert_body(RigidBodyBuilder::fixed());
     let mut add_box = |centre: [f64; 3], half: [f64; 3], friction: f64| {
@@ -584,13 +663,13 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
             .friction(friction as f32)
             .friction_combine_rule(CoefficientCombineRule::Multiply)
             .collision_groups(fixed_groups);
-        physics.insert_collider(collider, Some(ground));
+        physics.insert_collider(collider, Some(ground))
     };
     let table = workcell.table;
     let t = workcell.table_thickness_m;
     let tc = table.centre();
     let ts = table.size();
-    add_box(
+    let top = add_box(
         [tc.x, tc.y, -t / 2.0],
         [ts.x / 2.0, ts.y / 2.0, t / 2.0],
         workcell.table_friction,
@@ -604,7 +683,7 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
     let rim = workcell.basket_rim_z_m;
     let wall_half_z = (rim - floor) / 2.0;
     let wall_z = floor + wall_half_z;
-    add_box(
+    let basket_floor = add_box(
         [bc.x, bc.y, floor - wall / 2.0],
         [bs.x / 2.0 + wall, bs.y / 2.0 + wall, wall / 2.0],
         0.6,
@@ -621,8 +700,27 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
             0.6,
         );
     }
-    // The lab floor, for whatever is pushed off the table.
-    add_box([0.0, 0.5, FLOOR_Z_M - 0.05], [10.0, 10.0, 0.05], 0.8);
+    let fence = workcell.fence;
+    let (fc, fs) = (fence.centre(), fence.size());
+    let z0 = workcell.floor_z_m;
+    let lab_floor = add_box(
+        [fc.x, fc.y, z0 - 0.05],
+        [fs.x / 2.0, fs.y / 2.0, 0.05],
+        0.8,
+    );
+    let fence_half_z = workcell.fence_height_m / 2.0;
+    for side in [-1.0, 1.0] {
+        add_box(
+            [fc.x + side * (fs.x / 2.0 + 0.05), fc.y, z0 + fence_half_z],
+            [0.05, fs.y / 2.0 + 0.1, fence_half_z],
+            0.6,
+        );
+        add_box(
+            [fc.x, fc.y + side * (fs.y / 2.0 + 0.05), z0 + fence_half_z],
+            [fs.x / 2.0, 0.05, fence_half_z],
+            0.6,
+        );
+    }
     let base = ColliderBuilder::cylinder((BASE_HEIGHT_M / 2.0) as f32, BASE_RADIUS_M as f32)
         .position(to_engine_pose(&Pose::new(
             Vector3::new(0.0, 0.0, BASE_HEIGHT_M / 2.0),
@@ -630,4 +728,9 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) {
         )))
         .collision_groups(fixed_groups);
     physics.insert_collider(base, Some(ground));
+    vec![
+        (top, workcell.table_rolling_lever_m),
+        (basket_floor, workcell.floor_rolling_lever_m),
+        (lab_floor, workcell.floor_rolling_lever_m),
+    ]
 }

@@ -148,3 +148,76 @@ fn the_same_scene_and_seed_give_bit_identical_runs_and_another_seed_other_noise(
     let other = session(&scene(objects, SensorSettings::default(), 43));
     assert_ne!(first.1, other.1, "another seed must change the noise");
 }
+
+/// A chips can lying on the mat with its axis along y, its frame's origin where it must be
+/// for the cylinder (r 3.75 cm, 25 cm long) to rest centred at (x, y).
+fn lying_can_pose(x: f64, y: f64) -> blindgrasp_model::Pose {
+    blindgrasp_model::Pose::new(
+        Vector3::new(x, y + 0.125, 0.0375),
+        Vector3::x() * FRAC_PI_2,
+    )
+}
+
+#[test]
+fn a_can_rolling_on_the_mat_stops_within_a_few_centimetres() {
+    let config = SimConfig {
+        free_space_fast_path: false,
+        ..SimConfig::default()
+    };
+    let scene = scene(
+        vec![placed(ObjectKind::ChipsCan, -0.2, 0.6, 0.0)],
+        NO_NOISE,
+        2,
+    );
+    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME).unwrap();
+    let (speed, radius) = (0.2, 0.0375);
+    robot.set_object_state(
+        0,
+        &lying_can_pose(-0.2, 0.6),
+        &Vector3::new(speed, 0.0, 0.0),
+        &Vector3::new(0.0, speed / radius, 0.0),
+    );
+    robot.wait(1.5).unwrap();
+    let p = robot.objects()[0].pose.translation.vector;
+    let rolled = p.x + 0.2;
+    assert!(
+        (0.01..0.06).contains(&rolled),
+        "rolled {:.1} cm",
+        rolled * 100.0
+    );
+    robot.wait(0.5).unwrap();
+    let still = robot.objects()[0].pose.translation.vector;
+    assert!(
+        (still - p).norm() < 1e-3,
+        "still rolling: {:.1} mm in 0.5 s",
+        (still - p).norm() * 1e3
+    );
+}
+
+#[test]
+fn a_can_rolled_off_the_table_lands_on_the_floor_and_stays_in_the_cell() {
+    let scene = scene(
+        vec![placed(ObjectKind::ChipsCan, -0.38, 0.6, 0.0)],
+        NO_NOISE,
+        2,
+    );
+    let mut robot = robot_at(&scene, Ur10e::HOME);
+    let (speed, radius) = (1.0, 0.0375);
+    robot.set_object_state(
+        0,
+        &lying_can_pose(-0.38, 0.6),
+        &Vector3::new(-speed, 0.0, 0.0),
+        &Vector3::new(0.0, -speed / radius, 0.0),
+    );
+    robot.wait(20.0).expect("no physics failure");
+    let can = &robot.objects()[0];
+    let p = can.pose.translation.vector;
+    let cell = blindgrasp_model::geometry::Workcell::default();
+    assert!(can.off_table, "{p:?}");
+    assert!((p.z - cell.floor_z_m).abs() < 0.05, "{p:?}");
+    assert!(cell.fence.contains(nalgebra::Point2::new(p.x, p.y)), "{p:?}");
+    let before = p;
+    robot.wait(1.0).unwrap();
+    let after = robot.objects()[0].pose.translation.vector;
+    assert!((after - before).norm() < 1e-3, "still moving on the floor");
+}
