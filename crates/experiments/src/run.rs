@@ -56,6 +56,10 @@ pub struct RunResult {
     pub lowest_arm_point_m: f64,
     /// Simulator ticks with a joint commanded outside its limits.
     pub ticks_outside_joint_limits: u64,
+    /// Protective stops: a robot part met the table or the basket (a crash on the real cell),
+    /// or the force on the tool or an arm link passed the safety limit.
+    pub collision_stops: u64,
+    pub force_limit_stops: u64,
     pub objects: Vec<ObjectResult>,
     pub timeline: Vec<TimedEvent>,
 }
@@ -203,6 +207,8 @@ pub fn run_scene(
         end: log.end,
         lowest_arm_point_m: stats.map_or(f64::NAN, |s| s.lowest_arm_point_m),
         ticks_outside_joint_limits: stats.map_or(0, |s| s.ticks_outside_joint_limits),
+        collision_stops: stats.map_or(0, |s| s.collision_stops),
+        force_limit_stops: stats.map_or(0, |s| s.force_limit_stops),
         objects,
         timeline: log.timeline,
     }

@@ -30,6 +30,11 @@ impl ForceDetector {
         }
     }
 
+    /// A whole window of samples has been seen.
+    pub fn is_full(&self) -> bool {
+        self.samples.len() >= self.window
+    }
+
     /// Feeds one sample; returns the filtered force if it crossed the threshold.
     pub fn push(&mut self, force_n: Vector3<f64>) -> Option<Vector3<f64>> {
         self.samples.push_back(force_n);

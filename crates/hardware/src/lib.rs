@@ -10,6 +10,7 @@ pub mod detect;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
+pub use blindgrasp_model::clearance::{Collision, Obstacle, RobotPart};
 pub use blindgrasp_model::skin::{GRIPPER_PAD, PAD_COUNT};
 pub use blindgrasp_model::trajectory::{JointMoveSettings, LinearMoveSettings, PlanError};
 pub use blindgrasp_model::{Joints, Pose};
@@ -104,8 +105,27 @@ impl StopWhen {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum StopCause {
+    /// A pad the motion watched fired.
     Skin { pads: Vec<usize> },
+    /// The wrist force the motion watched rose above its threshold.
     Force { force_n: [f64; 3] },
+    /// The robot's own safety stopped it, whatever the motion watched.
+    Protective { stop: ProtectiveStop },
+}
+
+/// Why the robot protective-stopped. On the real UR10e each is a protective stop: the arm
+/// brakes, the controller refuses motion until the stop is unlocked (from the pendant or the
+/// dashboard server), and the program decides what to do next. The simulator holds the arm for
+/// `SimConfig::protective_stop_hold_s` and then accepts motions again.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ProtectiveStop {
+    /// A robot part met the table or the basket. On the real cell, a crash: the joint torques
+    /// exceed their model and the arm stops where it struck. The arm stops at its last pose
+    /// clear of them.
+    Collision { collision: Collision },
+    /// The force on the tool or on the arm exceeded the safety limit (UR10e default: 150 N).
+    ForceLimit { force_n: f64 },
 }
 
 /// A detection: what fired, when, and where the arm was at that moment.

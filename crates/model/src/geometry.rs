@@ -20,14 +20,14 @@ pub struct LinkCapsule {
 /// but do not collide, and an object has pushed 15–30 mm into a pad's air cushion before it
 /// meets the rigid arm underneath. Only the flange (`Wrist3`) has no pad; the gripper beyond it
 /// has its own channel.
-pub fn arm_capsules() -> Vec<LinkCapsule> {
+pub fn arm_capsules() -> [LinkCapsule; 9] {
     let cap = |link, a: [f64; 3], b: [f64; 3], radius_m| LinkCapsule {
         link,
         a: Point3::from(a),
         b: Point3::from(b),
         radius_m,
     };
-    vec![
+    [
         // Shoulder joint housing, along the lift axis (upper-arm z), inside pad 0.
         cap(Link::UpperArm, [0.0, 0.0, 0.16], [0.0, 0.0, 0.21], 0.075),
         // Upper-arm tube, inside pads 1 and 2.
@@ -161,6 +161,9 @@ pub struct Workcell {
     pub fence_height_m: f64,
     /// A hard floor (linoleum, concrete): b ≈ 0.5 mm.
     pub floor_rolling_lever_m: f64,
+    /// The UR safety plane a lab sets at the table top: an arm link below it protective-stops
+    /// the robot, beside the table as over it (the arm's capsules lie inside its pads).
+    pub safety_plane_z_m: f64,
 }
 
 impl Default for Workcell {
@@ -187,6 +190,7 @@ impl Default for Workcell {
             },
             fence_height_m: 1.2,
             floor_rolling_lever_m: 0.0005,
+            safety_plane_z_m: 0.0,
         }
     }
 }

@@ -52,6 +52,25 @@ impl Rg6 {
     pub fn flange_from_tcp(&self) -> Pose {
         Pose::translation(0.0, 0.0, self.tcp_from_flange_m)
     }
+    /// The body's and the two fingers' boxes in the flange frame, as (centre, half extents),
+    /// each finger's inner face `finger_opening_m` from the centre plane.
+    pub fn boxes(&self, finger_opening_m: f64) -> [(Vector3<f64>, Vector3<f64>); 3] {
+        let finger_y = finger_opening_m + self.finger_half_m.y;
+        [
+            (
+                Vector3::new(0.0, 0.0, self.body_centre_z_m),
+                self.body_half_m,
+            ),
+            (
+                Vector3::new(0.0, finger_y, self.finger_centre_z_m),
+                self.finger_half_m,
+            ),
+            (
+                Vector3::new(0.0, -finger_y, self.finger_centre_z_m),
+                self.finger_half_m,
+            ),
+        ]
+    }
     pub fn total_mass_kg(&self) -> f64 {
         self.body_mass_kg + 2.0 * self.finger_mass_kg
     }

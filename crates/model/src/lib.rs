@@ -3,6 +3,7 @@
 //! UR10e kinematics and limits, time-parameterized trajectories, the skin-pad layout, arm and
 //! gripper geometry, the objects and the scene file. No physics, no I/O.
 
+pub mod clearance;
 pub mod geometry;
 pub mod gripper;
 pub mod objects;

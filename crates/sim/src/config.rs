@@ -60,6 +60,12 @@ pub struct SimConfig {
     pub finger_stall_time_s: f64,
     /// A close that never stalls gives up after this long.
     pub gripper_timeout_s: f64,
+    /// The protective stop's force limit on the tool (the wrist's filtered force) and on any
+    /// arm link: the UR10e's default safety configuration, 150 N.
+    pub protective_force_limit_n: f64,
+    /// How long a protective stop holds the arm before motions are accepted again: braking,
+    /// the program noticing, and the unlock call. Not public; 2 s.
+    pub protective_stop_hold_s: f64,
     /// Width below which the fingers are shut on nothing.
     pub closed_width_m: f64,
 }
@@ -89,6 +95,8 @@ impl Default for SimConfig {
             finger_stall_time_s: 0.1,
             gripper_timeout_s: 3.0,
             closed_width_m: 0.004,
+            protective_force_limit_n: 150.0,
+            protective_stop_hold_s: 2.0,
         }
     }
 }

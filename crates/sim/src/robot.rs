@@ -11,9 +11,11 @@ use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 
 use blindgrasp_hardware::detect::ForceDetector;
 use blindgrasp_hardware::{
-    Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
-    MotionOutcome, Robot, SkinReading, StopCause, StopWhen, Wrench,
+    Collision, Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings,
+    LinearMoveSettings, MotionOutcome, ProtectiveStop, Robot, SkinReading, StopCause, StopWhen,
+    Wrench,
 };
+use blindgrasp_model::clearance;
 use blindgrasp_model::geometry::{Workcell, lowest_arm_point};
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::objects::ObjectKind;
@@ -52,6 +54,10 @@ pub struct SimStats {
     pub lowest_arm_point_m: f64,
     /// Ticks at which a commanded joint position lay outside its limits (should stay 0).
     pub ticks_outside_joint_limits: u64,
+    /// Protective stops: a robot part met the table or the basket, or the force on the tool
+    /// or the arm passed the safety limit.
+    pub collision_stops: u64,
+    pub force_limit_stops: u64,
 }
 
 /// The longest lever of any link about its frame origin, m: bounds how far a rotation can
@@ -105,6 +111,8 @@ impl SimRobot {
                 ft_samples: 0,
                 lowest_arm_point_m: f64::INFINITY,
                 ticks_outside_joint_limits: 0,
+                collision_stops: 0,
+                force_limit_stops: 0,
             },
             workcell: Workcell::default(),
         };
@@ -210,23 +218,41 @@ impl SimRobot {
 
     fn hold_for(&mut self, duration_s: f64) -> Result<(), HardwareError> {
         let hold = self.standing_still()?;
-        self.execute(hold, StopWhen::NEVER, duration_s, false)
+        self.execute(hold, StopWhen::NEVER, duration_s, false, true)
             .map(|_| ())
     }
 
     /// Runs a motion to its end (and at least `min_duration_s`, and until the gripper has
-    /// settled when `wait_for_gripper`), stopping it early when `stop` fires.
+    /// settled when `wait_for_gripper`), stopping it early when `stop` fires or the robot
+    /// protective-stops.
     fn execute(
         &mut self,
         mut trajectory: Trajectory,
         stop: StopWhen,
         min_duration_s: f64,
         wait_for_gripper: bool,
+        safety: bool,
     ) -> Result<MotionOutcome, HardwareError> {
         let start_s = self.now();
-        let mut force_detector = stop.force_above_n.map(|threshold| {
-            ForceDetector::new(self.config.ft_window_samples, threshold, stop.force_along)
-        });
+        let mut detectors = Detectors {
+            asked: stop.force_above_n.map(|threshold| {
+                ForceDetector::new(self.config.ft_window_samples, threshold, stop.force_along)
+            }),
+            safety: safety.then(|| SafetyLimit {
+                tool: ForceDetector::new(
+                    self.config.ft_window_samples,
+                    self.config.protective_force_limit_n,
+                    None,
+                ),
+                tool_armed: false,
+                arm_armed: false,
+            }),
+        };
+        // Only a motion that starts clear can collide: one that starts in contact may leave it.
+        let watch_clearance = safety
+            && self
+                .collision_at(&self.arm.link_frames(&self.joints))
+                .is_none();
         let mut detection: Option<Detection> = None;
         let mut stop_tick: Option<u64> = None;
         let mut stopped = false;
@@ -260,54 +286,65 @@ impl SimRobot {
                 ticks = ticks.min(end_tick - self.ticks);
             }
             let frames_now = self.arm.link_frames(&self.joints);
-            let next_time = (self.ticks + ticks) as f64 * self.tick_s();
-            let q_far = trajectory.joints_at(next_time - start_s);
-            let fast =
-                !wait_for_gripper && self.in_free_space(&frames_now, &self.arm.link_frames(&q_far));
+            let q_far = trajectory.joints_at((self.ticks + ticks) as f64 * self.tick_s() - start_s);
+            let frames_far = self.arm.link_frames(&q_far);
+            let fast = !wait_for_gripper
+                && self.in_free_space(&frames_now, &frames_far)
+                && !(watch_clearance && self.collision_at(&frames_far).is_some());
             let ticks = if fast { ticks } else { 1 };
 
-            self.ticks += ticks;
-            let t_rel = self.now() - start_s;
+            let t_rel = (self.ticks + ticks) as f64 * self.tick_s() - start_s;
             let q_next = trajectory.joints_at(t_rel);
-            let frames_next = self.arm.link_frames(&q_next);
+            let frames_next = if fast {
+                frames_far
+            } else {
+                self.arm.link_frames(&q_next)
+            };
+            if watch_clearance && let Some(collision) = self.collision_at(&frames_next) {
+                // The table stops the link where it strikes: the arm halts at its last clear
+                // pose.
+                self.stats.collision_stops += 1;
+                let cause = StopCause::Protective {
+                    stop: ProtectiveStop::Collision { collision },
+                };
+                return self.protective_stop(self.detection_here(cause));
+            }
+            self.ticks += ticks;
             if fast {
                 let (linear, angular) = flange_twist(&self.arm, &trajectory, t_rel);
                 self.world.place_robot(&frames_next, &linear, &angular);
                 self.stats.free_space_ticks += ticks;
             } else {
-                let dt = self.tick_s();
-                self.gripper.drive(&mut self.world, dt, &self.config);
-                self.world.drive_arm(&frames_next);
-                let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
-                    || !self.gripper_clear_of_objects(&frames_now, &frames_next);
-                let iterations = if gripper_busy {
-                    self.config.solver_iterations
-                } else {
-                    self.config.solver_iterations_free_gripper
-                };
-                self.world.step(iterations);
-                self.stats.physics_steps += 1;
-                if let Some(reason) = self.world.implausible_state() {
-                    return Err(HardwareError::Physics(format!(
-                        "{reason} at t = {:.3} s",
-                        self.now()
-                    )));
-                }
+                self.solver_step(&frames_now, &frames_next)?;
             }
             self.joints = q_next;
-            self.stats.lowest_arm_point_m = self
-                .stats
-                .lowest_arm_point_m
-                .min(lowest_arm_point(&frames_next));
+            self.note_pose(&frames_next);
 
-            let fired =
-                self.sample_sensors(fast, &trajectory, start_s, &stop, force_detector.as_mut());
+            let mut fired = self.sample_sensors(fast, &trajectory, start_s, &stop, &mut detectors);
+            let arm_force_n = if fast {
+                0.0
+            } else {
+                self.world.arm_contact_force_n()
+            };
+            let limit_n = self.config.protective_force_limit_n;
+            if fired.is_none()
+                && let Some(safety) = detectors.safety.as_mut()
+                && safety.arm_exceeded(arm_force_n, limit_n)
+            {
+                fired = Some(self.detection_here(StopCause::Protective {
+                    stop: ProtectiveStop::ForceLimit {
+                        force_n: arm_force_n,
+                    },
+                }));
+            }
             if detection.is_none()
                 && let Some(found) = fired
             {
                 let latency = match found.cause {
                     StopCause::Skin { .. } => self.config.skin_latency_s,
-                    StopCause::Force { .. } => self.config.ft_latency_s,
+                    StopCause::Force { .. } | StopCause::Protective { .. } => {
+                        self.config.ft_latency_s
+                    }
                 };
                 stop_tick = Some(self.ticks_at_or_after(found.time_s + latency));
                 detection = Some(found);
@@ -319,11 +356,91 @@ impl SimRobot {
                 stopped = true;
             }
         }
-        Ok(MotionOutcome {
+        let outcome = MotionOutcome {
             detection,
             end_time_s: self.now(),
             end_joints: self.joints,
+        };
+        match &outcome.detection {
+            Some(d) if matches!(d.cause, StopCause::Protective { .. }) => {
+                self.stats.force_limit_stops += 1;
+                self.protective_stop(d.clone())
+            }
+            _ => Ok(outcome),
+        }
+    }
+
+    /// One solver step carrying the arm from `frames_now` to `frames_next`.
+    fn solver_step(
+        &mut self,
+        frames_now: &LinkFrames,
+        frames_next: &LinkFrames,
+    ) -> Result<(), HardwareError> {
+        let dt = self.tick_s();
+        self.gripper.drive(&mut self.world, dt, &self.config);
+        self.world.drive_arm(frames_next);
+        let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
+            || !self.gripper_clear_of_objects(frames_now, frames_next);
+        let iterations = if gripper_busy {
+            self.config.solver_iterations
+        } else {
+            self.config.solver_iterations_free_gripper
+        };
+        self.world.step(iterations);
+        self.stats.physics_steps += 1;
+        match self.world.implausible_state() {
+            Some(reason) => Err(HardwareError::Physics(format!(
+                "{reason} at t = {:.3} s",
+                self.now()
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn note_pose(&mut self, frames: &LinkFrames) {
+        self.stats.lowest_arm_point_m = self.stats.lowest_arm_point_m.min(lowest_arm_point(frames));
+        if !self.arm.limits.contains(&self.joints) {
+            self.stats.ticks_outside_joint_limits += 1;
+        }
+    }
+
+    /// The robot part that would be inside the table or the basket at `frames`.
+    fn collision_at(&self, frames: &LinkFrames) -> Option<Collision> {
+        let opening = self.world.finger_openings_m();
+        clearance::collision(
+            &self.workcell,
+            &self.rg6,
+            frames,
+            opening[0].max(opening[1]),
+        )
+    }
+
+    /// The arm holds still, stopped, for the time the stop takes to clear; the motion ends
+    /// with `detection`.
+    fn protective_stop(&mut self, detection: Detection) -> Result<MotionOutcome, HardwareError> {
+        let hold = self.standing_still()?;
+        self.execute(
+            hold,
+            StopWhen::NEVER,
+            self.config.protective_stop_hold_s,
+            false,
+            false,
+        )?;
+        Ok(MotionOutcome {
+            detection: Some(detection),
+            end_time_s: self.now(),
+            end_joints: self.joints,
         })
+    }
+
+    fn detection_here(&self, cause: StopCause) -> Detection {
+        let tcp = self.arm.flange_pose(&self.joints) * self.rg6.flange_from_tcp();
+        Detection {
+            cause,
+            time_s: self.now(),
+            joints: self.joints,
+            tcp: Point3::from(tcp.translation.vector),
+        }
     }
 
     /// Nothing can touch anything before the robot reaches `frames_next`.
@@ -379,7 +496,7 @@ impl SimRobot {
         trajectory: &Trajectory,
         start_s: f64,
         stop: &StopWhen,
-        mut force_detector: Option<&mut ForceDetector>,
+        detectors: &mut Detectors,
     ) -> Option<Detection> {
         let mut fired = None;
         let now = self.now();
@@ -405,7 +522,21 @@ impl SimRobot {
             let reading = self.ft.sample(t_sample, force, torque, gravity_torque);
             self.stats.ft_samples += 1;
             if fired.is_none()
-                && let Some(detector) = force_detector.as_deref_mut()
+                && let Some(safety) = detectors.safety.as_mut()
+                && let Some(mean) = safety.tool_exceeded(reading.force_n)
+            {
+                let stop = ProtectiveStop::ForceLimit {
+                    force_n: mean.norm(),
+                };
+                fired = Some(self.detection_at(
+                    StopCause::Protective { stop },
+                    t_sample,
+                    trajectory,
+                    start_s,
+                ));
+            }
+            if fired.is_none()
+                && let Some(detector) = detectors.asked.as_mut()
                 && let Some(mean) = detector.push(reading.force_n)
             {
                 fired = Some(self.detection_at(
@@ -475,8 +606,41 @@ impl SimRobot {
     fn run_gripper(&mut self, mode: GripperMode) -> Result<GripperState, HardwareError> {
         self.gripper.command(mode);
         let hold = self.standing_still()?;
-        self.execute(hold, StopWhen::NEVER, 0.0, true)?;
+        self.execute(hold, StopWhen::NEVER, 0.0, true, true)?;
         Ok(self.gripper_state())
+    }
+}
+
+/// The force detectors of one motion: the one the motion asked for, and the safety limit.
+struct Detectors {
+    asked: Option<ForceDetector>,
+    safety: Option<SafetyLimit>,
+}
+
+/// The protective stop's force limit on the tool and on the arm. Each trips only once the
+/// force has been below the limit during the motion, so that the arm can always move off
+/// whatever it was stopped against (as a UR is jogged out of a protective stop).
+struct SafetyLimit {
+    tool: ForceDetector,
+    tool_armed: bool,
+    arm_armed: bool,
+}
+
+impl SafetyLimit {
+    /// The tool's filtered force, if it is over the limit and the limit is armed.
+    fn tool_exceeded(&mut self, force_n: Vector3<f64>) -> Option<Vector3<f64>> {
+        let over = self.tool.push(force_n);
+        if self.tool.is_full() && over.is_none() {
+            self.tool_armed = true;
+        }
+        over.filter(|_| self.tool_armed)
+    }
+
+    fn arm_exceeded(&mut self, force_n: f64, limit_n: f64) -> bool {
+        if force_n <= limit_n {
+            self.arm_armed = true;
+        }
+        self.arm_armed && force_n > limit_n
     }
 }
 
@@ -529,7 +693,7 @@ impl Robot for SimRobot {
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
         let trajectory = Trajectory::joint_move(&self.arm, self.joints, target, settings)?;
-        self.execute(trajectory, stop, 0.0, false)
+        self.execute(trajectory, stop, 0.0, false, true)
     }
 
     fn move_linear(
@@ -545,7 +709,7 @@ impl Robot for SimRobot {
             target,
             settings,
         )?;
-        self.execute(trajectory, stop, 0.0, false)
+        self.execute(trajectory, stop, 0.0, false, true)
     }
 
     fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {

@@ -28,7 +28,6 @@ use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_en
 /// has pushed an object out of a squeeze.
 const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
 
-
 const FIXED: Group = Group::GROUP_1;
 const ARM: Group = Group::GROUP_2;
 const GRIPPER: Group = Group::GROUP_3;
@@ -263,16 +262,20 @@ impl World {
             let Some(body) = self.physics.bodies.get_mut(self.objects[i].body) else {
                 continue;
             };
+            if body.is_sleeping() {
+                continue;
+            }
             let angvel = from_engine_vector(body.angvel());
             let rolling = Vector3::new(angvel.x, angvel.y, 0.0);
             let Some(axis) = rolling.try_normalize(1e-9) else {
                 continue;
             };
-            body.apply_torque_impulse(to_engine_vector(&(-axis * torque_impulse)), true);
+            // Never wakes a body: a sleeping one does not roll.
+            body.apply_torque_impulse(to_engine_vector(&(-axis * torque_impulse)), false);
             let after = from_engine_vector(body.angvel());
             if after.dot(&axis) < 0.0 {
                 // Resistance stops rolling; it never reverses it.
-                body.set_angvel(to_engine_vector(&(after - axis * after.dot(&axis))), true);
+                body.set_angvel(to_engine_vector(&(after - axis * after.dot(&axis))), false);
             }
         }
     }
@@ -417,6 +420,26 @@ impl World {
             rotation * Vector3::new(i[0], i[1], i[2]),
             rotation * Vector3::new(i[3], i[4], i[5]),
         )
+    }
+
+    /// The largest contact force on any arm link in the last step, N: what the arm's joints
+    /// would feel pushing an object.
+    pub fn arm_contact_force_n(&self) -> f64 {
+        let dt = self.physics.integration_parameters.dt as f64;
+        self.links
+            .iter()
+            .filter_map(|&link| self.physics.bodies.get(link))
+            .map(|body| {
+                body.colliders()
+                    .iter()
+                    .flat_map(|&c| self.physics.narrow_phase.contact_pairs_with(c))
+                    .flat_map(|pair| pair.solver_manifolds().iter())
+                    .flat_map(|m| m.points.iter())
+                    .map(|p| p.data.impulse.abs() as f64)
+                    .sum::<f64>()
+                    / dt
+            })
+            .fold(0.0, f64::max)
     }
 
     /// Whether any finger touches any object.
@@ -703,11 +726,7 @@ fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) -> Vec<(Collider
     let fence = workcell.fence;
     let (fc, fs) = (fence.centre(), fence.size());
     let z0 = workcell.floor_z_m;
-    let lab_floor = add_box(
-        [fc.x, fc.y, z0 - 0.05],
-        [fs.x / 2.0, fs.y / 2.0, 0.05],
-        0.8,
-    );
+    let lab_floor = add_box([fc.x, fc.y, z0 - 0.05], [fs.x / 2.0, fs.y / 2.0, 0.05], 0.8);
     let fence_half_z = workcell.fence_height_m / 2.0;
     for side in [-1.0, 1.0] {
         add_box(

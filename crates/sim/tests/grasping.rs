@@ -90,12 +90,14 @@ fn an_off_centre_grasp_pushes_the_object_before_it_closes() {
     );
     let mut robot = robot_at(&scene, Ur10e::HOME);
     // Jaws centred 2.5 cm beside the can along their closing axis: the open fingers clear it
-    // by 12 mm on the way in, then one meets it first and pushes it towards the jaws' centre.
+    // by 12 mm on the way in, then one meets it first and pushes the held part towards the
+    // jaws' centre (pushed at 10 cm, above r/μ = 3.75 cm, the can tips rather than slides).
     lateral_grasp(&mut robot, Point3::new(0.25, 0.775, GRASP_HEIGHT_M));
-    let moved = robot.objects()[0].pose.translation.vector - Vector3::new(0.25, 0.75, 0.0);
+    let held = robot.objects()[0].pose * Point3::new(0.0, 0.0, GRASP_HEIGHT_M);
+    let moved = held - Point3::new(0.25, 0.75, GRASP_HEIGHT_M);
     assert!(
         moved.y > 0.01,
-        "the finger did not push the can: moved {moved:?}"
+        "the finger did not push the can: its grasped part moved {moved:?}"
     );
 }
 

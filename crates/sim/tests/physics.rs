@@ -152,10 +152,7 @@ fn the_same_scene_and_seed_give_bit_identical_runs_and_another_seed_other_noise(
 /// A chips can lying on the mat with its axis along y, its frame's origin where it must be
 /// for the cylinder (r 3.75 cm, 25 cm long) to rest centred at (x, y).
 fn lying_can_pose(x: f64, y: f64) -> blindgrasp_model::Pose {
-    blindgrasp_model::Pose::new(
-        Vector3::new(x, y + 0.125, 0.0375),
-        Vector3::x() * FRAC_PI_2,
-    )
+    blindgrasp_model::Pose::new(Vector3::new(x, y + 0.125, 0.0375), Vector3::x() * FRAC_PI_2)
 }
 
 #[test]
@@ -215,7 +212,10 @@ fn a_can_rolled_off_the_table_lands_on_the_floor_and_stays_in_the_cell() {
     let cell = blindgrasp_model::geometry::Workcell::default();
     assert!(can.off_table, "{p:?}");
     assert!((p.z - cell.floor_z_m).abs() < 0.05, "{p:?}");
-    assert!(cell.fence.contains(nalgebra::Point2::new(p.x, p.y)), "{p:?}");
+    assert!(
+        cell.fence.contains(nalgebra::Point2::new(p.x, p.y)),
+        "{p:?}"
+    );
     let before = p;
     robot.wait(1.0).unwrap();
     let after = robot.objects()[0].pose.translation.vector;

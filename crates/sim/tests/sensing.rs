@@ -97,15 +97,17 @@ fn an_empty_table_never_fires_a_pad() {
         .move_joints(stretched(FRAC_PI_2, 0.0), DESCENT, StopWhen::skin())
         .unwrap();
     assert_eq!(outcome.detection, None);
-    // Even pressed into the table, the pads ignore it.
+    // Lowered into the table, the pads ignore it: the robot protective-stops on the contact.
     let outcome = robot
         .move_joints(stretched(FRAC_PI_2, -0.12), DESCENT, StopWhen::skin())
         .unwrap();
-    assert_eq!(outcome.detection, None);
+    let detection = outcome.detection.expect("the arm meets the table");
     assert!(
-        robot.arm_clearance_above_table_m() < 0.0,
-        "the arm did reach into the table"
+        matches!(detection.cause, StopCause::Protective { .. }),
+        "{:?}",
+        detection.cause
     );
+    assert!(robot.skin().touched_pads().is_empty());
 }
 
 /// The contact-detection threshold a sweep uses, N: above the tool's own inertia at the

@@ -1,8 +1,12 @@
-//! The table as a solid that only pushes back where surfaces touch.
+//! The table as a solid that pushes back only where surfaces touch, and the protective stop
+//! that keeps the arm out of it and its forces within the safety limit.
 
 mod support;
 
-use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_hardware::{
+    JointMoveSettings, LinearMoveSettings, Obstacle, ProtectiveStop, Robot, StopCause, StopWhen,
+};
+use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use nalgebra::{Point3, Vector2, Vector3};
@@ -45,24 +49,24 @@ fn drag(from: [f64; 2], to: [f64; 2], height_m: f64, fingers_across: bool) -> Op
         .unwrap();
     outcome.detection.map(|d| {
         let blindgrasp_hardware::StopCause::Force { force_n } = d.cause else {
-            unreachable!("only a force stop was asked for")
+            panic!("{from:?} → {to:?} at {height_m} m: {:?}", d.cause)
         };
         Vector3::from(force_n).norm()
     })
 }
 
-/// Across each of the table's four edges (x ±0.4275, y −0.1525 and 1.2325), both ways, and
-/// along the top. The far edge is past the tool-down reach: there the outer finger crosses it,
-/// 7.5–10.6 cm beyond the tool centre, as the sweeps' trailing finger does.
-const PATHS: [([f64; 2], [f64; 2]); 9] = [
+/// Across the table's far and side edges (y 1.2325, x ±0.4275), both ways, and along the top.
+/// The far edge is past the tool-down reach: there the outer finger crosses it, 7.5–10.6 cm
+/// beyond the tool centre, as the sweeps' trailing finger does. The near edge (y −0.1525)
+/// runs behind the base axis: a tool 4 cm above it needs the upper arm below the table top,
+/// which the safety plane forbids (such a drag protective-stops before it starts).
+const PATHS: [([f64; 2], [f64; 2]); 7] = [
     ([0.0, 1.19], [0.0, 1.08]),
     ([0.0, 1.08], [0.0, 1.19]),
     ([-0.50, 0.7], [-0.33, 0.7]),
     ([-0.33, 0.7], [-0.50, 0.7]),
     ([0.50, 0.7], [0.33, 0.7]),
     ([0.33, 0.7], [0.50, 0.7]),
-    ([0.3, -0.24], [0.3, -0.06]),
-    ([0.3, -0.06], [0.3, -0.24]),
     ([-0.3, 0.9], [0.3, 0.9]),
 ];
 
@@ -81,4 +85,79 @@ fn fingers_crossing_the_table_edges_feel_nothing() {
             }
         }
     }
+}
+
+#[test]
+fn an_arm_lowered_into_the_table_protective_stops_at_its_surface() {
+    let mut robot = robot_at(
+        &scene(vec![], NO_NOISE, 1),
+        stretched(std::f64::consts::FRAC_PI_2, 0.2),
+    );
+    let outcome = robot
+        .move_joints(
+            stretched(std::f64::consts::FRAC_PI_2, -0.3),
+            JointMoveSettings::default(),
+            StopWhen::NEVER,
+        )
+        .unwrap();
+    let cause = outcome.detection.expect("a protective stop").cause;
+    let StopCause::Protective {
+        stop: ProtectiveStop::Collision { collision },
+    } = cause
+    else {
+        panic!("{cause:?}")
+    };
+    assert_eq!(collision.obstacle, Obstacle::SafetyPlane);
+    let clearance = robot.arm_clearance_above_table_m();
+    assert!(
+        (0.0..0.01).contains(&clearance),
+        "stopped {clearance} m above"
+    );
+    assert_eq!(robot.stats().collision_stops, 1);
+    assert!(robot.stats().lowest_arm_point_m >= 0.0);
+    // The stop holds the arm before it takes commands again; then it moves off freely.
+    let hold_s = SimConfig::default().protective_stop_hold_s;
+    assert!(outcome.end_time_s - robot.time_s() <= 1e-9);
+    let up = robot
+        .move_joints(
+            stretched(std::f64::consts::FRAC_PI_2, 0.2),
+            JointMoveSettings::default(),
+            StopWhen::NEVER,
+        )
+        .unwrap();
+    assert_eq!(up.detection, None);
+    assert!(up.end_time_s > hold_s);
+}
+
+#[test]
+fn pressing_an_object_into_the_table_stops_at_the_force_limit() {
+    let block = placed(ObjectKind::WoodBlock, 0.0, 0.6, 0.0);
+    let mut robot = robot_at(&scene(vec![block], NO_NOISE, 1), Ur10e::HOME);
+    // Tool down over the block, the palm's underside 5 cm above its top (20 cm), then down
+    // 10 cm: the open fingers straddle the block, the palm presses it into the mat.
+    let palm_above_tcp_m = {
+        let rg6 = blindgrasp_model::gripper::Rg6::default();
+        rg6.tcp_from_flange_m - (rg6.body_centre_z_m + rg6.body_half_m.z)
+    };
+    let above = Point3::new(0.0, 0.6, 0.25 - palm_above_tcp_m);
+    go_tool_down(&mut robot, above, Vector2::x());
+    let outcome = robot
+        .move_linear(
+            above - Vector3::z() * 0.1,
+            LinearMoveSettings::at_speed(0.05),
+            StopWhen::NEVER,
+        )
+        .unwrap();
+    let cause = outcome.detection.expect("a protective stop").cause;
+    let StopCause::Protective {
+        stop: ProtectiveStop::ForceLimit { force_n },
+    } = cause
+    else {
+        panic!("{cause:?}")
+    };
+    assert!(force_n > 150.0, "{force_n}");
+    assert_eq!(robot.stats().force_limit_stops, 1);
+    // Stopped within a few millimetres of meeting the block: the wood and the mat are stiff.
+    let palm_z = robot.tcp_pose().translation.z + palm_above_tcp_m;
+    assert!((0.19..0.2).contains(&palm_z), "palm stopped at {palm_z} m");
 }

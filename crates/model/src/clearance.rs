@@ -1,0 +1,289 @@
+//! Whether the robot (arm capsules and gripper boxes) would enter the fixed workcell: the
+//! table and the basket. Pure geometry, so the simulator's protective stop and the method's
+//! planning ask the same question.
+
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+
+use crate::geometry::{Workcell, arm_capsules};
+use crate::gripper::Rg6;
+use crate::trajectory::Trajectory;
+use crate::ur10e::{Link, LinkFrames, Ur10e};
+
+/// A part of the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotPart {
+    Shoulder,
+    UpperArm,
+    Forearm,
+    Wrist1,
+    Wrist2,
+    Wrist3,
+    Gripper,
+}
+
+impl From<Link> for RobotPart {
+    fn from(link: Link) -> Self {
+        match link {
+            Link::Shoulder => RobotPart::Shoulder,
+            Link::UpperArm => RobotPart::UpperArm,
+            Link::Forearm => RobotPart::Forearm,
+            Link::Wrist1 => RobotPart::Wrist1,
+            Link::Wrist2 => RobotPart::Wrist2,
+            Link::Wrist3 => RobotPart::Wrist3,
+        }
+    }
+}
+
+/// Something fixed the robot can hit, or a limit it must not cross.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Obstacle {
+    Table,
+    Basket,
+    /// The UR safety plane at the table top (`Workcell::safety_plane_z_m`): no arm link below
+    /// it, beside the table either.
+    SafetyPlane,
+}
+
+/// A robot part inside an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Collision {
+    pub part: RobotPart,
+    pub obstacle: Obstacle,
+}
+
+/// An axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Block {
+    min: Point3<f64>,
+    max: Point3<f64>,
+}
+
+impl Block {
+    fn distance_to(&self, p: &Point3<f64>) -> f64 {
+        let nearest = p.coords.sup(&self.min.coords).inf(&self.max.coords);
+        (p.coords - nearest).norm()
+    }
+    fn contains(&self, p: &Point3<f64>) -> bool {
+        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
+    }
+}
+
+/// The fixed blocks of the workcell: the table, the basket's floor and its four walls.
+fn obstacles(cell: &Workcell) -> Vec<(Obstacle, Block)> {
+    let t = cell.table;
+    let mut blocks = vec![(
+        Obstacle::Table,
+        Block {
+            min: Point3::new(t.min.x, t.min.y, -cell.table_thickness_m),
+            max: Point3::new(t.max.x, t.max.y, 0.0),
+        },
+    )];
+    let (b, w) = (cell.basket, cell.basket_wall_m);
+    let (floor, rim) = (cell.basket_floor_z_m - w, cell.basket_rim_z_m);
+    let walls = [
+        (
+            [b.min.x - w, b.min.y - w, floor],
+            [b.max.x + w, b.max.y + w, floor + w],
+        ),
+        (
+            [b.min.x - w, b.min.y - w, floor],
+            [b.min.x, b.max.y + w, rim],
+        ),
+        (
+            [b.max.x, b.min.y - w, floor],
+            [b.max.x + w, b.max.y + w, rim],
+        ),
+        ([b.min.x, b.min.y - w, floor], [b.max.x, b.min.y, rim]),
+        ([b.min.x, b.max.y, floor], [b.max.x, b.max.y + w, rim]),
+    ];
+    for (min, max) in walls {
+        blocks.push((
+            Obstacle::Basket,
+            Block {
+                min: Point3::from(min),
+                max: Point3::from(max),
+            },
+        ));
+    }
+    blocks
+}
+
+/// The first robot part found inside the table or the basket at `frames`, the gripper's
+/// fingers `finger_opening_m` from its centre plane (each). Capsules are tested as spheres
+/// every quarter radius along their axes (exact to 3 % of the radius); the gripper's boxes by
+/// their corners and a grid on their faces.
+pub fn collision(
+    cell: &Workcell,
+    rg6: &Rg6,
+    frames: &LinkFrames,
+    finger_opening_m: f64,
+) -> Option<Collision> {
+    if above_every_obstacle(cell, rg6, frames, finger_opening_m) {
+        return None;
+    }
+    let blocks = obstacles(cell);
+    for capsule in arm_capsules() {
+        let pose = frames.pose(capsule.link);
+        let (a, b) = (pose * capsule.a, pose * capsule.b);
+        if a.z.min(b.z) - capsule.radius_m < cell.safety_plane_z_m {
+            return Some(Collision {
+                part: capsule.link.into(),
+                obstacle: Obstacle::SafetyPlane,
+            });
+        }
+        let samples = ((b - a).norm() / (capsule.radius_m / 4.0)).ceil().max(1.0) as usize;
+        for k in 0..=samples {
+            let p = a + (b - a) * (k as f64 / samples as f64);
+            if let Some((obstacle, _)) = blocks
+                .iter()
+                .find(|(_, block)| block.distance_to(&p) < capsule.radius_m)
+            {
+                return Some(Collision {
+                    part: capsule.link.into(),
+                    obstacle: *obstacle,
+                });
+            }
+        }
+    }
+    let flange = frames.flange();
+    for (centre, half) in rg6.boxes(finger_opening_m) {
+        for p in box_surface_points(&half) {
+            let world = flange * Point3::from(centre + p);
+            if let Some((obstacle, _)) = blocks.iter().find(|(_, block)| block.contains(&world)) {
+                return Some(Collision {
+                    part: RobotPart::Gripper,
+                    obstacle: *obstacle,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// The cheap common case: every part higher than the top of every obstacle.
+fn above_every_obstacle(
+    cell: &Workcell,
+    rg6: &Rg6,
+    frames: &LinkFrames,
+    finger_opening_m: f64,
+) -> bool {
+    let top = cell.basket_rim_z_m.max(0.0).max(cell.safety_plane_z_m);
+    let capsules_above = arm_capsules().iter().all(|c| {
+        let pose = frames.pose(c.link);
+        (pose * c.a).z.min((pose * c.b).z) - c.radius_m > top
+    });
+    let flange = frames.flange();
+    capsules_above
+        && rg6.boxes(finger_opening_m).iter().all(|(centre, half)| {
+            // How far the box reaches down from its centre: Σ |R_zi|·half_i.
+            let down: f64 = (0..3)
+                .map(|i| (flange.rotation * Vector3::ith(i, half[i])).z.abs())
+                .sum();
+            (flange * Point3::from(*centre)).z - down > top
+        })
+}
+
+/// Points on a box's surface about its centre: a 5 × 5 grid on each face.
+fn box_surface_points(half: &Vector3<f64>) -> Vec<Vector3<f64>> {
+    let steps = [-1.0, -0.5, 0.0, 0.5, 1.0];
+    let mut points = Vec::new();
+    for axis in 0..3 {
+        for side in [-1.0, 1.0] {
+            for u in steps {
+                for v in steps {
+                    let mut p = Vector3::zeros();
+                    p[axis] = side * half[axis];
+                    p[(axis + 1) % 3] = u * half[(axis + 1) % 3];
+                    p[(axis + 2) % 3] = v * half[(axis + 2) % 3];
+                    points.push(p);
+                }
+            }
+        }
+    }
+    points
+}
+
+/// The first time along `trajectory` at which the robot would enter the table or the basket,
+/// checked every `step_s`, with the collision.
+pub fn first_collision_along(
+    arm: &Ur10e,
+    cell: &Workcell,
+    rg6: &Rg6,
+    trajectory: &Trajectory,
+    finger_opening_m: f64,
+    step_s: f64,
+) -> Option<(f64, Collision)> {
+    let steps = (trajectory.duration() / step_s).ceil() as usize;
+    (0..=steps).find_map(|k| {
+        let t = (k as f64 * step_s).min(trajectory.duration());
+        collision(
+            cell,
+            rg6,
+            &arm.link_frames(&trajectory.joints_at(t)),
+            finger_opening_m,
+        )
+        .map(|c| (t, c))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_home_pose_is_clear_and_an_arm_lowered_into_the_table_is_not() {
+        let (arm, cell, rg6) = (Ur10e::default(), Workcell::default(), Rg6::default());
+        let open = rg6.max_opening_m / 2.0;
+        assert_eq!(
+            collision(&cell, &rg6, &arm.link_frames(&Ur10e::HOME), open),
+            None
+        );
+        // Stretched horizontally the pads are 10 cm above the table; lowered 0.2 rad the
+        // forearm is in it.
+        let level = Ur10e::stretched(std::f64::consts::FRAC_PI_2, 0.0);
+        assert_eq!(collision(&cell, &rg6, &arm.link_frames(&level), open), None);
+        let low = Ur10e::stretched(std::f64::consts::FRAC_PI_2, -0.2);
+        let hit = collision(&cell, &rg6, &arm.link_frames(&low), open).expect("a collision");
+        assert_eq!(hit.obstacle, Obstacle::SafetyPlane);
+    }
+
+    #[test]
+    fn a_descent_into_the_table_is_found_where_the_fingers_reach_it() {
+        let (arm, cell, rg6) = (Ur10e::default(), Workcell::default(), Rg6::default());
+        let open = rg6.max_opening_m / 2.0;
+        let down = crate::gripper::tool_down(nalgebra::Vector2::x());
+        let tcp = |z: f64| {
+            crate::Pose::from_parts(nalgebra::Translation3::new(0.0, 0.6, z), down)
+                * rg6.flange_from_tcp().inverse()
+        };
+        let start = arm.inverse_nearest(&tcp(0.3), &Ur10e::HOME).unwrap();
+        // Tool centre to 2 cm: the fingers (3.65 cm below it) end 1.65 cm deep in the table.
+        let path = Trajectory::linear_move(
+            &arm,
+            start,
+            &rg6.flange_from_tcp(),
+            Point3::new(0.0, 0.6, 0.02),
+            crate::trajectory::LinearMoveSettings::at_speed(0.1),
+        )
+        .unwrap();
+        let (t, hit) = first_collision_along(&arm, &cell, &rg6, &path, open, 0.01)
+            .expect("the fingers meet the table");
+        assert_eq!(
+            hit,
+            Collision {
+                part: RobotPart::Gripper,
+                obstacle: Obstacle::Table
+            }
+        );
+        let tip_z = arm.flange_pose(&path.joints_at(t)).translation.z
+            - rg6.finger_centre_z_m
+            - rg6.finger_half_m.z;
+        assert!(
+            (-0.002..0.0).contains(&tip_z),
+            "found with the tips at {tip_z} m"
+        );
+    }
+}
