@@ -10,30 +10,12 @@ use crate::gripper::Rg6;
 use crate::trajectory::Trajectory;
 use crate::ur10e::{Link, LinkFrames, Ur10e};
 
-/// A part of the robot.
+/// A part of the robot: an arm link, or the gripper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RobotPart {
-    Shoulder,
-    UpperArm,
-    Forearm,
-    Wrist1,
-    Wrist2,
-    Wrist3,
+    Arm(Link),
     Gripper,
-}
-
-impl From<Link> for RobotPart {
-    fn from(link: Link) -> Self {
-        match link {
-            Link::Shoulder => RobotPart::Shoulder,
-            Link::UpperArm => RobotPart::UpperArm,
-            Link::Forearm => RobotPart::Forearm,
-            Link::Wrist1 => RobotPart::Wrist1,
-            Link::Wrist2 => RobotPart::Wrist2,
-            Link::Wrist3 => RobotPart::Wrist3,
-        }
-    }
 }
 
 /// Something fixed the robot can hit, or a limit it must not cross.
@@ -130,7 +112,7 @@ pub fn collision(
         let (a, b) = (pose * capsule.a, pose * capsule.b);
         if a.z.min(b.z) - capsule.radius_m < cell.safety_plane_z_m {
             return Some(Collision {
-                part: capsule.link.into(),
+                part: RobotPart::Arm(capsule.link),
                 obstacle: Obstacle::SafetyPlane,
             });
         }
@@ -142,7 +124,7 @@ pub fn collision(
                 .find(|(_, block)| block.distance_to(&p) < capsule.radius_m)
             {
                 return Some(Collision {
-                    part: capsule.link.into(),
+                    part: RobotPart::Arm(capsule.link),
                     obstacle: *obstacle,
                 });
             }
