@@ -119,7 +119,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             })
             .collect(),
         // The grid's placement is not in the paper; x −0.30…0.30, y 0.30…0.90 matches its
-        // description (spec/workcell.md).
+        // description (docs/workcell.md).
         Experiment::Position => (0..16)
             .flat_map(|i| (0..16).map(move |j| (i, j)))
             .map(|(i, j)| {

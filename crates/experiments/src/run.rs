@@ -1,4 +1,4 @@
-//! One run: a scene, a strategy, a seed → the run result (DESIGN.md "Run result").
+//! One run: a scene, a strategy, a seed → the run result (fields documented in the README).
 
 use std::time::Instant;
 

@@ -1,4 +1,4 @@
-//! OnRobot RG6 geometry and ratings (`spec/workcell.md`, "Gripper: OnRobot RG6").
+//! OnRobot RG6 geometry and ratings (`docs/workcell.md`, "Gripper: OnRobot RG6").
 //!
 //! Frame: the flange frame; the tool axis is +z, the fingers open and close along y.
 

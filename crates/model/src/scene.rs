@@ -1,4 +1,4 @@
-//! Scene files (TOML, DESIGN.md "Scene file"): parsing and validation.
+//! Scene files (TOML, the README's "Scene files"): parsing and validation.
 //!
 //! A scene is an immutable input: what stands on the table and how noisy the sensors are.
 //! Every rejection names the field it is about, in one line.

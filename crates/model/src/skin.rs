@@ -1,4 +1,4 @@
-//! The AIRSKIN pad layout (pyUR's `ur10e_rg6.urdf`, `spec/workcell.md`).
+//! The AIRSKIN pad layout (pyUR's `ur10e_rg6.urdf`, `docs/workcell.md`).
 //!
 //! Each pad is one air cushion with one pressure reading. We model pad i as the box that
 //! bounds it in its parent link's frame; for the half-shells this adds the corners of the box

@@ -1,6 +1,6 @@
 //! UR10e kinematics: forward kinematics of every link frame and closed-form inverse kinematics.
 //!
-//! DH parameters are UR's published nominal values (`spec/workcell.md`, "Robot: UR10e"), not the
+//! DH parameters are UR's published nominal values (`docs/workcell.md`, "Robot: UR10e"), not the
 //! authors' calibrated set: the simulator needs a self-consistent arm, not one particular unit.
 //!
 //! Frames follow ROS `ur_description`: the world frame is `base_link`; the DH base frame

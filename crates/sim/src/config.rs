@@ -3,8 +3,9 @@
 /// Settings of the simulator that are not in the scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
-    /// Physics step rate. 240 Hz is what the gripper was found to hold at (DESIGN.md) and
-    /// divides the skin's 30 Hz exactly.
+    /// Physics step rate. At 240 Hz a 40 N lateral squeeze holds every object (with the
+    /// welded palm and 12 iterations; the grasp sweep in BENCHMARKS.md), and it divides the
+    /// skin's 30 Hz exactly.
     pub physics_rate_hz: f64,
     /// Solver iterations per step, and the stiffness of contacts between moving bodies (the
     /// natural frequency of the solver's contact spring; rapier's default is 30 Hz, twice that
