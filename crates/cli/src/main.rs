@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
 
@@ -16,6 +17,7 @@ use blindgrasp_experiments::summary::{read_records, summarize};
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
 use blindgrasp_model::scene::Scene;
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 use blindgrasp_sim::bench::run_bench;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -110,6 +112,8 @@ enum Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // The one description of the workcell every command below works in.
+    let workcell = Arc::new(Workcell::default());
     let result = match cli.command {
         Command::Run {
             scene,
@@ -117,11 +121,18 @@ fn main() -> ExitCode {
             seed,
             out,
             json,
-        } => run(scene.as_deref(), method, seed, out.as_deref(), json),
+        } => run(
+            &workcell,
+            scene.as_deref(),
+            method,
+            seed,
+            out.as_deref(),
+            json,
+        ),
         Command::Scene {
             command: SceneCommand::Check { scene },
-        } => check_scene(&scene),
-        Command::Bench { json } => bench(json),
+        } => check_scene(&workcell, &scene),
+        Command::Bench { json } => bench(&workcell, json),
         Command::Report { dir } => report(&dir),
         Command::Experiment { name, paths, .. } if name == "merge" => merge_runs(&paths),
         Command::Experiment {
@@ -133,7 +144,16 @@ fn main() -> ExitCode {
             out,
             quick,
             shard,
-        } => experiment(&name, method, reps, jobs, out, quick, shard.as_deref()),
+        } => experiment(
+            &workcell,
+            &name,
+            method,
+            reps,
+            jobs,
+            out,
+            quick,
+            shard.as_deref(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -148,13 +168,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_scene(path: &Path) -> Result<Scene, Failure> {
+fn load_scene(workcell: &Workcell, path: &Path) -> Result<Scene, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    Scene::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+    Scene::from_toml(&text, &workcell.cell)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
 }
 
 fn run(
+    workcell: &Arc<Workcell>,
     scene: Option<&Path>,
     method: MethodArg,
     seed: Option<u64>,
@@ -162,7 +184,7 @@ fn run(
     json: bool,
 ) -> Result<(), Failure> {
     let mut scene = match scene {
-        Some(path) => load_scene(path)?,
+        Some(path) => load_scene(workcell, path)?,
         None => Scene::default(),
     };
     if let Some(seed) = seed {
@@ -175,6 +197,7 @@ fn run(
     }
     let result = run_scene(
         &scene,
+        workcell,
         strategy,
         &MethodConfig::default(),
         SimConfig::default(),
@@ -184,7 +207,8 @@ fn run(
         let path = dir.join("result.json");
         std::fs::write(&path, text)
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
-        draw_trace(&result, &dir.join("trace.png")).map_err(|e| Failure::Run(e.into()))?;
+        draw_trace(&result, &workcell.cell, &dir.join("trace.png"))
+            .map_err(|e| Failure::Run(e.into()))?;
     }
     if json {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
@@ -205,7 +229,9 @@ fn strategy_of(method: MethodArg) -> Strategy {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn experiment(
+    workcell: &Arc<Workcell>,
     name: &str,
     method: MethodArg,
     reps: Option<usize>,
@@ -237,6 +263,7 @@ fn experiment(
         jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out,
         max_runs: None,
+        workcell: Arc::clone(workcell),
     };
     let planned = campaign.plan().len() as u64;
     let bar = ProgressBar::new(planned);
@@ -374,8 +401,8 @@ fn print_summary(result: &RunResult) {
     }
 }
 
-fn check_scene(path: &Path) -> Result<(), Failure> {
-    let scene = load_scene(path)?;
+fn check_scene(workcell: &Workcell, path: &Path) -> Result<(), Failure> {
+    let scene = load_scene(workcell, path)?;
     println!(
         "{}: valid; seed {}, time limit {} s, {} object(s)",
         path.display(),
@@ -397,14 +424,19 @@ fn check_scene(path: &Path) -> Result<(), Failure> {
     }
     let s = scene.sensors;
     println!(
-        "  sensors: skin noise ±{}, skin dropout {}, F/T noise σ {} N",
-        s.skin_noise, s.skin_dropout, s.ft_noise_n
+        "  sensors: skin noise ±{}, dropout {}, false positives {}; F/T noise σ {} N, drift {} N/√s, saturates: {}",
+        s.skin_noise,
+        s.skin_dropout,
+        s.skin_false_positive,
+        s.ft_noise_n,
+        s.ft_drift_n_per_sqrt_s,
+        s.ft_saturates
     );
     Ok(())
 }
 
-fn bench(json: bool) -> Result<(), Failure> {
-    let report = run_bench(SimConfig::default()).map_err(|e| Failure::Run(e.into()))?;
+fn bench(workcell: &Arc<Workcell>, json: bool) -> Result<(), Failure> {
+    let report = run_bench(workcell, SimConfig::default()).map_err(|e| Failure::Run(e.into()))?;
     if json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.into()))?;
         println!("{text}");

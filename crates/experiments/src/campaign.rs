@@ -6,12 +6,13 @@ use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
 use blindgrasp_method::{MethodConfig, Strategy};
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
 use crate::protocol::{Experiment, Setting, scene_of, settings, shard};
@@ -32,6 +33,8 @@ pub struct Campaign {
     pub out: PathBuf,
     /// Stop after starting this many runs (the rest stay for the next invocation).
     pub max_runs: Option<usize>,
+    /// The workcell every run stands in, built once.
+    pub workcell: Arc<Workcell>,
 }
 
 /// One run as stored: one line of `runs.jsonl`.
@@ -150,8 +153,13 @@ impl Campaign {
                             break;
                         };
                         let scene = scene_of(setting, *repetition);
-                        let result: RunResult =
-                            run_scene(&scene, setting.strategy, &method, SimConfig::default());
+                        let result: RunResult = run_scene(
+                            &scene,
+                            &self.workcell,
+                            setting.strategy,
+                            &method,
+                            SimConfig::default(),
+                        );
                         let record = RunRecord {
                             experiment: setting.experiment.name().to_string(),
                             setting: setting.id.clone(),
@@ -275,6 +283,7 @@ mod tests {
             jobs: 2,
             out,
             max_runs: None,
+            workcell: Arc::new(Workcell::default()),
         };
         quick(base.join("whole"), None).run(&|_| {}).unwrap();
         quick(base.join("a"), Some((0, 2))).run(&|_| {}).unwrap();
@@ -306,6 +315,7 @@ mod tests {
             jobs: 2,
             out: dir.to_path_buf(),
             max_runs,
+            workcell: Arc::new(Workcell::default()),
         }
     }
 

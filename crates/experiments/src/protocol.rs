@@ -297,6 +297,7 @@ mod tests {
 
     #[test]
     fn ids_are_unique_and_every_scene_is_valid() {
+        let cell = blindgrasp_model::geometry::Cell::default();
         for experiment in Experiment::ALL {
             let all = settings(experiment, Strategy::Paper);
             let ids: HashSet<&str> = all.iter().map(|s| s.id.as_str()).collect();
@@ -304,7 +305,7 @@ mod tests {
             for setting in &all {
                 for repetition in 0..2 {
                     let scene = scene_of(setting, repetition);
-                    assert_eq!(scene.validate_placement(), Ok(()), "{}", setting.id);
+                    assert_eq!(scene.validate_placement(&cell), Ok(()), "{}", setting.id);
                 }
             }
         }

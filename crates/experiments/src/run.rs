@@ -9,7 +9,9 @@ use blindgrasp_hardware::Robot;
 use blindgrasp_method::{Event, MethodConfig, Observer, RunEnd, Strategy, TimedEvent};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::{SimConfig, SimRobot};
+use std::sync::Arc;
 
 /// What became of one object.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -127,9 +129,10 @@ impl Observer<SimRobot> for Judge {
     }
 }
 
-/// Runs `strategy` on `scene` (its seed replaced by `seed` when given) in the simulator.
+/// Runs `strategy` on `scene` in the simulated `workcell`.
 pub fn run_scene(
     scene: &Scene,
+    workcell: &Arc<Workcell>,
     strategy: Strategy,
     config: &MethodConfig,
     sim: SimConfig,
@@ -160,7 +163,7 @@ pub fn run_scene(
         target: None,
         last_release_s: None,
     };
-    let (log, sim_time_s, truth, stats) = match SimRobot::new(scene, sim, Ur10e::HOME) {
+    let (log, sim_time_s, truth, stats) = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
         Ok(mut robot) => {
             let log = blindgrasp_method::run(&mut robot, strategy, config, &mut judge);
             judge.note_basket(&robot, robot.time_s());

@@ -8,7 +8,7 @@ use nalgebra::{Point2, Vector2};
 use plotters::prelude::*;
 
 use blindgrasp_method::Event;
-use blindgrasp_model::geometry::Workcell;
+use blindgrasp_model::geometry::Cell;
 
 use crate::run::RunResult;
 
@@ -26,7 +26,7 @@ const VIEW_X: (f64, f64) = (-0.55, 1.1);
 const VIEW_Y: (f64, f64) = (-0.25, 1.3);
 const SIZE: (u32, u32) = (900, 850);
 
-pub fn draw_trace(result: &RunResult, path: &Path) -> Result<(), TraceError> {
+pub fn draw_trace(result: &RunResult, cell: &Cell, path: &Path) -> Result<(), TraceError> {
     let error = |message: String| TraceError {
         path: path.display().to_string(),
         message,
@@ -35,13 +35,13 @@ pub fn draw_trace(result: &RunResult, path: &Path) -> Result<(), TraceError> {
         return Err(error("the embedded font does not load".into()));
     }
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    draw(result, &root).map_err(|e| error(e.to_string()))?;
+    draw(result, cell, &root).map_err(|e| error(e.to_string()))?;
     root.present().map_err(|e| error(e.to_string()))
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-fn draw(result: &RunResult, root: &Area) -> Result<(), Box<dyn std::error::Error>> {
+fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std::error::Error>> {
     root.fill(&WHITE)?;
     let title = format!(
         "{:?} method, seed {}: {} of {} in the basket, {:.0} s simulated",
@@ -65,14 +65,13 @@ fn draw(result: &RunResult, root: &Area) -> Result<(), Box<dyn std::error::Error
         .light_line_style(WHITE)
         .draw()?;
 
-    let workcell = Workcell::default();
     let rect = |min: Point2<f64>, max: Point2<f64>| [(min.x, min.y), (max.x, max.y)];
     chart.draw_series([Rectangle::new(
-        rect(workcell.table.min, workcell.table.max),
+        rect(cell.table.min, cell.table.max),
         RGBColor(235, 225, 205).filled(),
     )])?;
     chart.draw_series([Rectangle::new(
-        rect(workcell.basket.min, workcell.basket.max),
+        rect(cell.basket.min, cell.basket.max),
         RGBColor(200, 200, 200).stroke_width(3),
     )])?;
     chart.draw_series([Circle::new((0.0, 0.0), 12, BLACK.filled())])?;

@@ -25,6 +25,7 @@ fn scene_of(objects: &[(ObjectKind, f64, f64)], seed: u64) -> Scene {
 fn run(scene: &Scene, strategy: Strategy) -> RunResult {
     run_scene(
         scene,
+        &std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default()),
         strategy,
         &MethodConfig::default(),
         SimConfig::default(),

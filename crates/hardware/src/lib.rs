@@ -17,6 +17,7 @@ pub use blindgrasp_model::{Joints, Pose};
 
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::ur10e::Ur10e;
+pub use blindgrasp_model::workcell::Workcell;
 
 /// One pad's reading: its value (pressure rise, arbitrary units) and the touch detector's
 /// verdict. `value` is `None` when the reading was lost (dropout).
@@ -116,7 +117,7 @@ pub enum StopCause {
 /// Why the robot protective-stopped. On the real UR10e each is a protective stop: the arm
 /// brakes, the controller refuses motion until the stop is unlocked (from the pendant or the
 /// dashboard server), and the program decides what to do next. The simulator holds the arm for
-/// `SimConfig::protective_stop_hold_s` and then accepts motions again.
+/// `Workcell::safety.stop_hold_s` and then accepts motions again.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ProtectiveStop {
@@ -162,9 +163,15 @@ pub enum HardwareError {
 
 /// A UR10e with skin, wrist F/T sensor and RG6 gripper.
 pub trait Robot {
+    /// The workcell this robot stands in: arm, gripper, pads, table, sensors.
+    fn workcell(&self) -> &Workcell;
     /// The arm's kinematics and limits.
-    fn arm(&self) -> &Ur10e;
-    fn gripper_model(&self) -> &Rg6;
+    fn arm(&self) -> &Ur10e {
+        &self.workcell().arm
+    }
+    fn gripper_model(&self) -> &Rg6 {
+        &self.workcell().gripper
+    }
     /// Current time, s.
     fn time_s(&self) -> f64;
     fn joints(&self) -> Joints;

@@ -3,7 +3,6 @@
 
 use blindgrasp_hardware::{Detection, Robot, StopCause, StopWhen};
 use blindgrasp_model::Joints;
-use blindgrasp_model::skin::arm_pads;
 use blindgrasp_model::ur10e::Ur10e;
 
 use crate::events::{Event, Observer, Phase};
@@ -82,7 +81,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         }) else {
             return Ok(());
         };
-        let Some(layout) = arm_pads().into_iter().find(|p| p.index == pad) else {
+        let pads = self.robot.workcell().pads;
+        let Some(layout) = pads.into_iter().find(|p| p.index == pad) else {
             return Ok(());
         };
         let (footprint, pad_lowest_m) = pad_footprint(self.robot.arm(), &layout, &detection.joints);

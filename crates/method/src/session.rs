@@ -54,11 +54,17 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     pub fn reach(&self, tcp: Point3<f64>, rotation: UnitQuaternion<f64>) -> Step<Joints> {
         let pose = Pose::from_parts(Translation3::from(tcp.coords), rotation);
         let flange = pose * self.robot.gripper_model().flange_from_tcp().inverse();
-        let arm = self.robot.arm();
-        arm.inverse_all(&flange, &self.robot.joints())
+        let workcell = self.robot.workcell();
+        let capsules = &workcell.capsules;
+        workcell
+            .arm
+            .inverse_all(&flange, &self.robot.joints())
             .map_err(|e| HardwareError::Plan(PlanError::from(e)))?
             .into_iter()
-            .find(|q| lowest_arm_point(&arm.link_frames(q)) >= self.config.min_arm_clearance_m)
+            .find(|q| {
+                lowest_arm_point(capsules, &workcell.arm.link_frames(q))
+                    >= self.config.min_arm_clearance_m
+            })
             .ok_or(HardwareError::Plan(PlanError::Unreachable(
                 blindgrasp_model::ur10e::IkError::OutsideJointLimits,
             )))

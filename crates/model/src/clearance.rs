@@ -5,10 +5,10 @@
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
-use crate::geometry::{Workcell, arm_capsules};
-use crate::gripper::Rg6;
+use crate::geometry::{Cell, lowest_arm_point};
 use crate::trajectory::Trajectory;
-use crate::ur10e::{Link, LinkFrames, Ur10e};
+use crate::ur10e::{Link, LinkFrames};
+use crate::workcell::Workcell;
 
 /// A part of the robot: an arm link, or the gripper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -24,7 +24,7 @@ pub enum RobotPart {
 pub enum Obstacle {
     Table,
     Basket,
-    /// The UR safety plane at the table top (`Workcell::safety_plane_z_m`): no arm link below
+    /// The UR safety plane at the table top (`Cell::safety_plane_z_m`): no arm link below
     /// it, beside the table either.
     SafetyPlane,
 }
@@ -54,7 +54,7 @@ impl Block {
 }
 
 /// The fixed blocks of the workcell: the table, the basket's floor and its four walls.
-fn obstacles(cell: &Workcell) -> Vec<(Obstacle, Block)> {
+fn obstacles(cell: &Cell) -> Vec<(Obstacle, Block)> {
     let t = cell.table;
     let mut blocks = vec![(
         Obstacle::Table,
@@ -98,16 +98,16 @@ fn obstacles(cell: &Workcell) -> Vec<(Obstacle, Block)> {
 /// every quarter radius along their axes (exact to 3 % of the radius); the gripper's boxes by
 /// their corners and a grid on their faces.
 pub fn collision(
-    cell: &Workcell,
-    rg6: &Rg6,
+    workcell: &Workcell,
     frames: &LinkFrames,
     finger_opening_m: f64,
 ) -> Option<Collision> {
-    if above_every_obstacle(cell, rg6, frames, finger_opening_m) {
+    if above_every_obstacle(workcell, frames, finger_opening_m) {
         return None;
     }
+    let cell = &workcell.cell;
     let blocks = obstacles(cell);
-    for capsule in arm_capsules() {
+    for capsule in &workcell.capsules {
         let pose = frames.pose(capsule.link);
         let (a, b) = (pose * capsule.a, pose * capsule.b);
         if a.z.min(b.z) - capsule.radius_m < cell.safety_plane_z_m {
@@ -131,7 +131,7 @@ pub fn collision(
         }
     }
     let flange = frames.flange();
-    for (centre, half) in rg6.boxes(finger_opening_m) {
+    for (centre, half) in workcell.gripper.boxes(finger_opening_m) {
         for p in box_surface_points(&half) {
             let world = flange * Point3::from(centre + p);
             if let Some((obstacle, _)) = blocks.iter().find(|(_, block)| block.contains(&world)) {
@@ -146,26 +146,22 @@ pub fn collision(
 }
 
 /// The cheap common case: every part higher than the top of every obstacle.
-fn above_every_obstacle(
-    cell: &Workcell,
-    rg6: &Rg6,
-    frames: &LinkFrames,
-    finger_opening_m: f64,
-) -> bool {
+fn above_every_obstacle(workcell: &Workcell, frames: &LinkFrames, finger_opening_m: f64) -> bool {
+    let cell = &workcell.cell;
     let top = cell.basket_rim_z_m.max(0.0).max(cell.safety_plane_z_m);
-    let capsules_above = arm_capsules().iter().all(|c| {
-        let pose = frames.pose(c.link);
-        (pose * c.a).z.min((pose * c.b).z) - c.radius_m > top
-    });
     let flange = frames.flange();
-    capsules_above
-        && rg6.boxes(finger_opening_m).iter().all(|(centre, half)| {
-            // How far the box reaches down from its centre: Σ |R_zi|·half_i.
-            let down: f64 = (0..3)
-                .map(|i| (flange.rotation * Vector3::ith(i, half[i])).z.abs())
-                .sum();
-            (flange * Point3::from(*centre)).z - down > top
-        })
+    lowest_arm_point(&workcell.capsules, frames) > top
+        && workcell
+            .gripper
+            .boxes(finger_opening_m)
+            .iter()
+            .all(|(centre, half)| {
+                // How far the box reaches down from its centre: Σ |R_zi|·half_i.
+                let down: f64 = (0..3)
+                    .map(|i| (flange.rotation * Vector3::ith(i, half[i])).z.abs())
+                    .sum();
+                (flange * Point3::from(*centre)).z - down > top
+            })
 }
 
 /// Points on a box's surface about its centre: a 5 × 5 grid on each face.
@@ -191,9 +187,7 @@ fn box_surface_points(half: &Vector3<f64>) -> Vec<Vector3<f64>> {
 /// The first time along `trajectory` at which the robot would enter the table or the basket,
 /// checked every `step_s`, with the collision.
 pub fn first_collision_along(
-    arm: &Ur10e,
-    cell: &Workcell,
-    rg6: &Rg6,
+    workcell: &Workcell,
     trajectory: &Trajectory,
     finger_opening_m: f64,
     step_s: f64,
@@ -201,40 +195,37 @@ pub fn first_collision_along(
     let steps = (trajectory.duration() / step_s).ceil() as usize;
     (0..=steps).find_map(|k| {
         let t = (k as f64 * step_s).min(trajectory.duration());
-        collision(
-            cell,
-            rg6,
-            &arm.link_frames(&trajectory.joints_at(t)),
-            finger_opening_m,
-        )
-        .map(|c| (t, c))
+        let frames = workcell.arm.link_frames(&trajectory.joints_at(t));
+        collision(workcell, &frames, finger_opening_m).map(|c| (t, c))
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ur10e::Ur10e;
 
     #[test]
     fn the_home_pose_is_clear_and_an_arm_lowered_into_the_table_is_not() {
-        let (arm, cell, rg6) = (Ur10e::default(), Workcell::default(), Rg6::default());
-        let open = rg6.max_opening_m / 2.0;
+        let workcell = Workcell::default();
+        let (arm, open) = (&workcell.arm, workcell.gripper.max_opening_m / 2.0);
         assert_eq!(
-            collision(&cell, &rg6, &arm.link_frames(&Ur10e::HOME), open),
+            collision(&workcell, &arm.link_frames(&Ur10e::HOME), open),
             None
         );
         // Stretched horizontally the pads are 10 cm above the table; lowered 0.2 rad the
         // forearm is in it.
         let level = Ur10e::stretched(std::f64::consts::FRAC_PI_2, 0.0);
-        assert_eq!(collision(&cell, &rg6, &arm.link_frames(&level), open), None);
+        assert_eq!(collision(&workcell, &arm.link_frames(&level), open), None);
         let low = Ur10e::stretched(std::f64::consts::FRAC_PI_2, -0.2);
-        let hit = collision(&cell, &rg6, &arm.link_frames(&low), open).expect("a collision");
+        let hit = collision(&workcell, &arm.link_frames(&low), open).expect("a collision");
         assert_eq!(hit.obstacle, Obstacle::SafetyPlane);
     }
 
     #[test]
     fn a_descent_into_the_table_is_found_where_the_fingers_reach_it() {
-        let (arm, cell, rg6) = (Ur10e::default(), Workcell::default(), Rg6::default());
+        let workcell = Workcell::default();
+        let (arm, rg6) = (&workcell.arm, &workcell.gripper);
         let open = rg6.max_opening_m / 2.0;
         let down = crate::gripper::tool_down(nalgebra::Vector2::x());
         let tcp = |z: f64| {
@@ -244,14 +235,14 @@ mod tests {
         let start = arm.inverse_nearest(&tcp(0.3), &Ur10e::HOME).unwrap();
         // Tool centre to 2 cm: the fingers (3.65 cm below it) end 1.65 cm deep in the table.
         let path = Trajectory::linear_move(
-            &arm,
+            arm,
             start,
             &rg6.flange_from_tcp(),
             Point3::new(0.0, 0.6, 0.02),
             crate::trajectory::LinearMoveSettings::at_speed(0.1),
         )
         .unwrap();
-        let (t, hit) = first_collision_along(&arm, &cell, &rg6, &path, open, 0.01)
+        let (t, hit) = first_collision_along(&workcell, &path, open, 0.01)
             .expect("the fingers meet the table");
         assert_eq!(
             hit,

@@ -68,9 +68,9 @@ pub fn arm_capsules() -> [LinkCapsule; 9] {
     ]
 }
 
-/// Lowest point of the arm's collision capsules (the gripper not included) at `frames`.
-pub fn lowest_arm_point(frames: &crate::ur10e::LinkFrames) -> f64 {
-    arm_capsules()
+/// Lowest point of the arm's collision `capsules` (the gripper not included) at `frames`.
+pub fn lowest_arm_point(capsules: &[LinkCapsule], frames: &crate::ur10e::LinkFrames) -> f64 {
+    capsules
         .iter()
         .map(|c| {
             let pose = frames.pose(c.link);
@@ -136,7 +136,7 @@ impl Rect {
 
 /// Table and basket (pyUR's `ros_blag.yaml`, `crate.urdf`): table top at z = 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Workcell {
+pub struct Cell {
     pub table: Rect,
     pub table_thickness_m: f64,
     /// Rubber mat on the table (the paper). Coefficients multiply in the simulator, so the
@@ -166,9 +166,9 @@ pub struct Workcell {
     pub safety_plane_z_m: f64,
 }
 
-impl Default for Workcell {
+impl Default for Cell {
     fn default() -> Self {
-        Workcell {
+        Cell {
             table: Rect {
                 min: Point2::new(-0.4275, -0.1525),
                 max: Point2::new(0.4275, 1.2325),

@@ -11,6 +11,7 @@ pub mod scene;
 pub mod skin;
 pub mod trajectory;
 pub mod ur10e;
+pub mod workcell;
 
 use std::ops::{Index, IndexMut};
 

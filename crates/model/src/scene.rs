@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use nalgebra::{Point2, Rotation2, Vector2};
 use serde::Deserialize;
 
-use crate::geometry::{BASE_RADIUS_M, Workcell};
+use crate::geometry::{BASE_RADIUS_M, Cell};
 use crate::objects::{Footprint, ObjectKind, ObjectModel};
 
 /// Horizontal reach of the method's grasps from the base axis: nearer than this the base and
@@ -33,24 +33,53 @@ impl SceneError {
     }
 }
 
-/// Sensor noise and faults.
+/// Sensor noise and faults. Every fault is off by default.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SensorSettings {
-    /// Amplitude of uniform noise on each pad value.
+    /// Amplitude of uniform noise on each pad value (pyUR: U(−1, 1)).
     pub skin_noise: f64,
-    /// Probability that one pad reading is lost.
+    /// Probability that one pad reading is lost (the paper's temporal false negatives).
     pub skin_dropout: f64,
-    /// Standard deviation of each wrist force component, N.
+    /// Probability that one pad reading is a spurious rise above the touch threshold with
+    /// nothing touching (a pressure spike in the air cushion).
+    pub skin_false_positive: f64,
+    /// Standard deviation of each wrist force component, N (a UR5 measurement: 3.6 N).
     pub ft_noise_n: f64,
+    /// The wrist's bias drifts as a random walk: standard deviation of each force component's
+    /// drift after one second, N/√s (a warming sensor; UR's manual tells to re-zero it).
+    pub ft_drift_n_per_sqrt_s: f64,
+    /// Force readings clip at the sensor's range (the UR10e datasheet: 100 N per axis).
+    pub ft_saturates: bool,
+}
+
+impl SensorSettings {
+    /// Our lab's sensors: the noise measured on a UR and pyUR's skin noise, no faults.
+    pub const LAB: SensorSettings = SensorSettings {
+        skin_noise: 1.0,
+        skin_dropout: 0.0,
+        skin_false_positive: 0.0,
+        ft_noise_n: 3.6,
+        ft_drift_n_per_sqrt_s: 0.0,
+        ft_saturates: false,
+    };
+    /// The paper's simulator (PyBullet): a noise-free wrist sensor, pyUR's skin noise.
+    pub const PAPER: SensorSettings = SensorSettings {
+        ft_noise_n: 0.0,
+        ..SensorSettings::LAB
+    };
+
+    pub fn preset(name: &str) -> Option<SensorSettings> {
+        match name {
+            "lab" => Some(SensorSettings::LAB),
+            "paper" => Some(SensorSettings::PAPER),
+            _ => None,
+        }
+    }
 }
 
 impl Default for SensorSettings {
     fn default() -> Self {
-        SensorSettings {
-            skin_noise: 1.0,
-            skin_dropout: 0.0,
-            ft_noise_n: 3.6,
-        }
+        SensorSettings::LAB
     }
 }
 
@@ -121,9 +150,57 @@ struct ObjectEntry {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SensorsEntry {
+    preset: Option<String>,
     skin_noise: Option<f64>,
     skin_dropout: Option<f64>,
+    skin_false_positive: Option<f64>,
     ft_noise_n: Option<f64>,
+    ft_drift_n_per_sqrt_s: Option<f64>,
+    ft_saturates: Option<bool>,
+}
+
+impl SensorsEntry {
+    /// The preset's settings with the fields the file gives in their place.
+    fn settings(&self) -> Result<SensorSettings, SceneError> {
+        let base = match &self.preset {
+            None => SensorSettings::LAB,
+            Some(name) => SensorSettings::preset(name).ok_or_else(|| {
+                SceneError::new(
+                    "sensors.preset",
+                    format!("unknown preset {name:?}; known: \"lab\", \"paper\""),
+                )
+            })?,
+        };
+        let value = |field: &str, given: Option<f64>, default: f64| {
+            non_negative(&format!("sensors.{field}"), given.unwrap_or(default))
+        };
+        Ok(SensorSettings {
+            skin_noise: value("skin_noise", self.skin_noise, base.skin_noise)?,
+            skin_dropout: probability(
+                "sensors.skin_dropout",
+                self.skin_dropout.unwrap_or(base.skin_dropout),
+            )?,
+            skin_false_positive: probability(
+                "sensors.skin_false_positive",
+                self.skin_false_positive.unwrap_or(base.skin_false_positive),
+            )?,
+            ft_noise_n: value("ft_noise_n", self.ft_noise_n, base.ft_noise_n)?,
+            ft_drift_n_per_sqrt_s: value(
+                "ft_drift_n_per_sqrt_s",
+                self.ft_drift_n_per_sqrt_s,
+                base.ft_drift_n_per_sqrt_s,
+            )?,
+            ft_saturates: self.ft_saturates.unwrap_or(base.ft_saturates),
+        })
+    }
+}
+
+fn probability(field: &str, value: f64) -> Result<f64, SceneError> {
+    if non_negative(field, value)? < 1.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::new(field, "must be a probability below 1"))
+    }
 }
 
 /// Mass of a generic box or cylinder when the scene gives none: wood, 700 kg/m³, within the
@@ -155,36 +232,13 @@ fn non_negative(field: &str, value: f64) -> Result<f64, SceneError> {
 }
 
 impl Scene {
-    /// Parses and validates a scene file's text.
-    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+    /// Parses a scene file's text and validates it against the workcell's `cell`.
+    pub fn from_toml(text: &str, cell: &Cell) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
         let time_limit_s = positive("time_limit_s", file.time_limit_s.unwrap_or(600.0))?;
-        let defaults = SensorSettings::default();
-        let sensors = match file.sensors {
-            None => defaults,
-            Some(s) => SensorSettings {
-                skin_noise: non_negative(
-                    "sensors.skin_noise",
-                    s.skin_noise.unwrap_or(defaults.skin_noise),
-                )?,
-                skin_dropout: {
-                    let p = non_negative(
-                        "sensors.skin_dropout",
-                        s.skin_dropout.unwrap_or(defaults.skin_dropout),
-                    )?;
-                    if p >= 1.0 {
-                        return Err(SceneError::new(
-                            "sensors.skin_dropout",
-                            "must be a probability below 1",
-                        ));
-                    }
-                    p
-                },
-                ft_noise_n: non_negative(
-                    "sensors.ft_noise_n",
-                    s.ft_noise_n.unwrap_or(defaults.ft_noise_n),
-                )?,
-            },
+        let sensors = match &file.sensors {
+            None => SensorSettings::default(),
+            Some(entry) => entry.settings()?,
         };
         let objects = file
             .object
@@ -198,13 +252,13 @@ impl Scene {
             objects,
             sensors,
         };
-        scene.validate_placement()?;
+        scene.validate_placement(cell)?;
         Ok(scene)
     }
 
     /// Objects on the table, within reach, clear of the base and of each other.
-    pub fn validate_placement(&self) -> Result<(), SceneError> {
-        let table = Workcell::default().table;
+    pub fn validate_placement(&self, cell: &Cell) -> Result<(), SceneError> {
+        let table = cell.table;
         for (i, object) in self.objects.iter().enumerate() {
             let field = format!("object[{i}]");
             let corners = footprint_outline(object);
@@ -403,7 +457,7 @@ mod tests {
     use super::*;
 
     fn error_of(text: &str) -> SceneError {
-        Scene::from_toml(text).expect_err("the scene must be rejected")
+        Scene::from_toml(text, &Cell::default()).expect_err("the scene must be rejected")
     }
 
     #[test]
@@ -433,6 +487,7 @@ height = 0.22
 skin_dropout = 0.05
 ft_noise_n = 1.0
 "#,
+            &Cell::default(),
         )
         .unwrap();
         assert_eq!(scene.seed, 7);
@@ -444,8 +499,26 @@ ft_noise_n = 1.0
     }
 
     #[test]
+    fn a_sensor_preset_gives_the_defaults_and_the_file_overrides_them() {
+        let cell = Cell::default();
+        let paper = Scene::from_toml("[sensors]\npreset = \"paper\"\n", &cell).unwrap();
+        assert_eq!(paper.sensors, SensorSettings::PAPER);
+        assert_eq!(paper.sensors.ft_noise_n, 0.0);
+        let text =
+            "[sensors]\npreset = \"paper\"\nskin_false_positive = 0.01\nft_saturates = true\n";
+        let faulty = Scene::from_toml(text, &cell).unwrap();
+        assert_eq!(faulty.sensors.ft_noise_n, 0.0);
+        assert_eq!(faulty.sensors.skin_false_positive, 0.01);
+        assert!(faulty.sensors.ft_saturates);
+        let unknown = Scene::from_toml("[sensors]\npreset = \"pybullet\"\n", &cell).unwrap_err();
+        assert_eq!(unknown.field, "sensors.preset");
+        let bad = Scene::from_toml("[sensors]\nskin_false_positive = 1.5\n", &cell).unwrap_err();
+        assert_eq!(bad.field, "sensors.skin_false_positive");
+    }
+
+    #[test]
     fn an_empty_table_is_a_scene() {
-        let scene = Scene::from_toml("seed = 3\n").unwrap();
+        let scene = Scene::from_toml("seed = 3\n", &Cell::default()).unwrap();
         assert!(scene.objects.is_empty());
         assert_eq!(scene.time_limit_s, 600.0);
     }
@@ -534,7 +607,13 @@ x = -0.2
 y = 0.55
 yaw_deg = 90.0
 "#;
-        assert_eq!(Scene::from_toml(text).unwrap().objects.len(), 3);
+        assert_eq!(
+            Scene::from_toml(text, &Cell::default())
+                .unwrap()
+                .objects
+                .len(),
+            3
+        );
         // So is every cell of the paper's position grid for the chips can.
         for i in 0..16 {
             for j in 0..16 {
@@ -546,7 +625,7 @@ yaw_deg = 90.0
                     }],
                     ..Scene::default()
                 };
-                assert_eq!(scene.validate_placement(), Ok(()));
+                assert_eq!(scene.validate_placement(&Cell::default()), Ok(()));
             }
         }
     }

@@ -9,7 +9,7 @@
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::Pose;
-use blindgrasp_model::gripper::{Rg6, lateral};
+use blindgrasp_model::gripper::lateral;
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
@@ -68,11 +68,12 @@ fn carry(
         }],
         sensors: SensorSettings {
             skin_noise: 0.0,
-            skin_dropout: 0.0,
             ft_noise_n: 0.0,
+            ..SensorSettings::LAB
         },
     };
-    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME)?;
+    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
+    let mut robot = SimRobot::new(&scene, &workcell, config, Ur10e::HOME)?;
     robot.open_gripper(0.15)?;
     let centre = Point3::new(0.25, 0.75, 0.10);
     let approach = Pose::from_parts(
@@ -80,7 +81,7 @@ fn carry(
         lateral(Vector2::x()),
     );
     let q = robot.arm().inverse_nearest(
-        &(approach * Rg6::default().flange_from_tcp().inverse()),
+        &(approach * workcell.gripper.flange_from_tcp().inverse()),
         &robot.joints(),
     )?;
     robot.move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)?;

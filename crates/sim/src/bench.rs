@@ -17,6 +17,8 @@ use blindgrasp_model::gripper::tool_down;
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
+use std::sync::Arc;
 
 use crate::{SimConfig, SimRobot};
 
@@ -58,10 +60,13 @@ pub fn bench_scene() -> Scene {
     }
 }
 
-/// Runs the scenario with `config`, then the same script over an empty table.
-pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
+/// Runs the scenario in `workcell` with `config`, then the same script over an empty table.
+pub fn run_bench(
+    workcell: &Arc<Workcell>,
+    config: SimConfig,
+) -> Result<BenchReport, HardwareError> {
     let started = Instant::now();
-    let robot = run_script(&bench_scene(), config)?;
+    let robot = run_script(&bench_scene(), workcell, config)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     let empty_started = Instant::now();
     let empty = run_script(
@@ -69,6 +74,7 @@ pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
             objects: Vec::new(),
             ..bench_scene()
         },
+        workcell,
         config,
     )?;
     let empty_table_real_time_factor = empty.time_s() / empty_started.elapsed().as_secs_f64();
@@ -89,8 +95,12 @@ pub fn run_bench(config: SimConfig) -> Result<BenchReport, HardwareError> {
 }
 
 /// The scripted session, until the simulated minute is over.
-fn run_script(scene: &Scene, config: SimConfig) -> Result<SimRobot, HardwareError> {
-    let mut robot = SimRobot::new(scene, config, Ur10e::stretched(PI / 2.0, 0.4))?;
+fn run_script(
+    scene: &Scene,
+    workcell: &Arc<Workcell>,
+    config: SimConfig,
+) -> Result<SimRobot, HardwareError> {
+    let mut robot = SimRobot::new(scene, workcell, config, Ur10e::stretched(PI / 2.0, 0.4))?;
     let descent = JointMoveSettings {
         speed_rad_s: 0.3,
         accel_rad_s2: 1.4,
@@ -140,7 +150,7 @@ mod tests {
 
     #[test]
     fn the_bench_scenario_runs_its_simulated_minute_and_touches_things() {
-        let report = run_bench(SimConfig::default()).unwrap();
+        let report = run_bench(&Arc::new(Workcell::default()), SimConfig::default()).unwrap();
         assert!(report.sim_time_s >= BENCH_SIM_TIME_S);
         // Sensors at their rates: 30 Hz skin, 500 Hz F/T, over the whole run.
         let expected_skin = report.sim_time_s * 30.0;

@@ -1,4 +1,5 @@
-//! Every tunable number of the simulated workcell, with where it comes from.
+//! The simulator's own numbers: the engine, the fast path, the finger controller. The workcell's
+//! facts (sensor rates, latencies, thresholds, safety limits) are in `model::workcell`.
 
 /// Settings of the simulator that are not in the scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,23 +31,6 @@ pub struct SimConfig {
     /// contact cannot matter: fingers sink 1.5 mm into what they hold, and a pad fires at 2 mm.
     /// Resting pairs keep the speed-up.
     pub contact_recycle_distance_m: f64,
-    /// AIRSKIN through the lab's custom controller (the paper).
-    pub skin_rate_hz: f64,
-    /// From a pad's sample to the stop command reaching the arm: one controller cycle plus ROS
-    /// transport. Not public; 20 ms.
-    pub skin_latency_s: f64,
-    /// Pad value per metre of compression of the air cushion (pyUR's 10⁴ per metre).
-    pub skin_gain_per_m: f64,
-    /// A pad's detector fires above this value: 2 mm of compression, 20× the default noise.
-    pub skin_touch_threshold: f64,
-    /// The gripper channel reads contact within this band of the gripper's surface.
-    pub gripper_touch_band_m: f64,
-    /// UR10e wrist F/T sample rate.
-    pub ft_rate_hz: f64,
-    /// From an F/T sample to the stop command: the UR controller runs at 500 Hz; one cycle.
-    pub ft_latency_s: f64,
-    /// Samples averaged by the force detector (see `hardware::detect::ForceDetector`).
-    pub ft_window_samples: usize,
     /// Free-space fast path: skip the solver when every object is at rest and no robot shape
     /// can come within `free_space_margin_m` of any object before the next skin sample. Off
     /// only to check that resting objects really rest (the fast path freezes them).
@@ -61,12 +45,6 @@ pub struct SimConfig {
     pub finger_stall_time_s: f64,
     /// A close that never stalls gives up after this long.
     pub gripper_timeout_s: f64,
-    /// The protective stop's force limit on the tool (the wrist's filtered force) and on any
-    /// arm link: the UR10e's default safety configuration, 150 N.
-    pub protective_force_limit_n: f64,
-    /// How long a protective stop holds the arm before motions are accepted again: braking,
-    /// the program noticing, and the unlock call. Not public; 2 s.
-    pub protective_stop_hold_s: f64,
     /// Width below which the fingers are shut on nothing.
     pub closed_width_m: f64,
 }
@@ -80,14 +58,6 @@ impl Default for SimConfig {
             contact_natural_frequency_hz: 60.0,
             coulomb_friction: true,
             contact_recycle_distance_m: 5e-4,
-            skin_rate_hz: 30.0,
-            skin_latency_s: 0.02,
-            skin_gain_per_m: 1.0e4,
-            skin_touch_threshold: 20.0,
-            gripper_touch_band_m: 0.002,
-            ft_rate_hz: 500.0,
-            ft_latency_s: 0.002,
-            ft_window_samples: 25,
             free_space_fast_path: true,
             free_space_margin_m: 0.03,
             rest_linear_m_s: 2e-3,
@@ -96,8 +66,6 @@ impl Default for SimConfig {
             finger_stall_time_s: 0.1,
             gripper_timeout_s: 3.0,
             closed_width_m: 0.004,
-            protective_force_limit_n: 150.0,
-            protective_stop_hold_s: 2.0,
         }
     }
 }

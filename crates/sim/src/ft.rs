@@ -1,9 +1,12 @@
-//! The wrist force/torque sensor: the reaction of the weld between flange and gripper,
-//! gravity-compensated for the gripper, plus Gaussian noise, at 500 Hz.
+//! The wrist force/torque sensor: the reaction of the weld between flange and gripper, plus
+//! Gaussian noise, a drifting bias and saturation when the scene asks for them, then
+//! gravity-compensated for the gripper, at 500 Hz.
 
 use nalgebra::Vector3;
 
 use blindgrasp_hardware::Wrench;
+use blindgrasp_model::scene::SensorSettings;
+use blindgrasp_model::workcell::Workcell;
 
 use crate::noise::Noise;
 
@@ -12,19 +15,27 @@ const TORQUE_NOISE_NM: f64 = 0.2;
 
 pub(crate) struct FtSensor {
     noise: Noise,
-    force_sigma_n: f64,
+    drift_noise: Noise,
+    settings: SensorSettings,
+    sample_period_s: f64,
+    range_n: f64,
     gripper_mass_kg: f64,
+    bias_n: Vector3<f64>,
     latest: Wrench,
 }
 
 pub(crate) const GRAVITY_M_S2: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
 
 impl FtSensor {
-    pub fn new(seed: u64, force_sigma_n: f64, gripper_mass_kg: f64) -> Self {
+    pub fn new(seed: u64, settings: SensorSettings, workcell: &Workcell) -> Self {
         FtSensor {
             noise: Noise::new(seed, 2),
-            force_sigma_n,
-            gripper_mass_kg,
+            drift_noise: Noise::new(seed, 3),
+            settings,
+            sample_period_s: 1.0 / workcell.ft.rate_hz,
+            range_n: workcell.ft.range_n,
+            gripper_mass_kg: workcell.gripper.total_mass_kg(),
+            bias_n: Vector3::zeros(),
             latest: Wrench {
                 time_s: 0.0,
                 force_n: Vector3::zeros(),
@@ -38,8 +49,9 @@ impl FtSensor {
     }
 
     /// One sample from the force and torque the flange exerts on the gripper. The sensor reads
-    /// the external load on the tool: the opposite of that, less the gripper's own weight
-    /// (and, like a real sensor, it cannot tell the gripper's inertia from a load).
+    /// the load on the tool: the opposite of that, with its noise, bias and range; the
+    /// controller then takes off the gripper's own weight (and, like a real one, cannot tell
+    /// the gripper's inertia from a load).
     pub fn sample(
         &mut self,
         time_s: f64,
@@ -47,25 +59,39 @@ impl FtSensor {
         flange_on_gripper_nm: Vector3<f64>,
         gravity_torque_nm: Vector3<f64>,
     ) -> Wrench {
-        let force = -flange_on_gripper_n - self.gripper_mass_kg * GRAVITY_M_S2;
-        let torque = -flange_on_gripper_nm - gravity_torque_nm;
-        let sigma = self.force_sigma_n;
-        let noise_f = Vector3::new(
-            self.noise.normal(sigma),
-            self.noise.normal(sigma),
-            self.noise.normal(sigma),
-        );
+        let drift = self.settings.ft_drift_n_per_sqrt_s;
+        if drift > 0.0 {
+            let step = drift * self.sample_period_s.sqrt();
+            let walk = self.gaussian(step, true);
+            self.bias_n += walk;
+        }
+        let sigma = self.settings.ft_noise_n;
+        let mut sensed = -flange_on_gripper_n + self.bias_n + self.gaussian(sigma, false);
+        if self.settings.ft_saturates {
+            sensed = sensed.map(|f| f.clamp(-self.range_n, self.range_n));
+        }
+        let force = sensed - self.gripper_mass_kg * GRAVITY_M_S2;
         let sigma_t = if sigma > 0.0 { TORQUE_NOISE_NM } else { 0.0 };
-        let noise_t = Vector3::new(
-            self.noise.normal(sigma_t),
-            self.noise.normal(sigma_t),
-            self.noise.normal(sigma_t),
-        );
+        let torque = -flange_on_gripper_nm - gravity_torque_nm + self.gaussian(sigma_t, false);
         self.latest = Wrench {
             time_s,
-            force_n: force + noise_f,
-            torque_nm: torque + noise_t,
+            force_n: force,
+            torque_nm: torque,
         };
         self.latest
+    }
+
+    /// Three independent normal draws, from the drift's own stream or the noise's.
+    fn gaussian(&mut self, sigma: f64, drift: bool) -> Vector3<f64> {
+        let noise = if drift {
+            &mut self.drift_noise
+        } else {
+            &mut self.noise
+        };
+        Vector3::new(
+            noise.normal(sigma),
+            noise.normal(sigma),
+            noise.normal(sigma),
+        )
     }
 }

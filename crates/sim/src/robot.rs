@@ -16,19 +16,20 @@ use blindgrasp_hardware::{
     Wrench,
 };
 use blindgrasp_model::clearance;
-use blindgrasp_model::geometry::{Workcell, lowest_arm_point};
-use blindgrasp_model::gripper::Rg6;
+use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::{Link, LinkFrames, Ur10e};
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::{Joints, Pose};
+use std::sync::Arc;
 
 use crate::config::SimConfig;
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
 use crate::skin::SkinSensor;
-use crate::world::{World, robot_bounds};
+use crate::world::{World, gripper_bounds, robot_bounds};
 
 /// Where an object is, as only the simulator knows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,8 +66,7 @@ pub struct SimStats {
 const MAX_LINK_LEVER_M: f64 = 0.75;
 
 pub struct SimRobot {
-    arm: Ur10e,
-    rg6: Rg6,
+    workcell: Arc<Workcell>,
     config: SimConfig,
     time_limit_s: f64,
     world: World,
@@ -77,33 +77,34 @@ pub struct SimRobot {
     ft_samples_taken: u64,
     gripper: GripperControl,
     stats: SimStats,
-    workcell: Workcell,
 }
 
 impl SimRobot {
-    /// The workcell with the scene's objects, the arm at `start`, the gripper open.
-    pub fn new(scene: &Scene, config: SimConfig, start: Joints) -> Result<SimRobot, HardwareError> {
-        let arm = Ur10e::default();
-        if !arm.limits.contains(&start) || !start.is_finite() {
+    /// `workcell` with the scene's objects, the arm at `start`, the gripper open.
+    pub fn new(
+        scene: &Scene,
+        workcell: &Arc<Workcell>,
+        config: SimConfig,
+        start: Joints,
+    ) -> Result<SimRobot, HardwareError> {
+        if !workcell.arm.limits.contains(&start) || !start.is_finite() {
             return Err(HardwareError::InvalidCommand(
                 "start configuration outside the joint limits".into(),
             ));
         }
-        let rg6 = Rg6::default();
-        let frames = arm.link_frames(&start);
-        let world = World::new(scene, &config, &rg6, &frames);
+        let rg6 = &workcell.gripper;
+        let world = World::new(scene, workcell, &config, &workcell.arm.link_frames(&start));
         let mut robot = SimRobot {
-            arm,
-            rg6,
+            workcell: Arc::clone(workcell),
             config,
             time_limit_s: scene.time_limit_s,
             world,
             ticks: 0,
             joints: start,
-            skin: SkinSensor::new(scene.seed, scene.sensors, &config),
-            ft: FtSensor::new(scene.seed, scene.sensors.ft_noise_n, rg6.total_mass_kg()),
+            skin: SkinSensor::new(scene.seed, scene.sensors, workcell),
+            ft: FtSensor::new(scene.seed, scene.sensors, workcell),
             ft_samples_taken: 0,
-            gripper: GripperControl::new(&rg6),
+            gripper: GripperControl::new(rg6),
             stats: SimStats {
                 physics_steps: 0,
                 free_space_ticks: 0,
@@ -114,7 +115,6 @@ impl SimRobot {
                 collision_stops: 0,
                 force_limit_stops: 0,
             },
-            workcell: Workcell::default(),
         };
         // Let the objects settle on the table before anything starts.
         robot.hold_for(0.5)?;
@@ -134,13 +134,14 @@ impl SimRobot {
                 let up = pose.rotation * Vector3::z();
                 let in_basket = self
                     .workcell
+                    .cell
                     .basket
                     .contains(nalgebra::Point2::new(p.x, p.y))
-                    && p.z < self.workcell.basket_rim_z_m;
+                    && p.z < self.workcell.cell.basket_rim_z_m;
                 ObjectTruth {
                     kind: self.world.objects[i].kind,
                     in_basket,
-                    off_table: !in_basket && p.z < -self.workcell.table_thickness_m,
+                    off_table: !in_basket && p.z < -self.workcell.cell.table_thickness_m,
                     tilt_rad: up.angle(&Vector3::z()),
                     pose,
                 }
@@ -168,14 +169,17 @@ impl SimRobot {
 
     /// Lowest point of the arm's collision capsules above the table, m (negative: in it).
     pub fn arm_clearance_above_table_m(&self) -> f64 {
-        lowest_arm_point(&self.arm.link_frames(&self.joints))
+        lowest_arm_point(
+            &self.workcell.capsules,
+            &self.workcell.arm.link_frames(&self.joints),
+        )
     }
 
     /// Noise-free compression of every pad (m) if the arm stood at `joints` among the objects
     /// as they are now.
     pub fn pad_compression_at(&self, joints: &Joints) -> [f64; blindgrasp_hardware::PAD_COUNT] {
         self.skin
-            .compression_m(&self.arm.link_frames(joints), &self.world)
+            .compression_m(&self.workcell.arm.link_frames(joints), &self.world)
     }
 
     /// Smallest distance between the gripper and any object, m.
@@ -197,7 +201,7 @@ impl SimRobot {
     }
 
     fn ticks_per_skin_sample(&self) -> u64 {
-        ((self.config.physics_rate_hz / self.config.skin_rate_hz).round() as u64).max(1)
+        ((self.config.physics_rate_hz / self.workcell.skin.rate_hz).round() as u64).max(1)
     }
 
     fn ticks_at_or_after(&self, time_s: f64) -> u64 {
@@ -209,7 +213,7 @@ impl SimRobot {
     /// A motion that keeps the arm where it is.
     fn standing_still(&self) -> Result<Trajectory, HardwareError> {
         Ok(Trajectory::joint_move(
-            &self.arm,
+            &self.workcell.arm,
             self.joints,
             self.joints,
             JointMoveSettings::default(),
@@ -236,12 +240,16 @@ impl SimRobot {
         let start_s = self.now();
         let mut detectors = Detectors {
             asked: stop.force_above_n.map(|threshold| {
-                ForceDetector::new(self.config.ft_window_samples, threshold, stop.force_along)
+                ForceDetector::new(
+                    self.workcell.ft.filter_window_samples,
+                    threshold,
+                    stop.force_along,
+                )
             }),
             safety: safety.then(|| SafetyLimit {
                 tool: ForceDetector::new(
-                    self.config.ft_window_samples,
-                    self.config.protective_force_limit_n,
+                    self.workcell.ft.filter_window_samples,
+                    self.workcell.safety.force_limit_n,
                     None,
                 ),
                 tool_armed: false,
@@ -251,7 +259,7 @@ impl SimRobot {
         // Only a motion that starts clear can collide: one that starts in contact may leave it.
         let watch_clearance = safety
             && self
-                .collision_at(&self.arm.link_frames(&self.joints))
+                .collision_at(&self.workcell.arm.link_frames(&self.joints))
                 .is_none();
         let mut detection: Option<Detection> = None;
         let mut stop_tick: Option<u64> = None;
@@ -285,9 +293,9 @@ impl SimRobot {
             if end_tick > self.ticks {
                 ticks = ticks.min(end_tick - self.ticks);
             }
-            let frames_now = self.arm.link_frames(&self.joints);
+            let frames_now = self.workcell.arm.link_frames(&self.joints);
             let q_far = trajectory.joints_at((self.ticks + ticks) as f64 * self.tick_s() - start_s);
-            let frames_far = self.arm.link_frames(&q_far);
+            let frames_far = self.workcell.arm.link_frames(&q_far);
             let fast = !wait_for_gripper
                 && self.in_free_space(&frames_now, &frames_far)
                 && !(watch_clearance && self.collision_at(&frames_far).is_some());
@@ -298,7 +306,7 @@ impl SimRobot {
             let frames_next = if fast {
                 frames_far
             } else {
-                self.arm.link_frames(&q_next)
+                self.workcell.arm.link_frames(&q_next)
             };
             if watch_clearance && let Some(collision) = self.collision_at(&frames_next) {
                 // The table stops the link where it strikes: the arm halts at its last clear
@@ -311,7 +319,7 @@ impl SimRobot {
             }
             self.ticks += ticks;
             if fast {
-                let (linear, angular) = flange_twist(&self.arm, &trajectory, t_rel);
+                let (linear, angular) = flange_twist(&self.workcell.arm, &trajectory, t_rel);
                 self.world.place_robot(&frames_next, &linear, &angular);
                 self.stats.free_space_ticks += ticks;
             } else {
@@ -326,7 +334,7 @@ impl SimRobot {
             } else {
                 self.world.arm_contact_force_n()
             };
-            let limit_n = self.config.protective_force_limit_n;
+            let limit_n = self.workcell.safety.force_limit_n;
             if fired.is_none()
                 && let Some(safety) = detectors.safety.as_mut()
                 && safety.arm_exceeded(arm_force_n, limit_n)
@@ -341,9 +349,9 @@ impl SimRobot {
                 && let Some(found) = fired
             {
                 let latency = match found.cause {
-                    StopCause::Skin { .. } => self.config.skin_latency_s,
+                    StopCause::Skin { .. } => self.workcell.skin.latency_s,
                     StopCause::Force { .. } | StopCause::Protective { .. } => {
-                        self.config.ft_latency_s
+                        self.workcell.ft.latency_s
                     }
                 };
                 stop_tick = Some(self.ticks_at_or_after(found.time_s + latency));
@@ -398,8 +406,11 @@ impl SimRobot {
     }
 
     fn note_pose(&mut self, frames: &LinkFrames) {
-        self.stats.lowest_arm_point_m = self.stats.lowest_arm_point_m.min(lowest_arm_point(frames));
-        if !self.arm.limits.contains(&self.joints) {
+        self.stats.lowest_arm_point_m = self
+            .stats
+            .lowest_arm_point_m
+            .min(lowest_arm_point(&self.workcell.capsules, frames));
+        if !self.workcell.arm.limits.contains(&self.joints) {
             self.stats.ticks_outside_joint_limits += 1;
         }
     }
@@ -407,12 +418,7 @@ impl SimRobot {
     /// The robot part that would be inside the table or the basket at `frames`.
     fn collision_at(&self, frames: &LinkFrames) -> Option<Collision> {
         let opening = self.world.finger_openings_m();
-        clearance::collision(
-            &self.workcell,
-            &self.rg6,
-            frames,
-            opening[0].max(opening[1]),
-        )
+        clearance::collision(&self.workcell, frames, opening[0].max(opening[1]))
     }
 
     /// The arm holds still, stopped, for the time the stop takes to clear; the motion ends
@@ -422,7 +428,7 @@ impl SimRobot {
         self.execute(
             hold,
             StopWhen::NEVER,
-            self.config.protective_stop_hold_s,
+            self.workcell.safety.stop_hold_s,
             false,
             false,
         )?;
@@ -434,7 +440,8 @@ impl SimRobot {
     }
 
     fn detection_here(&self, cause: StopCause) -> Detection {
-        let tcp = self.arm.flange_pose(&self.joints) * self.rg6.flange_from_tcp();
+        let tcp =
+            self.workcell.arm.flange_pose(&self.joints) * self.workcell.gripper.flange_from_tcp();
         Detection {
             cause,
             time_s: self.now(),
@@ -465,7 +472,7 @@ impl SimRobot {
         if objects.is_empty() {
             return true;
         }
-        let robot: Vec<Aabb> = robot_bounds(frames_now, &self.rg6)
+        let robot: Vec<Aabb> = robot_bounds(frames_now, &self.workcell)
             .into_iter()
             .chain(self.skin.pad_bounds(frames_now))
             .collect();
@@ -479,10 +486,8 @@ impl SimRobot {
     fn gripper_clear_of_objects(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
         let (a, b) = (frames_now.flange(), frames_next.flange());
         let sweep_m = (a.translation.vector - b.translation.vector).norm()
-            + a.rotation.angle_to(&b.rotation) * self.rg6.finger_centre_z_m;
-        let Some(envelope) = robot_bounds(frames_now, &self.rg6).pop() else {
-            return true;
-        };
+            + a.rotation.angle_to(&b.rotation) * self.workcell.gripper.finger_centre_z_m;
+        let envelope = gripper_bounds(frames_now, &self.workcell.gripper);
         self.world
             .object_bounds(self.config.free_space_margin_m + sweep_m)
             .iter()
@@ -500,21 +505,24 @@ impl SimRobot {
     ) -> Option<Detection> {
         let mut fired = None;
         let now = self.now();
-        let gripper_mass = self.rg6.total_mass_kg();
+        let gripper_mass = self.workcell.gripper.total_mass_kg();
         // The weld's load, held over the samples of this step: from the solver, or, when no
         // solver step carried the gripper, its weight and inertia at the step's end.
-        let flange = self.arm.flange_pose(&self.joints);
+        let flange = self.workcell.arm.flange_pose(&self.joints);
         let com_lever = flange.rotation * Vector3::new(0.0, 0.0, self.rg6_com_from_flange_m());
         let gravity_torque = com_lever.cross(&(gripper_mass * GRAVITY_M_S2));
         let (force, torque) = if fast {
-            let accel = flange_accel(&self.arm, trajectory, now - start_s);
+            let accel = flange_accel(&self.workcell.arm, trajectory, now - start_s);
             let load = gripper_mass * (accel - GRAVITY_M_S2);
             (load, com_lever.cross(&load))
         } else {
             self.world.weld_wrench_on_gripper()
         };
+        // The robot's safety watches the true load (a UR estimates it from its joint
+        // currents), not the wrist sensor with its noise, drift and range.
+        let true_tool_load_n = -force - gripper_mass * GRAVITY_M_S2;
         loop {
-            let t_sample = self.ft_samples_taken as f64 / self.config.ft_rate_hz;
+            let t_sample = self.ft_samples_taken as f64 / self.workcell.ft.rate_hz;
             if t_sample > now + 1e-12 {
                 break;
             }
@@ -523,7 +531,7 @@ impl SimRobot {
             self.stats.ft_samples += 1;
             if fired.is_none()
                 && let Some(safety) = detectors.safety.as_mut()
-                && let Some(mean) = safety.tool_exceeded(reading.force_n)
+                && let Some(mean) = safety.tool_exceeded(true_tool_load_n)
             {
                 let stop = ProtectiveStop::ForceLimit {
                     force_n: mean.norm(),
@@ -550,7 +558,7 @@ impl SimRobot {
             }
         }
         if self.ticks.is_multiple_of(self.ticks_per_skin_sample()) {
-            let frames = self.arm.link_frames(&self.joints);
+            let frames = self.workcell.arm.link_frames(&self.joints);
             let reading = self.skin.sample(now, &frames, &self.world);
             self.stats.skin_samples += 1;
             if stop.skin_touch && fired.is_none() {
@@ -576,7 +584,7 @@ impl SimRobot {
         start_s: f64,
     ) -> Detection {
         let joints = trajectory.joints_at(time_s - start_s);
-        let tcp = self.arm.flange_pose(&joints) * self.rg6.flange_from_tcp();
+        let tcp = self.workcell.arm.flange_pose(&joints) * self.workcell.gripper.flange_from_tcp();
         Detection {
             cause,
             time_s,
@@ -586,9 +594,9 @@ impl SimRobot {
     }
 
     fn rg6_com_from_flange_m(&self) -> f64 {
-        (self.rg6.body_mass_kg * self.rg6.body_centre_z_m
-            + 2.0 * self.rg6.finger_mass_kg * self.rg6.finger_centre_z_m)
-            / self.rg6.total_mass_kg()
+        (self.workcell.gripper.body_mass_kg * self.workcell.gripper.body_centre_z_m
+            + 2.0 * self.workcell.gripper.finger_mass_kg * self.workcell.gripper.finger_centre_z_m)
+            / self.workcell.gripper.total_mass_kg()
     }
 
     fn gripper_state(&self) -> GripperState {
@@ -617,7 +625,8 @@ struct Detectors {
     safety: Option<SafetyLimit>,
 }
 
-/// The protective stop's force limit on the tool and on the arm. Each trips only once the
+/// The protective stop's force limit on the tool (its true load, filtered like the wrist's
+/// force) and on the arm. Each trips only once the
 /// force has been below the limit during the motion, so that the arm can always move off
 /// whatever it was stopped against (as a UR is jogged out of a protective stop).
 struct SafetyLimit {
@@ -670,12 +679,8 @@ fn flange_accel(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> Vector3<f64> {
 }
 
 impl Robot for SimRobot {
-    fn arm(&self) -> &Ur10e {
-        &self.arm
-    }
-
-    fn gripper_model(&self) -> &Rg6 {
-        &self.rg6
+    fn workcell(&self) -> &Workcell {
+        &self.workcell
     }
 
     fn time_s(&self) -> f64 {
@@ -692,7 +697,7 @@ impl Robot for SimRobot {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let trajectory = Trajectory::joint_move(&self.arm, self.joints, target, settings)?;
+        let trajectory = Trajectory::joint_move(&self.workcell.arm, self.joints, target, settings)?;
         self.execute(trajectory, stop, 0.0, false, true)
     }
 
@@ -703,9 +708,9 @@ impl Robot for SimRobot {
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
         let trajectory = Trajectory::linear_move(
-            &self.arm,
+            &self.workcell.arm,
             self.joints,
-            &self.rg6.flange_from_tcp(),
+            &self.workcell.gripper.flange_from_tcp(),
             target,
             settings,
         )?;
@@ -730,10 +735,10 @@ impl Robot for SimRobot {
     }
 
     fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
-        if !(0.0..=self.rg6.max_opening_m).contains(&width_m) {
+        if !(0.0..=self.workcell.gripper.max_opening_m).contains(&width_m) {
             return Err(HardwareError::InvalidCommand(format!(
                 "gripper width {width_m} m outside 0..{} m",
-                self.rg6.max_opening_m
+                self.workcell.gripper.max_opening_m
             )));
         }
         self.run_gripper(GripperMode::Position {
@@ -742,10 +747,10 @@ impl Robot for SimRobot {
     }
 
     fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError> {
-        if !(force_n > 0.0 && force_n <= self.rg6.max_force_n) {
+        if !(force_n > 0.0 && force_n <= self.workcell.gripper.max_force_n) {
             return Err(HardwareError::InvalidCommand(format!(
                 "grip force {force_n} N outside 0..{} N",
-                self.rg6.max_force_n
+                self.workcell.gripper.max_force_n
             )));
         }
         self.run_gripper(GripperMode::Squeeze { force_n })

@@ -10,10 +10,10 @@ use rapier3d::prelude::Collider;
 use blindgrasp_hardware::{GRIPPER_PAD, PAD_COUNT, PadReading, SkinReading};
 use blindgrasp_model::Pose;
 use blindgrasp_model::scene::SensorSettings;
-use blindgrasp_model::skin::{PadBox, arm_pads};
+use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::LinkFrames;
+use blindgrasp_model::workcell::Workcell;
 
-use crate::config::SimConfig;
 use crate::convert::{to_engine_pose, to_engine_vector};
 use crate::noise::Noise;
 use crate::world::World;
@@ -36,8 +36,9 @@ pub(crate) struct SkinSensor {
 }
 
 impl SkinSensor {
-    pub fn new(seed: u64, settings: SensorSettings, config: &SimConfig) -> Self {
-        let pads = arm_pads()
+    pub fn new(seed: u64, settings: SensorSettings, workcell: &Workcell) -> Self {
+        let pads = workcell
+            .pads
             .into_iter()
             .map(|layout| Pad {
                 shape: Cuboid::new(to_engine_vector(&layout.half_extents())),
@@ -49,9 +50,9 @@ impl SkinSensor {
             pads,
             noise: Noise::new(seed, 1),
             settings,
-            gain_per_m: config.skin_gain_per_m,
-            threshold: config.skin_touch_threshold,
-            gripper_band_m: config.gripper_touch_band_m,
+            gain_per_m: workcell.skin.gain_per_m,
+            threshold: workcell.skin.touch_threshold,
+            gripper_band_m: workcell.skin.gripper_band_m,
             latest: SkinReading {
                 time_s: 0.0,
                 pads: [PadReading {
@@ -85,7 +86,13 @@ impl SkinSensor {
                     touched: false,
                 };
             }
-            let value = self.gain_per_m * depth + self.noise.symmetric(self.settings.skin_noise);
+            let mut value =
+                self.gain_per_m * depth + self.noise.symmetric(self.settings.skin_noise);
+            let p_false = self.settings.skin_false_positive;
+            if p_false > 0.0 && self.noise.chance(p_false) {
+                // A pressure spike in the cushion: twice the threshold, nothing touching.
+                value = value.max(2.0 * self.threshold);
+            }
             PadReading {
                 value: Some(value),
                 touched: value > self.threshold,

@@ -15,11 +15,12 @@ use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::prelude::*;
 
 use blindgrasp_model::Pose;
-use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Workcell, arm_capsules};
+use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell};
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::objects::{ObjectKind, Part};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::{Link, LinkFrames};
+use blindgrasp_model::workcell::Workcell;
 
 use crate::config::SimConfig;
 use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
@@ -72,12 +73,18 @@ pub(crate) struct World {
     pub objects: Vec<ObjectBody>,
     /// Fixed surfaces that resist rolling, with their lever arms (m).
     rolling_surfaces: Vec<(ColliderHandle, f64)>,
-    workcell: Workcell,
+    cell: Cell,
     rg6: Rg6,
 }
 
 impl World {
-    pub fn new(scene: &Scene, config: &SimConfig, rg6: &Rg6, frames: &LinkFrames) -> World {
+    pub fn new(
+        scene: &Scene,
+        workcell: &Workcell,
+        config: &SimConfig,
+        frames: &LinkFrames,
+    ) -> World {
+        let rg6 = &workcell.gripper;
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::new(0.0, 0.0, -9.81);
         physics.integration_parameters.dt = config.physics_dt_s() as f32;
@@ -98,8 +105,7 @@ impl World {
             physics.integration_parameters.friction_model = FrictionModel::Coulomb;
             physics.integration_parameters.friction_in_bias_pass = true;
         }
-        let workcell = Workcell::default();
-        let rolling_surfaces = build_fixed(&mut physics, &workcell);
+        let rolling_surfaces = build_fixed(&mut physics, &workcell.cell);
 
         let links = Link::ALL.map(|link| {
             let body = physics.insert_body(
@@ -107,7 +113,7 @@ impl World {
                     .pose(to_engine_pose(frames.pose(link)))
                     .can_sleep(false),
             );
-            for capsule in arm_capsules().iter().filter(|c| c.link == link) {
+            for capsule in workcell.capsules.iter().filter(|c| c.link == link) {
                 let collider = ColliderBuilder::capsule_from_endpoints(
                     to_engine_vector(&capsule.a.coords),
                     to_engine_vector(&capsule.b.coords),
@@ -238,7 +244,7 @@ impl World {
             gripper_colliders,
             objects,
             rolling_surfaces,
-            workcell,
+            cell: workcell.cell,
             rg6: *rg6,
         }
     }
@@ -561,7 +567,7 @@ impl World {
         self.objects.iter().find_map(|object| {
             let body = self.physics.bodies.get(object.body)?;
             let p = from_engine_vector(body.translation());
-            let cell = &self.workcell;
+            let cell = &self.cell;
             if p.z < cell.floor_z_m - 0.1 || !cell.fence.contains(nalgebra::Point2::new(p.x, p.y)) {
                 return Some(format!(
                     "{} passed through the floor or the fence, to ({:.2}, {:.2}, {:.2})",
@@ -611,11 +617,11 @@ impl World {
     }
 }
 
-/// Bounds of the arm's collision capsules and the gripper's whole envelope (fingers fully
-/// open) at `frames`, from the model's geometry (the engine's collider poses lag a teleport
-/// until the next step).
-pub(crate) fn robot_bounds(frames: &LinkFrames, rg6: &Rg6) -> Vec<Aabb> {
-    let mut bounds: Vec<Aabb> = arm_capsules()
+/// Bounds of the arm's collision capsules and the gripper's whole envelope at `frames`, from
+/// the model's geometry (the engine's collider poses lag a teleport until the next step).
+pub(crate) fn robot_bounds(frames: &LinkFrames, workcell: &Workcell) -> Vec<Aabb> {
+    let mut bounds: Vec<Aabb> = workcell
+        .capsules
         .iter()
         .map(|capsule| {
             let pose = frames.pose(capsule.link);
@@ -627,7 +633,12 @@ pub(crate) fn robot_bounds(frames: &LinkFrames, rg6: &Rg6) -> Vec<Aabb> {
             Aabb::new(lo, hi)
         })
         .collect();
-    let flange = frames.flange();
+    bounds.push(gripper_bounds(frames, &workcell.gripper));
+    bounds
+}
+
+/// Bounds of the gripper with its fingers fully open at `frames`.
+pub(crate) fn gripper_bounds(frames: &LinkFrames, rg6: &Rg6) -> Aabb {
     let reach_y = rg6.max_opening_m / 2.0 + 2.0 * rg6.finger_half_m.y;
     let half = Vector3::new(
         rg6.body_half_m.x.max(rg6.finger_half_m.x),
@@ -635,9 +646,8 @@ pub(crate) fn robot_bounds(frames: &LinkFrames, rg6: &Rg6) -> Vec<Aabb> {
         (rg6.finger_centre_z_m + rg6.finger_half_m.z) / 2.0,
     );
     let envelope = rapier3d::parry::shape::Cuboid::new(to_engine_vector(&half));
-    let centre = flange * Pose::translation(0.0, 0.0, half.z);
-    bounds.push(envelope.aabb(&to_engine_pose(&centre)));
-    bounds
+    let centre = frames.flange() * Pose::translation(0.0, 0.0, half.z);
+    envelope.aabb(&to_engine_pose(&centre))
 }
 
 /// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
@@ -673,7 +683,7 @@ fn part_shape(part: &Part) -> (SharedShape, Pose) {
 
 /// Table, basket, the robot's base column, and the fenced floor; the surfaces that resist
 /// rolling, with their lever arms.
-fn build_fixed(physics: &mut PhysicsWorld, workcell: &Workcell) -> Vec<(ColliderHandle, f64)> {
+fn build_fixed(physics: &mut PhysicsWorld, workcell: &Cell) -> Vec<(ColliderHandle, f64)> {
     let fixed_groups = groups(FIXED, GRIPPER | OBJECT);
     let ground = physics.insert_body(RigidBodyBuilder::fixed());
     let mut add_box = |centre: [f64; 3], half: [f64; 3], friction: f64| {

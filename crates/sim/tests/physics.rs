@@ -26,7 +26,7 @@ fn each_object_settles_upright_and_stays_put() {
         .map(|(i, kind)| placed(*kind, -0.3 + 0.15 * i as f64, 0.6, 20.0 * i as f64))
         .collect();
     let scene = scene(objects, NO_NOISE, 1);
-    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME).unwrap();
+    let mut robot = SimRobot::new(&scene, &lab(), config, Ur10e::HOME).unwrap();
     let settled = robot.objects();
     robot.wait(2.0).unwrap();
     assert!(robot.stats().free_space_ticks == 0);
@@ -166,7 +166,7 @@ fn a_can_rolling_on_the_mat_stops_within_a_few_centimetres() {
         NO_NOISE,
         2,
     );
-    let mut robot = SimRobot::new(&scene, config, Ur10e::HOME).unwrap();
+    let mut robot = SimRobot::new(&scene, &lab(), config, Ur10e::HOME).unwrap();
     let (speed, radius) = (0.2, 0.0375);
     robot.set_object_state(
         0,
@@ -209,7 +209,7 @@ fn a_can_rolled_off_the_table_lands_on_the_floor_and_stays_in_the_cell() {
     robot.wait(20.0).expect("no physics failure");
     let can = &robot.objects()[0];
     let p = can.pose.translation.vector;
-    let cell = blindgrasp_model::geometry::Workcell::default();
+    let cell = lab().cell;
     assert!(can.off_table, "{p:?}");
     assert!((p.z - cell.floor_z_m).abs() < 0.05, "{p:?}");
     assert!(

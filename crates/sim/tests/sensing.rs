@@ -10,7 +10,6 @@ use blindgrasp_model::scene::SensorSettings;
 use blindgrasp_model::skin::arm_pads;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Link;
-use blindgrasp_sim::SimConfig;
 use nalgebra::{Point3, Vector2, Vector3};
 use support::*;
 
@@ -22,8 +21,8 @@ const DESCENT: JointMoveSettings = JointMoveSettings {
 
 #[test]
 fn lowering_the_stretched_arm_fires_the_pad_that_touches_within_a_skin_period() {
-    let config = SimConfig::default();
-    let threshold_depth_m = config.skin_touch_threshold / config.skin_gain_per_m;
+    let skin = lab().skin;
+    let threshold_depth_m = skin.touch_threshold / skin.gain_per_m;
     for kind in ObjectKind::YCB {
         let scene = scene(vec![placed(kind, 0.0, 0.6, 0.0)], NO_NOISE, 3);
         let start = stretched(FRAC_PI_2, 0.35);
@@ -60,7 +59,7 @@ fn lowering_the_stretched_arm_fires_the_pad_that_touches_within_a_skin_period() 
         let StopCause::Skin { pads } = &detection.cause else {
             panic!("{kind:?}: stopped by {:?}", detection.cause)
         };
-        let skin_period = 1.0 / config.skin_rate_hz;
+        let skin_period = 1.0 / skin.rate_hz;
         assert!(
             detection.time_s >= first_touch,
             "{kind:?}: fired before contact"
@@ -72,7 +71,7 @@ fn lowering_the_stretched_arm_fires_the_pad_that_touches_within_a_skin_period() 
             threshold_reached
         );
         // The arm keeps moving for the latency, then decelerates: it ends past the detection.
-        assert!(outcome.end_time_s >= detection.time_s + config.skin_latency_s);
+        assert!(outcome.end_time_s >= detection.time_s + skin.latency_s);
         let compression = robot.pad_compression_at(&outcome.end_joints);
         for &pad in pads {
             assert!(

@@ -26,7 +26,8 @@ fn drag(from: [f64; 2], to: [f64; 2], height_m: f64, fingers_across: bool) -> Op
         free_space_fast_path: false,
         ..SimConfig::default()
     };
-    let mut robot = SimRobot::new(&scene(vec![], NO_NOISE, 1), config, Ur10e::HOME).unwrap();
+    let mut robot =
+        SimRobot::new(&scene(vec![], NO_NOISE, 1), &lab(), config, Ur10e::HOME).unwrap();
     let direction = Vector2::new(to[0] - from[0], to[1] - from[1]).normalize();
     let fingers = if fingers_across {
         Vector2::new(-direction.y, direction.x)
@@ -116,7 +117,7 @@ fn an_arm_lowered_into_the_table_protective_stops_at_its_surface() {
     assert_eq!(robot.stats().collision_stops, 1);
     assert!(robot.stats().lowest_arm_point_m >= 0.0);
     // The stop holds the arm before it takes commands again; then it moves off freely.
-    let hold_s = SimConfig::default().protective_stop_hold_s;
+    let hold_s = lab().safety.stop_hold_s;
     assert!(outcome.end_time_s - robot.time_s() <= 1e-9);
     let up = robot
         .move_joints(

@@ -6,15 +6,22 @@ use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::{Joints, Pose};
 use blindgrasp_sim::{SimConfig, SimRobot};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2};
+use std::sync::Arc;
 
 pub const NO_NOISE: SensorSettings = SensorSettings {
     skin_noise: 0.0,
-    skin_dropout: 0.0,
     ft_noise_n: 0.0,
+    ..SensorSettings::LAB
 };
+
+/// The lab's workcell, as every test builds it.
+pub fn lab() -> Arc<Workcell> {
+    Arc::new(Workcell::default())
+}
 
 pub fn placed(kind: ObjectKind, x_m: f64, y_m: f64, yaw_deg: f64) -> PlacedObject {
     PlacedObject {
@@ -35,7 +42,7 @@ pub fn scene(objects: Vec<PlacedObject>, sensors: SensorSettings, seed: u64) -> 
 }
 
 pub fn robot_at(scene: &Scene, start: Joints) -> SimRobot {
-    SimRobot::new(scene, SimConfig::default(), start).expect("a valid start")
+    SimRobot::new(scene, &lab(), SimConfig::default(), start).expect("a valid start")
 }
 
 /// The arm stretched forward (see `Ur10e::stretched`).
