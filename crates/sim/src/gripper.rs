@@ -10,6 +10,9 @@ use crate::world::{Finger, World};
 /// fight a squeeze: at 30/s held objects crept up to 8 mm in the jaws, at 5/s under 3 mm,
 /// and one finger still pushes an off-centre object towards the middle.
 const COUPLING_GAIN_PER_S: f64 = 5.0;
+/// The fingers count as where they were told within this (the settled test's 0.5 mm, doubled:
+/// the arm's accelerations shake them by a fraction of a millimetre).
+const IDLE_TOLERANCE_M: f64 = 1e-3;
 /// Gain of the opening position loop, 1/s.
 const POSITION_GAIN_PER_S: f64 = 20.0;
 
@@ -68,6 +71,19 @@ impl GripperControl {
                 GripperMode::Squeeze { force_n } => (-max_speed, force_n),
             };
             world.set_finger_motor(finger, speed + centring, force);
+        }
+    }
+
+    /// Holding still where told, so the fingers can ride with the flange without the solver:
+    /// the free-space fast path needs only this, not the stall timer a command waits for
+    /// (an arm's accelerations keep the fingers' speeds above the stall speed).
+    pub fn idle(&self, world: &World) -> bool {
+        match self.mode {
+            GripperMode::Position { opening_m } => world
+                .finger_openings_m()
+                .iter()
+                .all(|o| (o - opening_m).abs() < IDLE_TOLERANCE_M),
+            GripperMode::Squeeze { .. } => false,
         }
     }
 

@@ -7,7 +7,7 @@
 //! same whichever path a stretch took, and bit-identical for the same scene and seed.
 
 use nalgebra::{Point3, Vector3};
-use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::parry::bounding_volume::BoundingVolume;
 
 use blindgrasp_hardware::detect::ForceDetector;
 use blindgrasp_hardware::{
@@ -29,7 +29,7 @@ use crate::config::SimConfig;
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
 use crate::skin::SkinSensor;
-use crate::world::{World, gripper_bounds, robot_bounds};
+use crate::world::{World, gripper_bounds, robot_meets};
 
 /// Where an object is, as only the simulator knows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -450,11 +450,14 @@ impl SimRobot {
         }
     }
 
-    /// Nothing can touch anything before the robot reaches `frames_next`.
+    /// Nothing can touch anything before the robot reaches `frames_next`: every object rests,
+    /// the gripper holds still, and no arm capsule or the gripper's envelope comes within the
+    /// margin of an object. The pads do not count: the skin is read from the geometry at its
+    /// own rate on either path, and a pad touching a resting object moves nothing.
     fn in_free_space(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
         if !self.config.free_space_fast_path
             || !self.world.objects_at_rest(&self.config)
-            || !self.gripper.settled(&self.world, &self.config)
+            || !self.gripper.idle(&self.world)
         {
             return false;
         }
@@ -469,16 +472,7 @@ impl SimRobot {
         let objects = self
             .world
             .object_bounds(self.config.free_space_margin_m + sweep_m);
-        if objects.is_empty() {
-            return true;
-        }
-        let robot: Vec<Aabb> = robot_bounds(frames_now, &self.workcell)
-            .into_iter()
-            .chain(self.skin.pad_bounds(frames_now))
-            .collect();
-        !robot
-            .iter()
-            .any(|r| objects.iter().any(|o| r.intersects(o)))
+        objects.is_empty() || !robot_meets(frames_now, &self.workcell, &objects)
     }
 
     /// The gripper's envelope cannot come within the free-space margin of any object between

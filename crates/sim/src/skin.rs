@@ -67,15 +67,6 @@ impl SkinSensor {
         self.latest
     }
 
-    /// World bounds of every pad at `frames`.
-    pub fn pad_bounds(&self, frames: &LinkFrames) -> impl Iterator<Item = Aabb> + '_ {
-        let frames = *frames;
-        self.pads.iter().map(move |pad| {
-            let pose = to_engine_pose(&(frames.pose(pad.layout.link) * pad.local));
-            pad.shape.aabb(&pose)
-        })
-    }
-
     /// Reads every pad at `time_s`.
     pub fn sample(&mut self, time_s: f64, frames: &LinkFrames, world: &World) -> SkinReading {
         let compression = self.compression_m(frames, world);

@@ -617,24 +617,28 @@ impl World {
     }
 }
 
-/// Bounds of the arm's collision capsules and the gripper's whole envelope at `frames`, from
-/// the model's geometry (the engine's collider poses lag a teleport until the next step).
-pub(crate) fn robot_bounds(frames: &LinkFrames, workcell: &Workcell) -> Vec<Aabb> {
-    let mut bounds: Vec<Aabb> = workcell
-        .capsules
-        .iter()
-        .map(|capsule| {
-            let pose = frames.pose(capsule.link);
-            let a = pose * capsule.a;
-            let b = pose * capsule.b;
-            let r = capsule.radius_m as f32;
-            let lo = to_engine_vector(&a.coords.inf(&b.coords)) - Vector::splat(r);
-            let hi = to_engine_vector(&a.coords.sup(&b.coords)) + Vector::splat(r);
-            Aabb::new(lo, hi)
+/// Whether an arm capsule or the gripper's whole envelope at `frames` reaches into any of
+/// `bounds`, from the model's geometry (the engine's collider poses lag a teleport until the
+/// next step). A capsule is tested as spheres every half radius along its axis, each 3 %
+/// larger to cover the dimples between them.
+pub(crate) fn robot_meets(frames: &LinkFrames, workcell: &Workcell, bounds: &[Aabb]) -> bool {
+    let gripper = gripper_bounds(frames, &workcell.gripper);
+    if bounds.iter().any(|b| b.intersects(&gripper)) {
+        return true;
+    }
+    workcell.capsules.iter().any(|capsule| {
+        let pose = frames.pose(capsule.link);
+        let (a, b) = (pose * capsule.a, pose * capsule.b);
+        let samples = ((b - a).norm() / (capsule.radius_m / 2.0)).ceil().max(1.0) as usize;
+        let reach = capsule.radius_m as f32 * 1.03;
+        (0..=samples).any(|k| {
+            let centre = to_engine_vector(&(a + (b - a) * (k as f64 / samples as f64)).coords);
+            bounds.iter().any(|bound| {
+                let nearest = centre.max(bound.mins).min(bound.maxs);
+                (centre - nearest).length() < reach
+            })
         })
-        .collect();
-    bounds.push(gripper_bounds(frames, &workcell.gripper));
-    bounds
+    })
 }
 
 /// Bounds of the gripper with its fingers fully open at `frames`.

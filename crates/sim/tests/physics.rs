@@ -221,3 +221,100 @@ fn a_can_rolled_off_the_table_lands_on_the_floor_and_stays_in_the_cell() {
     let after = robot.objects()[0].pose.translation.vector;
     assert!((after - before).norm() < 1e-3, "still moving on the floor");
 }
+
+/// What a scripted session saw and did: each motion's detection (cause and time) and where the
+/// object ended, with the given simulator settings.
+fn scripted_outcome(
+    config: SimConfig,
+) -> (Vec<Option<(String, f64)>>, blindgrasp_model::Pose, u64) {
+    let scene = scene(
+        vec![placed(ObjectKind::ChipsCan, 0.0, 0.7, 0.0)],
+        SensorSettings::default(),
+        8,
+    );
+    let mut robot = SimRobot::new(&scene, &lab(), config, stretched(FRAC_PI_2, 0.35)).unwrap();
+    let descent = JointMoveSettings {
+        speed_rad_s: 0.12,
+        accel_rad_s2: 2.8,
+    };
+    let mut seen = Vec::new();
+    let mut note = |outcome: blindgrasp_hardware::MotionOutcome| {
+        seen.push(
+            outcome
+                .detection
+                .map(|d| (format!("{:?}", d.cause), d.time_s)),
+        );
+    };
+    for pan_deg in [80.0f64, 90.0] {
+        let pan = pan_deg.to_radians();
+        note(
+            robot
+                .move_joints(
+                    stretched(pan, 0.35),
+                    JointMoveSettings::default(),
+                    StopWhen::skin(),
+                )
+                .unwrap(),
+        );
+        note(
+            robot
+                .move_joints(stretched(pan, 0.0), descent, StopWhen::skin())
+                .unwrap(),
+        );
+        note(
+            robot
+                .move_joints(stretched(pan, 0.35), descent, StopWhen::NEVER)
+                .unwrap(),
+        );
+    }
+    note(
+        robot
+            .move_joints(Ur10e::HOME, JointMoveSettings::default(), StopWhen::NEVER)
+            .unwrap(),
+    );
+    go_tool_down(&mut robot, Point3::new(0.0, 0.95, 0.24), Vector2::y());
+    line(&mut robot, Point3::new(0.0, 0.95, 0.04), 0.15);
+    note(
+        robot
+            .move_linear(
+                Point3::new(0.0, 0.5, 0.04),
+                LinearMoveSettings::at_speed(0.05),
+                StopWhen::force_against(-Vector3::y(), 3.0),
+            )
+            .unwrap(),
+    );
+    (
+        seen,
+        robot.objects()[0].pose,
+        robot.stats().free_space_ticks,
+    )
+}
+
+#[test]
+fn the_free_space_fast_path_changes_no_outcome() {
+    let (fast, fast_pose, fast_ticks) = scripted_outcome(SimConfig::default());
+    let (full, full_pose, full_ticks) = scripted_outcome(SimConfig {
+        free_space_fast_path: false,
+        ..SimConfig::default()
+    });
+    assert!(fast_ticks > 0 && full_ticks == 0);
+    assert_eq!(fast.len(), full.len());
+    let skin_period_s = 1.0 / lab().skin.rate_hz;
+    for (a, b) in fast.iter().zip(&full) {
+        match (a, b) {
+            (None, None) => {}
+            (Some((cause_a, t_a)), Some((cause_b, t_b))) => {
+                assert_eq!(cause_a.split(' ').next(), cause_b.split(' ').next());
+                assert!((t_a - t_b).abs() <= skin_period_s, "{t_a} vs {t_b}");
+            }
+            _ => panic!("the paths disagree: {a:?} vs {b:?}"),
+        }
+    }
+    // Both descents and the sweep meet the can.
+    assert!(
+        fast[1].is_some() && fast[4].is_some() && fast[7].is_some(),
+        "{fast:?}"
+    );
+    let moved = (fast_pose.translation.vector - full_pose.translation.vector).norm();
+    assert!(moved < 0.002, "the can ends {:.1} mm apart", moved * 1e3);
+}
