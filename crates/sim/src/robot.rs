@@ -7,7 +7,7 @@
 //! same whichever path a stretch took, and bit-identical for the same scene and seed.
 
 use nalgebra::{Point3, Vector3};
-use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 
 use blindgrasp_hardware::detect::ForceDetector;
 use blindgrasp_hardware::{
@@ -29,7 +29,7 @@ use crate::config::SimConfig;
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
 use crate::skin::SkinSensor;
-use crate::world::{World, gripper_bounds, robot_meets};
+use crate::world::{World, capsules_meet};
 
 /// Where an object is, as only the simulator knows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,6 +77,8 @@ pub struct SimRobot {
     ft_samples_taken: u64,
     gripper: GripperControl,
     stats: SimStats,
+    /// Every tick is a solver step (the objects' first settling).
+    settling: bool,
 }
 
 impl SimRobot {
@@ -115,9 +117,13 @@ impl SimRobot {
                 collision_stops: 0,
                 force_limit_stops: 0,
             },
+            settling: false,
         };
-        // Let the objects settle on the table before anything starts.
+        // Let the objects settle on the table before anything starts, through the solver: they
+        // are placed just above the mat with no speed, which the fast path would take for rest.
+        robot.settling = true;
         robot.hold_for(0.5)?;
+        robot.settling = false;
         Ok(robot)
     }
 
@@ -456,6 +462,7 @@ impl SimRobot {
     /// own rate on either path, and a pad touching a resting object moves nothing.
     fn in_free_space(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
         if !self.config.free_space_fast_path
+            || self.settling
             || !self.world.objects_at_rest(&self.config)
             || !self.gripper.idle(&self.world)
         {
@@ -472,7 +479,10 @@ impl SimRobot {
         let objects = self
             .world
             .object_bounds(self.config.free_space_margin_m + sweep_m);
-        objects.is_empty() || !robot_meets(frames_now, &self.workcell, &objects)
+        let gripper = self.world.gripper_part_bounds(frames_now);
+        objects.is_empty()
+            || !(gripper_meets(&gripper, &objects)
+                || capsules_meet(frames_now, &self.workcell.capsules, &objects))
     }
 
     /// The gripper's envelope cannot come within the free-space margin of any object between
@@ -481,11 +491,10 @@ impl SimRobot {
         let (a, b) = (frames_now.flange(), frames_next.flange());
         let sweep_m = (a.translation.vector - b.translation.vector).norm()
             + a.rotation.angle_to(&b.rotation) * self.workcell.gripper.finger_centre_z_m;
-        let envelope = gripper_bounds(frames_now, &self.workcell.gripper);
-        self.world
-            .object_bounds(self.config.free_space_margin_m + sweep_m)
-            .iter()
-            .all(|o| !o.intersects(&envelope))
+        let objects = self
+            .world
+            .object_bounds(self.config.free_space_margin_m + sweep_m);
+        !gripper_meets(&self.world.gripper_part_bounds(frames_now), &objects)
     }
 
     /// Takes every sensor sample that fell due by now; returns what fired, if anything.
@@ -611,6 +620,12 @@ impl SimRobot {
         self.execute(hold, StopWhen::NEVER, 0.0, true, true)?;
         Ok(self.gripper_state())
     }
+}
+
+fn gripper_meets(parts: &[Aabb], objects: &[Aabb]) -> bool {
+    parts
+        .iter()
+        .any(|p| objects.iter().any(|o| p.intersects(o)))
 }
 
 /// The force detectors of one motion: the one the motion asked for, and the safety limit.

@@ -15,7 +15,7 @@ use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::prelude::*;
 
 use blindgrasp_model::Pose;
-use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell};
+use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell, LinkCapsule};
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::objects::{ObjectKind, Part};
 use blindgrasp_model::scene::Scene;
@@ -362,6 +362,21 @@ impl World {
         }
     }
 
+    /// Bounds of the gripper's body and fingers (at their current openings) with the flange at
+    /// `frames`: three boxes hug a turned gripper far closer than one box round all of it.
+    pub fn gripper_part_bounds(&self, frames: &LinkFrames) -> [Aabb; 3] {
+        let openings = self.finger_openings_m();
+        let flange = frames.flange();
+        self.rg6
+            .boxes(openings[0].max(openings[1]))
+            .map(|(centre, half)| {
+                let shape = rapier3d::parry::shape::Cuboid::new(to_engine_vector(&half));
+                shape.aabb(&to_engine_pose(
+                    &(flange * Pose::translation(centre.x, centre.y, centre.z)),
+                ))
+            })
+    }
+
     /// Each finger's inner face from the gripper's centre plane, m.
     pub fn finger_openings_m(&self) -> [f64; 2] {
         let Some(palm) = self.physics.bodies.get(self.palm) else {
@@ -617,16 +632,15 @@ impl World {
     }
 }
 
-/// Whether an arm capsule or the gripper's whole envelope at `frames` reaches into any of
-/// `bounds`, from the model's geometry (the engine's collider poses lag a teleport until the
-/// next step). A capsule is tested as spheres every half radius along its axis, each 3 %
-/// larger to cover the dimples between them.
-pub(crate) fn robot_meets(frames: &LinkFrames, workcell: &Workcell, bounds: &[Aabb]) -> bool {
-    let gripper = gripper_bounds(frames, &workcell.gripper);
-    if bounds.iter().any(|b| b.intersects(&gripper)) {
-        return true;
-    }
-    workcell.capsules.iter().any(|capsule| {
+/// Whether an arm capsule at `frames` reaches into any of `bounds`, from the model's geometry
+/// (the engine's collider poses lag a teleport until the next step). A capsule is tested as
+/// spheres every half radius along its axis, each 3 % larger to cover the dimples between them.
+pub(crate) fn capsules_meet(
+    frames: &LinkFrames,
+    capsules: &[LinkCapsule],
+    bounds: &[Aabb],
+) -> bool {
+    capsules.iter().any(|capsule| {
         let pose = frames.pose(capsule.link);
         let (a, b) = (pose * capsule.a, pose * capsule.b);
         let samples = ((b - a).norm() / (capsule.radius_m / 2.0)).ceil().max(1.0) as usize;
@@ -639,19 +653,6 @@ pub(crate) fn robot_meets(frames: &LinkFrames, workcell: &Workcell, bounds: &[Aa
             })
         })
     })
-}
-
-/// Bounds of the gripper with its fingers fully open at `frames`.
-pub(crate) fn gripper_bounds(frames: &LinkFrames, rg6: &Rg6) -> Aabb {
-    let reach_y = rg6.max_opening_m / 2.0 + 2.0 * rg6.finger_half_m.y;
-    let half = Vector3::new(
-        rg6.body_half_m.x.max(rg6.finger_half_m.x),
-        rg6.body_half_m.y.max(reach_y),
-        (rg6.finger_centre_z_m + rg6.finger_half_m.z) / 2.0,
-    );
-    let envelope = rapier3d::parry::shape::Cuboid::new(to_engine_vector(&half));
-    let centre = frames.flange() * Pose::translation(0.0, 0.0, half.z);
-    envelope.aabb(&to_engine_pose(&centre))
 }
 
 /// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
