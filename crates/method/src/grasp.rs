@@ -1,6 +1,6 @@
 //! Grasping with retries and placing in the basket (paper II-D).
 
-use nalgebra::{Point3, Vector2};
+use nalgebra::{Point3, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
@@ -86,10 +86,13 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             self.rise()?;
             return Ok(None);
         }
+        // The palm meeting the object (an estimate past its centre) ends the approach: pushed
+        // on, the object slides out of the jaws or turns across them.
+        let along = Vector3::new(pose.approach.x, pose.approach.y, 0.0);
         self.robot.move_linear(
             centre,
             LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
-            StopWhen::NEVER,
+            StopWhen::force_against(along, self.config.contact_force_n),
         )?;
         Ok(Some(
             self.robot.close_gripper(self.config.grasp_force_n)?.width_m,
