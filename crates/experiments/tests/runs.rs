@@ -191,3 +191,17 @@ fn a_rise_out_of_reach_goes_home_instead_of_ending_the_run() {
     assert_eq!(result.failure, None);
     assert_eq!(result.end, RunEnd::Completed);
 }
+
+/// Near the base, reaching the can takes poses whose way there dips the upper arm below the
+/// table top: planning refuses them before the arm moves, instead of protective-stopping on
+/// each try (153 stops in this run when motions were not checked along their path).
+#[test]
+fn a_can_near_the_base_never_drives_the_arm_into_the_table() {
+    let result = run(
+        &scene_of(&[(ObjectKind::ChipsCan, 0.10, 0.30)], 5),
+        Strategy::Paper,
+    );
+    assert_eq!(result.collision_stops, 0);
+    assert!(result.lowest_arm_point_m >= 0.0);
+    assert_eq!(result.failure, None);
+}

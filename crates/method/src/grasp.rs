@@ -72,8 +72,9 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             centre,
             LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
         );
-        if approach.is_err() {
-            return Ok(None);
+        match approach {
+            Ok(path) if self.check_clearance(&path).is_ok() => {}
+            _ => return Ok(None),
         }
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;

@@ -6,6 +6,7 @@ use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
 use blindgrasp_hardware::{
     HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
+use blindgrasp_model::clearance::first_collision_along;
 use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
@@ -25,6 +26,10 @@ pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
 /// A motion failed for a reason that ends only this step of the method (unreachable pose),
 /// or the whole run (time limit, physics).
 pub(crate) type Step<T> = Result<T, HardwareError>;
+
+/// Planned motions are checked against the fixed workcell this often along their time: at the
+/// travel speed a link moves under 2 cm between checks, less than any capsule's radius.
+const CLEARANCE_CHECK_STEP_S: f64 = 0.01;
 
 pub(crate) fn is_unreachable(error: &HardwareError) -> bool {
     matches!(error, HardwareError::Plan(_))
@@ -70,10 +75,30 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             )))
     }
 
-    /// A free joint move (nothing is near).
+    /// A free joint move (nothing is near), refused before it starts when the way there
+    /// would take a part of the robot into the table, the basket or below the table top.
     pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
+        let path = Trajectory::joint_move(
+            self.robot.arm(),
+            self.robot.joints(),
+            target,
+            self.config.travel,
+        )?;
+        self.check_clearance(&path)?;
         self.robot
             .move_joints(target, self.config.travel, StopWhen::NEVER)
+    }
+
+    /// An error for a planned motion that would meet the fixed workcell somewhere along it.
+    pub fn check_clearance(&self, path: &Trajectory) -> Step<()> {
+        let opening_m = self.robot.gripper().width_m / 2.0;
+        let workcell = self.robot.workcell();
+        match first_collision_along(workcell, path, opening_m, CLEARANCE_CHECK_STEP_S) {
+            Some((at_s, collision)) => {
+                Err(HardwareError::Plan(PlanError::Collides { at_s, collision }))
+            }
+            None => Ok(()),
+        }
     }
 
     /// Straight up from where the tool is to the travel height; where a straight rise cannot
@@ -107,13 +132,14 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let q = self.reach(above, rotation)?;
         // Plan the way down before going there: a pose found unreachable only after the arm
         // has swung over the table is a knocked-over object.
-        Trajectory::linear_move(
+        let down = Trajectory::linear_move(
             self.robot.arm(),
             q,
             &self.robot.gripper_model().flange_from_tcp(),
             Point3::new(at.x, at.y, height_m),
             LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
         )?;
+        self.check_clearance(&down)?;
         self.rise()?;
         self.travel_to(q)?;
         self.robot.move_linear(

@@ -56,6 +56,11 @@ pub enum PlanError {
     Singular { at_m: f64 },
     #[error("speed and acceleration must be positive and finite")]
     BadSettings,
+    #[error("the path takes the {:?} into the {:?} {at_s:.2} s after its start", collision.part, collision.obstacle)]
+    Collides {
+        at_s: f64,
+        collision: crate::clearance::Collision,
+    },
 }
 
 /// State along the path: parameter, its rate and its acceleration.
