@@ -244,24 +244,7 @@ impl SimRobot {
         safety: bool,
     ) -> Result<MotionOutcome, HardwareError> {
         let start_s = self.now();
-        let mut detectors = Detectors {
-            asked: stop.force_above_n.map(|threshold| {
-                ForceDetector::new(
-                    self.workcell.ft.filter_window_samples,
-                    threshold,
-                    stop.force_along,
-                )
-            }),
-            safety: safety.then(|| SafetyLimit {
-                tool: ForceDetector::new(
-                    self.workcell.ft.filter_window_samples,
-                    self.workcell.safety.force_limit_n,
-                    None,
-                ),
-                tool_armed: false,
-                arm_armed: false,
-            }),
-        };
+        let mut detectors = Detectors::new(&stop, safety, &self.workcell);
         // Only a motion that starts clear can collide: one that starts in contact may leave it.
         let watch_clearance = safety
             && self
@@ -287,18 +270,9 @@ impl SimRobot {
                 });
             }
 
-            // How far this step may go: one tick, or in free space up to the next skin sample
-            // (never past a pending stop or the motion's end).
-            let per_skin = self.ticks_per_skin_sample();
-            let mut ticks = per_skin - self.ticks % per_skin;
-            if let (Some(at), false) = (stop_tick, stopped) {
-                ticks = ticks.min(at.saturating_sub(self.ticks).max(1));
-            }
-            let end_tick =
-                self.ticks_at_or_after(start_s + trajectory.duration().max(min_duration_s));
-            if end_tick > self.ticks {
-                ticks = ticks.min(end_tick - self.ticks);
-            }
+            let pending_stop = stop_tick.filter(|_| !stopped);
+            let end_s = start_s + trajectory.duration().max(min_duration_s);
+            let ticks = self.free_jump_ticks(pending_stop, end_s);
             let frames_now = self.workcell.arm.link_frames(&self.joints);
             let q_far = trajectory.joints_at((self.ticks + ticks) as f64 * self.tick_s() - start_s);
             let frames_far = self.workcell.arm.link_frames(&q_far);
@@ -334,33 +308,14 @@ impl SimRobot {
             self.joints = q_next;
             self.note_pose(&frames_next);
 
-            let mut fired = self.sample_sensors(fast, &trajectory, start_s, &stop, &mut detectors);
-            let arm_force_n = if fast {
-                0.0
-            } else {
-                self.world.arm_contact_force_n()
-            };
-            let limit_n = self.workcell.safety.force_limit_n;
-            if fired.is_none()
-                && let Some(safety) = detectors.safety.as_mut()
-                && safety.arm_exceeded(arm_force_n, limit_n)
-            {
-                fired = Some(self.detection_here(StopCause::Protective {
-                    stop: ProtectiveStop::ForceLimit {
-                        force_n: arm_force_n,
-                    },
-                }));
-            }
+            let fired = self
+                .sample_sensors(fast, &trajectory, start_s, &stop, &mut detectors)
+                .or_else(|| self.arm_force_limit(fast, &mut detectors));
             if detection.is_none()
                 && let Some(found) = fired
             {
-                let latency = match found.cause {
-                    StopCause::Skin { .. } => self.workcell.skin.latency_s,
-                    StopCause::Force { .. } | StopCause::Protective { .. } => {
-                        self.workcell.ft.latency_s
-                    }
-                };
-                stop_tick = Some(self.ticks_at_or_after(found.time_s + latency));
+                let latency_s = self.stop_latency_s(&found.cause);
+                stop_tick = Some(self.ticks_at_or_after(found.time_s + latency_s));
                 detection = Some(found);
             }
             if let (Some(at), false) = (stop_tick, stopped)
@@ -376,11 +331,59 @@ impl SimRobot {
             end_joints: self.joints,
         };
         match &outcome.detection {
-            Some(d) if matches!(d.cause, StopCause::Protective { .. }) => {
+            Some(d)
+                if matches!(
+                    d.cause,
+                    StopCause::Protective {
+                        stop: ProtectiveStop::ForceLimit { .. }
+                    }
+                ) =>
+            {
                 self.stats.force_limit_stops += 1;
                 self.protective_stop(d.clone())
             }
             _ => Ok(outcome),
+        }
+    }
+
+    /// How many ticks the next step may cover: in free space up to the next skin sample, never
+    /// past a pending stop or the motion's end at `end_s`.
+    fn free_jump_ticks(&self, pending_stop: Option<u64>, end_s: f64) -> u64 {
+        let per_skin = self.ticks_per_skin_sample();
+        let mut ticks = per_skin - self.ticks % per_skin;
+        if let Some(at) = pending_stop {
+            ticks = ticks.min(at.saturating_sub(self.ticks).max(1));
+        }
+        let end_tick = self.ticks_at_or_after(end_s);
+        if end_tick > self.ticks {
+            ticks = ticks.min(end_tick - self.ticks);
+        }
+        ticks
+    }
+
+    /// A protective stop when the last solver step pressed an arm link harder than the limit.
+    fn arm_force_limit(&self, fast: bool, detectors: &mut Detectors) -> Option<Detection> {
+        let safety = detectors.safety.as_mut()?;
+        // In free space nothing touches the arm.
+        let force_n = if fast {
+            0.0
+        } else {
+            self.world.arm_contact_force_n()
+        };
+        safety
+            .arm_exceeded(force_n, self.workcell.safety.force_limit_n)
+            .then(|| {
+                self.detection_here(StopCause::Protective {
+                    stop: ProtectiveStop::ForceLimit { force_n },
+                })
+            })
+    }
+
+    /// From a detection to the stop command reaching the arm.
+    fn stop_latency_s(&self, cause: &StopCause) -> f64 {
+        match cause {
+            StopCause::Skin { .. } => self.workcell.skin.latency_s,
+            StopCause::Force { .. } | StopCause::Protective { .. } => self.workcell.ft.latency_s,
         }
     }
 
@@ -642,6 +645,22 @@ struct SafetyLimit {
     tool: ForceDetector,
     tool_armed: bool,
     arm_armed: bool,
+}
+
+impl Detectors {
+    fn new(stop: &StopWhen, safety: bool, workcell: &Workcell) -> Self {
+        let window = workcell.ft.filter_window_samples;
+        Detectors {
+            asked: stop
+                .force_above_n
+                .map(|threshold| ForceDetector::new(window, threshold, stop.force_along)),
+            safety: safety.then(|| SafetyLimit {
+                tool: ForceDetector::new(window, workcell.safety.force_limit_n, None),
+                tool_armed: false,
+                arm_armed: false,
+            }),
+        }
+    }
 }
 
 impl SafetyLimit {
