@@ -4,13 +4,10 @@ mod support;
 
 use std::f64::consts::FRAC_PI_2;
 
-use blindgrasp_hardware::{
-    JointMoveSettings, LinearMoveSettings, ProtectiveStop, Robot, StopCause, StopWhen,
-};
+use blindgrasp_hardware::{JointMoveSettings, ProtectiveStop, Robot, StopCause, StopWhen};
 use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::SensorSettings;
 use blindgrasp_model::ur10e::Ur10e;
-use nalgebra::{Point3, Vector2, Vector3};
 use support::*;
 
 #[test]
@@ -44,19 +41,7 @@ fn a_saturating_wrist_clips_at_its_range_while_the_safety_still_sees_the_load() 
     let mut robot = robot_at(&scene(vec![block], saturating, 1), Ur10e::HOME);
     let range_n = lab().ft.range_n;
     let weight_n = 9.81 * lab().gripper.total_mass_kg();
-    let palm_above_tcp_m = {
-        let rg6 = lab().gripper;
-        rg6.tcp_from_flange_m - (rg6.body_centre_z_m + rg6.body_half_m.z)
-    };
-    let above = Point3::new(0.0, 0.6, 0.25 - palm_above_tcp_m);
-    go_tool_down(&mut robot, above, Vector2::x());
-    let outcome = robot
-        .move_linear(
-            above - Vector3::z() * 0.1,
-            LinearMoveSettings::at_speed(0.05),
-            StopWhen::NEVER,
-        )
-        .unwrap();
+    let outcome = press_block_with_palm(&mut robot);
     let cause = outcome.detection.expect("a protective stop").cause;
     assert!(
         matches!(

@@ -134,21 +134,7 @@ fn an_arm_lowered_into_the_table_protective_stops_at_its_surface() {
 fn pressing_an_object_into_the_table_stops_at_the_force_limit() {
     let block = placed(ObjectKind::WoodBlock, 0.0, 0.6, 0.0);
     let mut robot = robot_at(&scene(vec![block], NO_NOISE, 1), Ur10e::HOME);
-    // Tool down over the block, the palm's underside 5 cm above its top (20 cm), then down
-    // 10 cm: the open fingers straddle the block, the palm presses it into the mat.
-    let palm_above_tcp_m = {
-        let rg6 = blindgrasp_model::gripper::Rg6::default();
-        rg6.tcp_from_flange_m - (rg6.body_centre_z_m + rg6.body_half_m.z)
-    };
-    let above = Point3::new(0.0, 0.6, 0.25 - palm_above_tcp_m);
-    go_tool_down(&mut robot, above, Vector2::x());
-    let outcome = robot
-        .move_linear(
-            above - Vector3::z() * 0.1,
-            LinearMoveSettings::at_speed(0.05),
-            StopWhen::NEVER,
-        )
-        .unwrap();
+    let outcome = press_block_with_palm(&mut robot);
     let cause = outcome.detection.expect("a protective stop").cause;
     let StopCause::Protective {
         stop: ProtectiveStop::ForceLimit { force_n },
@@ -159,6 +145,6 @@ fn pressing_an_object_into_the_table_stops_at_the_force_limit() {
     assert!(force_n > 150.0, "{force_n}");
     assert_eq!(robot.stats().force_limit_stops, 1);
     // Stopped within a few millimetres of meeting the block: the wood and the mat are stiff.
-    let palm_z = robot.tcp_pose().translation.z + palm_above_tcp_m;
+    let palm_z = robot.tcp_pose().translation.z + palm_above_tcp_m();
     assert!((0.19..0.2).contains(&palm_z), "palm stopped at {palm_z} m");
 }

@@ -87,3 +87,24 @@ pub fn line(robot: &mut SimRobot, to: Point3<f64>, speed_m_s: f64) {
 pub fn tcp(robot: &SimRobot) -> Point3<f64> {
     Point3::from(robot.tcp_pose().translation.vector)
 }
+
+/// Height of the palm's underside above the tool centre with the tool pointing down, m.
+pub fn palm_above_tcp_m() -> f64 {
+    let rg6 = lab().gripper;
+    rg6.tcp_from_flange_m - (rg6.body_centre_z_m + rg6.body_half_m.z)
+}
+
+/// With the wood block standing at (0, 0.6): tool down over it, the palm's underside 5 cm above
+/// its top (20 cm), then down 10 cm, not watching anything: the open fingers straddle the
+/// block and the palm presses it into the mat.
+pub fn press_block_with_palm(robot: &mut SimRobot) -> blindgrasp_hardware::MotionOutcome {
+    let above = Point3::new(0.0, 0.6, 0.25 - palm_above_tcp_m());
+    go_tool_down(robot, above, Vector2::x());
+    robot
+        .move_linear(
+            above - nalgebra::Vector3::z() * 0.1,
+            LinearMoveSettings::at_speed(0.05),
+            StopWhen::NEVER,
+        )
+        .expect("a reachable press")
+}
