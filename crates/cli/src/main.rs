@@ -15,7 +15,7 @@ use blindgrasp_experiments::protocol::Experiment;
 use blindgrasp_experiments::report::render;
 use blindgrasp_experiments::summary::{read_records, summarize};
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
-use blindgrasp_method::{MethodConfig, RunEnd, Strategy};
+use blindgrasp_method::{Method, RunEnd, Search};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
@@ -39,12 +39,12 @@ enum Command {
     Run {
         /// Scene file (TOML); the default scene when absent.
         scene: Option<PathBuf>,
-        #[arg(long, value_enum, default_value_t = MethodArg::Paper)]
-        method: MethodArg,
+        #[command(flatten)]
+        method: MethodArgs,
         /// Replaces the scene's seed.
         #[arg(long)]
         seed: Option<u64>,
-        /// Write result.json (and trace.png) into this folder.
+        /// Write result.json, trace.png and method.toml (the parameters) into this folder.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the run result as JSON instead of the summary.
@@ -58,8 +58,8 @@ enum Command {
         name: String,
         /// For merge: OUT, then the DIRs to combine.
         paths: Vec<PathBuf>,
-        #[arg(long, value_enum, default_value_t = MethodArg::Paper)]
-        method: MethodArg,
+        #[command(flatten)]
+        method: MethodArgs,
         /// Repetitions per setting (default: the paper's).
         #[arg(long)]
         reps: Option<usize>,
@@ -82,6 +82,11 @@ enum Command {
         #[command(subcommand)]
         command: SceneCommand,
     },
+    /// The methods' parameters.
+    Method {
+        #[command(subcommand)]
+        command: MethodCommand,
+    },
     /// Simulator throughput on a fixed scenario (60 simulated seconds).
     Bench {
         /// Print the report as JSON.
@@ -91,11 +96,44 @@ enum Command {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
-enum MethodArg {
-    /// Whole-body skin scan, then the wrist force sensor (the paper's method).
+enum MethodName {
+    /// The paper's method as published: skin scan, then Algorithm 1 with the wrist force.
     Paper,
-    /// The wrist force sensor alone over the whole table.
+    /// Ours: the paper's pipeline with measured departures (`method show tuned`).
+    Tuned,
+    /// The paper's baseline: Algorithm 1 over the whole table, no skin.
     Baseline,
+}
+
+impl MethodName {
+    fn as_str(self) -> &'static str {
+        match self {
+            MethodName::Paper => "paper",
+            MethodName::Tuned => "tuned",
+            MethodName::Baseline => "baseline",
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct MethodArgs {
+    #[arg(long, value_enum, default_value_t = MethodName::Tuned)]
+    method: MethodName,
+    /// TOML overriding any of the method's parameters (`blindgrasp method show NAME` prints
+    /// them all in that shape).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum MethodCommand {
+    /// Print every parameter of a method as TOML (with `--config`, as overridden).
+    Show {
+        #[arg(value_enum)]
+        name: MethodName,
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -124,7 +162,7 @@ fn main() -> ExitCode {
         } => run(
             &workcell,
             scene.as_deref(),
-            method,
+            &method,
             seed,
             out.as_deref(),
             json,
@@ -133,6 +171,12 @@ fn main() -> ExitCode {
             command: SceneCommand::Check { scene },
         } => check_scene(&workcell, &scene),
         Command::Bench { json } => bench(&workcell, json),
+        Command::Method {
+            command: MethodCommand::Show { name, config },
+        } => show_method(&MethodArgs {
+            method: name,
+            config,
+        }),
         Command::Report { dir } => report(&dir),
         Command::Experiment { name, paths, .. } if name == "merge" => merge_runs(&paths),
         Command::Experiment {
@@ -147,7 +191,7 @@ fn main() -> ExitCode {
         } => experiment(
             &workcell,
             &name,
-            method,
+            &method,
             reps,
             jobs,
             out,
@@ -168,6 +212,30 @@ fn main() -> ExitCode {
     }
 }
 
+/// The named method with the `--config` file's overrides.
+fn load_method(args: &MethodArgs) -> Result<Method, Failure> {
+    let method = Method::named(args.method.as_str()).expect("every MethodName is a preset");
+    let Some(path) = &args.config else {
+        return Ok(method);
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("--config {}: {e}", path.display())))?;
+    method
+        .with_overrides(&text)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+fn show_method(args: &MethodArgs) -> Result<(), Failure> {
+    let method = load_method(args)?;
+    println!(
+        "# method {}, parameters hash {}\n{}",
+        method.name,
+        method.parameters_hash(),
+        method.to_toml()
+    );
+    Ok(())
+}
+
 fn load_scene(workcell: &Workcell, path: &Path) -> Result<Scene, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
@@ -178,7 +246,7 @@ fn load_scene(workcell: &Workcell, path: &Path) -> Result<Scene, Failure> {
 fn run(
     workcell: &Arc<Workcell>,
     scene: Option<&Path>,
-    method: MethodArg,
+    method: &MethodArgs,
     seed: Option<u64>,
     out: Option<&Path>,
     json: bool,
@@ -190,22 +258,19 @@ fn run(
     if let Some(seed) = seed {
         scene.seed = seed;
     }
-    let strategy = strategy_of(method);
+    let method = load_method(method)?;
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Input(format!("--out {}: {e}", dir.display())))?;
     }
-    let result = run_scene(
-        &scene,
-        workcell,
-        strategy,
-        &MethodConfig::default(),
-        SimConfig::default(),
-    );
+    let result = run_scene(&scene, workcell, &method, SimConfig::default());
     if let Some(dir) = out {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
         let path = dir.join("result.json");
         std::fs::write(&path, text)
+            .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+        let path = dir.join("method.toml");
+        std::fs::write(&path, method.to_toml())
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
         draw_trace(&result, &workcell.cell, &dir.join("trace.png"))
             .map_err(|e| Failure::Run(e.into()))?;
@@ -222,18 +287,11 @@ fn run(
     }
 }
 
-fn strategy_of(method: MethodArg) -> Strategy {
-    match method {
-        MethodArg::Paper => Strategy::Paper,
-        MethodArg::Baseline => Strategy::Baseline,
-    }
-}
-
 #[allow(clippy::too_many_arguments)]
 fn experiment(
     workcell: &Arc<Workcell>,
     name: &str,
-    method: MethodArg,
+    method: &MethodArgs,
     reps: Option<usize>,
     jobs: Option<usize>,
     out: PathBuf,
@@ -254,9 +312,16 @@ fn experiment(
             "--reps and --jobs must be at least 1".into(),
         ));
     }
+    let method = load_method(method)?;
+    // A customized baseline is Table I's baseline too.
+    let baseline = match method.config.search {
+        Search::WholeTable { .. } => method.clone(),
+        Search::Skin => Method::named("baseline").expect("a preset"),
+    };
     let campaign = Campaign {
         experiments,
-        strategy: strategy_of(method),
+        method,
+        baseline,
         repetitions: reps,
         quick,
         shard,
@@ -362,7 +427,7 @@ fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
 
 fn print_summary(result: &RunResult) {
     println!(
-        "{:?} method, seed {}: {} of {} object(s) in the basket after {:.1} simulated s ({:.1} s wall), {}",
+        "{} method, seed {}: {} of {} object(s) in the basket after {:.1} simulated s ({:.1} s wall), {}",
         result.method,
         result.seed,
         result.objects_in_basket,

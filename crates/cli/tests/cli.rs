@@ -109,12 +109,72 @@ fn run_writes_its_result_and_a_picture() {
     let result: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap();
     assert_eq!(result["objects_in_basket"], 1);
-    assert_eq!(result["method"], "paper");
+    assert_eq!(result["method"], "tuned");
     assert!(result["failure"].is_null());
+    // The parameters that made it are beside it, and hash to what the result says.
+    let shown = blindgrasp(&["method", "show", "tuned"]);
+    let shown = String::from_utf8(shown.stdout).unwrap();
+    let hash = result["method_hash"].as_str().unwrap();
+    assert!(
+        shown.starts_with(&format!("# method tuned, parameters hash {hash}\n")),
+        "{shown}"
+    );
+    let written = std::fs::read_to_string(dir.join("method.toml")).unwrap();
+    assert!(shown.ends_with(&format!("{written}\n")), "{written}");
+    assert!(!result["commit"].as_str().unwrap().is_empty());
     assert!(result["timeline"].as_array().unwrap().len() > 10);
     let png = std::fs::read(dir.join("trace.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png.len() > 20_000, "a picture with something in it");
+}
+
+#[test]
+fn a_method_config_overrides_parameters_and_a_bad_one_is_refused() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("slower.toml");
+    std::fs::write(&good, "[localization]\nsweep_speed_m_s = 0.04\n").unwrap();
+    let out = blindgrasp(&[
+        "method",
+        "show",
+        "paper",
+        "--config",
+        good.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let shown = String::from_utf8(out.stdout).unwrap();
+    assert!(shown.contains("sweep_speed_m_s = 0.04\n"), "{shown}");
+    assert!(shown.contains("[localization.probe_height]\nkind = \"pad_lowest\""));
+    for (text, field) in [
+        ("[grasp]\nforce = 3.0\n", "grasp.force: unknown parameter"),
+        (
+            "[grasp]\nforce_n = -1.0\n",
+            "grasp.force_n: must be positive",
+        ),
+        (
+            "[grasp]\nforce_n = inf\n",
+            "grasp.force_n: must be a finite number",
+        ),
+        (
+            "[scan]\npan_step_rad = 0.0\n",
+            "scan.pan_step_rad: must be positive",
+        ),
+    ] {
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, text).unwrap();
+        for args in [
+            vec!["method", "show", "tuned", "--config", bad.to_str().unwrap()],
+            vec!["run", "--config", bad.to_str().unwrap()],
+            vec!["experiment", "table1", "--config", bad.to_str().unwrap()],
+        ] {
+            let out = blindgrasp(&args);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+            let message = String::from_utf8(out.stderr).unwrap();
+            assert!(message.contains(field), "{args:?}: {message}");
+            assert_eq!(message.lines().count(), 1, "{message}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

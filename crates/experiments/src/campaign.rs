@@ -11,18 +11,21 @@ use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
-use blindgrasp_method::{MethodConfig, Strategy};
+use blindgrasp_method::{Method, Search};
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
-use crate::protocol::{Experiment, Setting, scene_of, settings, shard};
+use crate::protocol::{Experiment, MethodRole, Setting, scene_of, settings, shard};
 use crate::run::{RunResult, run_scene};
 
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Campaign {
     pub experiments: Vec<Experiment>,
-    pub strategy: Strategy,
+    /// The method every setting runs, but Table I's baseline settings.
+    pub method: Method,
+    /// Table I's comparison.
+    pub baseline: Method,
     /// Repetitions per setting; the paper's when `None`.
     pub repetitions: Option<usize>,
     /// A small but complete version: a few settings of each experiment, one repetition.
@@ -44,15 +47,26 @@ pub struct RunRecord {
     pub setting: String,
     pub repetition: usize,
     pub seed: u64,
+    /// The method's name and parameters hash (as in `result`); empty in records written
+    /// before methods were named.
+    #[serde(default)]
+    pub method: String,
+    #[serde(default)]
+    pub method_hash: String,
     pub result: serde_json::Value,
 }
 
+/// What identifies a run: the same setting and repetition by the same method and parameters.
+type RunKey = (String, String, usize, String, String);
+
 impl RunRecord {
-    fn key(&self) -> (String, String, usize) {
+    fn key(&self) -> RunKey {
         (
             self.experiment.clone(),
             self.setting.clone(),
             self.repetition,
+            self.method.clone(),
+            self.method_hash.clone(),
         )
     }
 }
@@ -82,7 +96,13 @@ impl Campaign {
     pub fn plan(&self) -> Vec<(Setting, usize)> {
         let mut runs = Vec::new();
         for &experiment in &self.experiments {
-            let mut all = settings(experiment, self.strategy);
+            let mut all = settings(experiment);
+            // A whole-table method has no skin column to fill in Table I.
+            if matches!(self.method.config.search, Search::WholeTable { .. }) {
+                all.retain(|s| {
+                    !(s.experiment == Experiment::Table1 && s.method == MethodRole::Chosen)
+                });
+            }
             if self.quick {
                 let stride = all.len().div_ceil(QUICK_SETTINGS).max(1);
                 all = all
@@ -113,6 +133,42 @@ impl Campaign {
         self.out.join("runs.jsonl")
     }
 
+    /// The method that runs `setting`.
+    pub fn method_of(&self, setting: &Setting) -> &Method {
+        match setting.method {
+            MethodRole::Chosen => &self.method,
+            MethodRole::Baseline => &self.baseline,
+        }
+    }
+
+    fn key_of(&self, setting: &Setting, repetition: usize) -> RunKey {
+        let method = self.method_of(setting);
+        (
+            setting.experiment.name().to_string(),
+            setting.id.clone(),
+            repetition,
+            method.name.clone(),
+            method.parameters_hash(),
+        )
+    }
+
+    /// `out/methods/NAME-HASH.toml` for every method the plan runs: what the hashes in
+    /// `runs.jsonl` stand for.
+    fn write_methods(&self, plan: &[(Setting, usize)]) -> std::io::Result<()> {
+        let dir = self.out.join("methods");
+        std::fs::create_dir_all(&dir)?;
+        for method in [&self.method, &self.baseline] {
+            if plan
+                .iter()
+                .any(|(s, _)| std::ptr::eq(self.method_of(s), method))
+            {
+                let path = dir.join(format!("{}-{}.toml", method.name, method.parameters_hash()));
+                std::fs::write(path, method.to_toml())?;
+            }
+        }
+        Ok(())
+    }
+
     /// Runs what is not in `runs.jsonl` yet; `on_run` sees each finished run.
     pub fn run(&self, on_run: &(dyn Fn(&RunRecord) + Sync)) -> Result<Progress, CampaignError> {
         let io = |path: &Path| {
@@ -126,9 +182,10 @@ impl Campaign {
         let path = self.runs_path();
         let done = read_done(&path).map_err(io(&path))?;
         let plan = self.plan();
+        self.write_methods(&plan).map_err(io(&self.out))?;
         let mut pending: Vec<(Setting, usize)> = plan
             .iter()
-            .filter(|(s, r)| !done.contains(&(s.experiment.name().to_string(), s.id.clone(), *r)))
+            .filter(|(s, r)| !done.contains(&self.key_of(s, *r)))
             .cloned()
             .collect();
         let already_done = plan.len() - pending.len();
@@ -143,7 +200,6 @@ impl Campaign {
         let writer = Mutex::new(file);
         let next = AtomicUsize::new(0);
         let failure: Mutex<Option<CampaignError>> = Mutex::new(None);
-        let method = MethodConfig::default();
         std::thread::scope(|scope| {
             for _ in 0..self.jobs.max(1) {
                 scope.spawn(|| {
@@ -153,18 +209,16 @@ impl Campaign {
                             break;
                         };
                         let scene = scene_of(setting, *repetition);
-                        let result: RunResult = run_scene(
-                            &scene,
-                            &self.workcell,
-                            setting.strategy,
-                            &method,
-                            SimConfig::default(),
-                        );
+                        let method = self.method_of(setting);
+                        let result: RunResult =
+                            run_scene(&scene, &self.workcell, method, SimConfig::default());
                         let record = RunRecord {
                             experiment: setting.experiment.name().to_string(),
                             setting: setting.id.clone(),
                             repetition: *repetition,
                             seed: scene.seed,
+                            method: result.method.clone(),
+                            method_hash: result.method_hash.clone(),
                             result: serde_json::to_value(&result).unwrap_or_default(),
                         };
                         let mut line = serde_json::to_string(&record).unwrap_or_default();
@@ -237,7 +291,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<usize, CampaignError> {
 
 /// The keys of the runs already in `runs.jsonl`. A torn last line (a kill mid-write) is cut
 /// off the file so that new lines append cleanly.
-fn read_done(path: &Path) -> std::io::Result<HashSet<(String, String, usize)>> {
+fn read_done(path: &Path) -> std::io::Result<HashSet<RunKey>> {
     let mut done = HashSet::new();
     let Ok(file) = File::open(path) else {
         return Ok(done);
@@ -276,7 +330,8 @@ mod tests {
         let _ = std::fs::remove_dir_all(&base);
         let quick = |out: PathBuf, shard| Campaign {
             experiments: vec![Experiment::Table1, Experiment::Shape],
-            strategy: Strategy::Paper,
+            method: Method::named("tuned").unwrap(),
+            baseline: Method::named("baseline").unwrap(),
             repetitions: Some(1),
             quick: true,
             shard,
@@ -308,7 +363,8 @@ mod tests {
     fn campaign(dir: &Path, max_runs: Option<usize>) -> Campaign {
         Campaign {
             experiments: vec![Experiment::Table1],
-            strategy: Strategy::Paper,
+            method: Method::named("tuned").unwrap(),
+            baseline: Method::named("baseline").unwrap(),
             repetitions: Some(1),
             quick: false,
             shard: None,

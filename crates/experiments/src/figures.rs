@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use blindgrasp_method::Strategy;
 use blindgrasp_model::objects::ObjectKind;
 
 use crate::protocol::{Experiment, Setting, settings};
@@ -71,7 +70,7 @@ fn bubble_sizes(groups: &[(Setting, &Group)]) -> impl Fn(&Group) -> i32 + use<> 
 
 /// Each setting of `experiment` with its group in the summary, if it ran.
 fn with_groups(experiment: Experiment, summary: &ExperimentSummary) -> Vec<(Setting, &Group)> {
-    settings(experiment, Strategy::Paper)
+    settings(experiment)
         .into_iter()
         .filter_map(|s| summary.settings.get(&s.id).map(|g| (s, g)))
         .collect()

@@ -1,13 +1,12 @@
 //! The paper's experiments (section III) as lists of settings, and the runs they make.
 //!
-//! A setting is one arrangement of objects for one strategy; a run is a setting at one
+//! A setting is one arrangement of objects for one method; a run is a setting at one
 //! repetition. Repetitions differ by seed: the seed drives the sensor noise and a small
 //! placement jitter (±3 mm in x and y, ±2° in yaw), so repetitions are not copies of each
 //! other, as the paper's were not (its objects were placed by hand, or by a noisy simulator).
 
 use serde::Serialize;
 
-use blindgrasp_method::Strategy;
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene};
 
@@ -18,7 +17,8 @@ pub const JITTER_YAW_DEG: f64 = 2.0;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Experiment {
-    /// Table I: both strategies, empty table and one object, 5 runs each.
+    /// Table I: the campaign's method and the baseline, empty table and one object, 5 runs
+    /// each.
     Table1,
     /// Fig. 5: the chips can on a 16 × 16 grid, 4 cm step, 5 repetitions.
     Position,
@@ -60,6 +60,16 @@ impl Experiment {
             Experiment::Shape | Experiment::Pairs | Experiment::Triples => 10,
         }
     }
+
+    /// Simulated time a run may take. III-B: "after the algorithm explored the entire
+    /// workspace or after 10 minutes"; Table I's runs are timed to the end of the search
+    /// (the paper's baseline took 1135–1198 s), so an hour there.
+    pub fn time_limit_s(self) -> f64 {
+        match self {
+            Experiment::Table1 => 3600.0,
+            _ => 600.0,
+        }
+    }
 }
 
 /// One object of a setting, as the protocol places it (before jitter).
@@ -76,8 +86,18 @@ pub struct Setting {
     pub experiment: Experiment,
     /// Unique within the experiment, stable across versions: the key runs are stored under.
     pub id: String,
-    pub strategy: Strategy,
+    pub method: MethodRole,
     pub objects: Vec<Placement>,
+}
+
+/// Which of a campaign's methods runs a setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodRole {
+    /// The method the campaign was started with.
+    Chosen,
+    /// The end-effector-only baseline, Table I's comparison.
+    Baseline,
 }
 
 /// The paper's positions for one, two and three objects (section III-D).
@@ -85,12 +105,13 @@ pub const CENTRE: (f64, f64) = (0.0, 0.6);
 pub const SECOND: (f64, f64) = (0.25, 0.75);
 pub const THIRD: (f64, f64) = (-0.2, 0.55);
 
-/// Every setting of `experiment` for `strategy` (Table I always runs both strategies).
-pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
-    let setting = |id: String, strategy, objects| Setting {
+/// Every setting of `experiment` (Table I's run the baseline beside the chosen method).
+pub fn settings(experiment: Experiment) -> Vec<Setting> {
+    let chosen = MethodRole::Chosen;
+    let setting = |id: String, method, objects| Setting {
         experiment,
         id,
-        strategy,
+        method,
         objects,
     };
     let at = |kind, (x_m, y_m): (f64, f64), yaw_deg| Placement {
@@ -101,18 +122,18 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
     };
     let short = |kind: ObjectKind| kind.name();
     match experiment {
-        Experiment::Table1 => [Strategy::Baseline, Strategy::Paper]
+        Experiment::Table1 => [MethodRole::Baseline, MethodRole::Chosen]
             .into_iter()
-            .flat_map(|strategy| {
-                let name = match strategy {
-                    Strategy::Baseline => "baseline",
-                    Strategy::Paper => "skin",
+            .flat_map(|method| {
+                let name = match method {
+                    MethodRole::Baseline => "baseline",
+                    MethodRole::Chosen => "skin",
                 };
                 [
-                    setting(format!("{name}/empty"), strategy, vec![]),
+                    setting(format!("{name}/empty"), method, vec![]),
                     setting(
                         format!("{name}/object"),
-                        strategy,
+                        method,
                         vec![at(ObjectKind::ChipsCan, CENTRE, 0.0)],
                     ),
                 ]
@@ -126,7 +147,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
                 let (x, y) = (-0.30 + 0.04 * i as f64, 0.30 + 0.04 * j as f64);
                 setting(
                     format!("x{x:+.2}_y{y:.2}"),
-                    strategy,
+                    chosen,
                     vec![at(ObjectKind::ChipsCan, (x, y), 0.0)],
                 )
             })
@@ -147,7 +168,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             .map(|(kind, yaw)| {
                 setting(
                     format!("{}@{yaw:+.0}", short(kind)),
-                    strategy,
+                    chosen,
                     vec![at(kind, CENTRE, yaw)],
                 )
             })
@@ -157,7 +178,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             .map(|kinds| {
                 setting(
                     joined(&kinds),
-                    strategy,
+                    chosen,
                     vec![at(kinds[0], SECOND, 0.0), at(kinds[1], THIRD, 0.0)],
                 )
             })
@@ -167,7 +188,7 @@ pub fn settings(experiment: Experiment, strategy: Strategy) -> Vec<Setting> {
             .map(|kinds| {
                 setting(
                     joined(&kinds),
-                    strategy,
+                    chosen,
                     vec![
                         at(kinds[0], SECOND, 0.0),
                         at(kinds[1], CENTRE, 0.0),
@@ -242,6 +263,7 @@ pub fn scene_of(setting: &Setting, repetition: usize) -> Scene {
     };
     Scene {
         seed,
+        time_limit_s: setting.experiment.time_limit_s(),
         objects: setting
             .objects
             .iter()
@@ -263,7 +285,7 @@ mod tests {
 
     #[test]
     fn the_settings_are_the_papers_protocols() {
-        let count = |e| settings(e, Strategy::Paper).len();
+        let count = |e| settings(e).len();
         assert_eq!(count(Experiment::Table1), 4);
         assert_eq!(count(Experiment::Position), 256);
         assert_eq!(count(Experiment::Shape), 21);
@@ -275,20 +297,20 @@ mod tests {
             .sum();
         // Table I 20, Fig. 5 1280, Fig. 6 210, Fig. 7 200, Fig. 8 600.
         assert_eq!(runs, 20 + 1280 + 210 + 200 + 600);
-        let grid = settings(Experiment::Position, Strategy::Paper);
+        let grid = settings(Experiment::Position);
         let xs: HashSet<i64> = grid
             .iter()
             .map(|s| (s.objects[0].x_m * 1000.0).round() as i64)
             .collect();
         assert_eq!(xs.len(), 16);
         assert!(xs.contains(&-300) && xs.contains(&300));
-        let shapes = settings(Experiment::Shape, Strategy::Paper);
+        let shapes = settings(Experiment::Shape);
         assert!(
             shapes
                 .iter()
                 .all(|s| (s.objects[0].x_m, s.objects[0].y_m) == CENTRE)
         );
-        let triples = settings(Experiment::Triples, Strategy::Paper);
+        let triples = settings(Experiment::Triples);
         assert!(triples.iter().all(|s| {
             let kinds: HashSet<_> = s.objects.iter().map(|o| o.kind).collect();
             kinds.len() == 3
@@ -299,7 +321,7 @@ mod tests {
     fn ids_are_unique_and_every_scene_is_valid() {
         let cell = blindgrasp_model::geometry::Cell::default();
         for experiment in Experiment::ALL {
-            let all = settings(experiment, Strategy::Paper);
+            let all = settings(experiment);
             let ids: HashSet<&str> = all.iter().map(|s| s.id.as_str()).collect();
             assert_eq!(ids.len(), all.len(), "{experiment:?}");
             for setting in &all {
@@ -313,7 +335,7 @@ mod tests {
 
     #[test]
     fn shards_partition_the_settings() {
-        let all = settings(Experiment::Position, Strategy::Paper);
+        let all = settings(Experiment::Position);
         for count in [1, 3, 7] {
             let mut seen: Vec<String> = (0..count)
                 .flat_map(|i| shard(all.clone(), i, count))
@@ -332,7 +354,7 @@ mod tests {
 
     #[test]
     fn repetitions_differ_in_seed_and_jitter_but_repeat_exactly() {
-        let setting = &settings(Experiment::Shape, Strategy::Paper)[3];
+        let setting = &settings(Experiment::Shape)[3];
         let (a, b) = (scene_of(setting, 0), scene_of(setting, 1));
         assert_ne!(a.seed, b.seed);
         assert_ne!(a.objects[0].x_m, b.objects[0].x_m);

@@ -1,4 +1,4 @@
-//! One run: a scene, a strategy, a seed → the run result (fields documented in the README).
+//! One run: a scene, a method, a seed → the run result (fields documented in the README).
 
 use std::time::Instant;
 
@@ -6,7 +6,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 
 use blindgrasp_hardware::Robot;
-use blindgrasp_method::{Event, MethodConfig, Observer, RunEnd, Strategy, TimedEvent};
+use blindgrasp_method::{Event, Method, Observer, RunEnd, TimedEvent};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
@@ -44,7 +44,12 @@ pub struct ObjectResult {
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunResult {
-    pub method: Strategy,
+    /// The method's name and the hash of its parameters: `blindgrasp method show NAME` prints
+    /// a named method's, and `--out` folders keep the TOML of the ones they ran.
+    pub method: String,
+    pub method_hash: String,
+    /// The commit the binary was built from (`-dirty`: with uncommitted changes).
+    pub commit: String,
     pub seed: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
@@ -129,12 +134,14 @@ impl Observer<SimRobot> for Judge {
     }
 }
 
-/// Runs `strategy` on `scene` in the simulated `workcell`.
+/// The commit this binary was built from.
+pub const COMMIT: &str = env!("BLINDGRASP_COMMIT");
+
+/// Runs `method` on `scene` in the simulated `workcell`.
 pub fn run_scene(
     scene: &Scene,
     workcell: &Arc<Workcell>,
-    strategy: Strategy,
-    config: &MethodConfig,
+    method: &Method,
     sim: SimConfig,
 ) -> RunResult {
     let started = Instant::now();
@@ -165,7 +172,7 @@ pub fn run_scene(
     };
     let (log, sim_time_s, truth, stats) = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
         Ok(mut robot) => {
-            let log = blindgrasp_method::run(&mut robot, strategy, config, &mut judge);
+            let log = blindgrasp_method::run(&mut robot, &method.config, &mut judge);
             judge.note_basket(&robot, robot.time_s());
             (log, robot.time_s(), robot.objects(), Some(robot.stats()))
         }
@@ -195,7 +202,9 @@ pub fn run_scene(
         _ => None,
     };
     RunResult {
-        method: strategy,
+        method: method.name.clone(),
+        method_hash: method.parameters_hash(),
+        commit: COMMIT.to_string(),
         seed: scene.seed,
         sim_time_s,
         wall_time_s: started.elapsed().as_secs_f64(),

@@ -169,6 +169,8 @@ mod tests {
             setting: setting.into(),
             repetition: 0,
             seed: 1,
+            method: "tuned".into(),
+            method_hash: String::new(),
             result: serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time,

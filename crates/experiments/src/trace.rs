@@ -99,7 +99,7 @@ fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std:
                 corners.push(corners[0]);
                 chart.draw_series([PathElement::new(corners, blue.stroke_width(2))])?;
             }
-            Event::Sweep { sweep, contact } => {
+            Event::Sweep { sweep, contact, .. } => {
                 chart.draw_series([PathElement::new(
                     vec![(sweep.start.x, sweep.start.y), (sweep.end.x, sweep.end.y)],
                     grey.mix(0.8),

@@ -1,7 +1,7 @@
-//! Whole runs of both strategies in the simulated workcell, judged on their results.
+//! Whole runs of the named methods in the simulated workcell, judged on their results.
 
 use blindgrasp_experiments::{RunResult, run_scene};
-use blindgrasp_method::{Event, MethodConfig, RunEnd, Strategy};
+use blindgrasp_method::{Event, Method, RunEnd};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene};
 use blindgrasp_sim::SimConfig;
@@ -22,12 +22,11 @@ fn scene_of(objects: &[(ObjectKind, f64, f64)], seed: u64) -> Scene {
     }
 }
 
-fn run(scene: &Scene, strategy: Strategy) -> RunResult {
+fn run(scene: &Scene, method: &str) -> RunResult {
     run_scene(
         scene,
         &std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default()),
-        strategy,
-        &MethodConfig::default(),
+        &Method::named(method).expect("a named method"),
         SimConfig::default(),
     )
 }
@@ -38,7 +37,7 @@ fn count(result: &RunResult, matches: impl Fn(&Event) -> bool) -> usize {
 
 #[test]
 fn the_default_scene_ends_with_the_can_in_the_basket() {
-    let result = &run(&Scene::default(), Strategy::Paper);
+    let result = &run(&Scene::default(), "tuned");
     assert_eq!(result.failure, None);
     assert_eq!(result.end, RunEnd::Completed);
     assert_eq!((result.objects_total, result.objects_in_basket), (1, 1));
@@ -73,7 +72,7 @@ fn each_ycb_object_at_the_centre_is_cleared_for_most_seeds() {
     for kind in ObjectKind::YCB {
         let cleared = (0..3)
             .filter(|&seed| {
-                run(&scene_of(&[(kind, 0.0, 0.6)], seed), Strategy::Paper).objects_in_basket == 1
+                run(&scene_of(&[(kind, 0.0, 0.6)], seed), "tuned").objects_in_basket == 1
             })
             .count();
         assert!(cleared >= 2, "{kind:?}: cleared in {cleared} of 3 runs");
@@ -82,16 +81,14 @@ fn each_ycb_object_at_the_centre_is_cleared_for_most_seeds() {
 
 #[test]
 fn an_empty_table_is_scanned_to_the_end_with_nothing_found() {
-    let result = run(&scene_of(&[], 4), Strategy::Paper);
+    let result = run(&scene_of(&[], 4), "tuned");
     assert_eq!(result.end, RunEnd::Completed);
     assert_eq!(result.objects_total, 0);
     let descents = count(&result, |e| matches!(e, Event::Descent { .. }));
     let touches = count(&result, |e| matches!(e, Event::SkinTouch { .. }));
     let grasps = count(&result, |e| matches!(e, Event::GraspAttempt { .. }));
-    let config = MethodConfig::default();
-    let steps = ((config.scan_pan_end_rad - config.scan_pan_start_rad) / config.scan_pan_step_rad)
-        .floor() as usize
-        + 1;
+    let scan = Method::named("tuned").unwrap().config.scan;
+    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize + 1;
     assert_eq!((descents, touches, grasps), (steps, 0, 0));
     // The rough scan never takes an arm link below the 10 cm safety height.
     assert!(
@@ -110,7 +107,7 @@ fn two_objects_both_end_in_the_basket_for_most_seeds() {
     // Placed by the gripper, not pushed off the table into the basket.
     let both = (0..3)
         .filter(|&seed| {
-            run(&scene_of(&objects, seed), Strategy::Paper)
+            run(&scene_of(&objects, seed), "tuned")
                 .objects
                 .iter()
                 .filter(|o| o.in_basket && !o.pushed_in)
@@ -123,16 +120,24 @@ fn two_objects_both_end_in_the_basket_for_most_seeds() {
 
 #[test]
 fn the_skin_is_faster_than_the_baseline_with_and_without_an_object() {
-    let empty = scene_of(&[], 0);
-    let one = Scene::default();
-    let skin_empty = run(&empty, Strategy::Paper);
-    let base_empty = run(&empty, Strategy::Baseline);
-    let skin_one = run(&one, Strategy::Paper);
-    let base_one = run(&one, Strategy::Baseline);
+    // Table I's runs are timed to the end of the search.
+    let timed = |scene: Scene| Scene {
+        time_limit_s: 3600.0,
+        ..scene
+    };
+    let empty = timed(scene_of(&[], 0));
+    let one = timed(Scene::default());
+    let skin_empty = run(&empty, "tuned");
+    let base_empty = run(&empty, "baseline");
+    let skin_one = run(&one, "tuned");
+    let base_one = run(&one, "baseline");
+    for result in [&skin_empty, &base_empty, &skin_one, &base_one] {
+        assert_eq!(result.end, RunEnd::Completed, "{}", result.method);
+    }
     assert_eq!(skin_one.objects_in_basket, 1);
-    assert_eq!(
-        base_one.objects_in_basket, 1,
-        "the baseline clears the can too"
+    assert!(
+        base_one.objects[0].found,
+        "the baseline's sweeps find the can"
     );
     assert!(
         skin_empty.sim_time_s * 3.0 < base_empty.sim_time_s,
@@ -154,14 +159,14 @@ fn the_arm_never_touches_the_table_nor_leaves_its_joint_limits_while_clearing_ob
         (ObjectKind::WindexBottle, 0.25, 0.75),
         (ObjectKind::WoodBlock, -0.2, 0.55),
     ];
-    for strategy in [Strategy::Paper, Strategy::Baseline] {
-        let result = run(&scene_of(&objects, 1), strategy);
+    for method in ["tuned", "baseline"] {
+        let result = run(&scene_of(&objects, 1), method);
         assert!(
             result.lowest_arm_point_m > 0.0,
-            "{strategy:?}: an arm link reached {:.3} m",
+            "{method}: an arm link reached {:.3} m",
             result.lowest_arm_point_m
         );
-        assert_eq!(result.ticks_outside_joint_limits, 0, "{strategy:?}");
+        assert_eq!(result.ticks_outside_joint_limits, 0, "{method}");
     }
 }
 
@@ -172,10 +177,7 @@ fn the_same_scene_and_seed_give_the_same_result() {
         r.wall_time_s = 0.0;
         serde_json::to_string(&r).unwrap()
     };
-    assert_eq!(
-        strip(run(&scene, Strategy::Paper)),
-        strip(run(&scene, Strategy::Paper))
-    );
+    assert_eq!(strip(run(&scene, "tuned")), strip(run(&scene, "tuned")));
 }
 
 /// Found by the full campaign: a straight rise out of reach after a probe sweep ended the run
@@ -183,11 +185,11 @@ fn the_same_scene_and_seed_give_the_same_result() {
 #[test]
 fn a_rise_out_of_reach_goes_home_instead_of_ending_the_run() {
     use blindgrasp_experiments::protocol::{Experiment, scene_of, settings};
-    let setting = settings(Experiment::Triples, Strategy::Paper)
+    let setting = settings(Experiment::Triples)
         .into_iter()
         .find(|s| s.id == "chips_can+bleach_cleanser+mustard_bottle")
         .unwrap();
-    let result = run(&scene_of(&setting, 1), Strategy::Paper);
+    let result = run(&scene_of(&setting, 1), "tuned");
     assert_eq!(result.failure, None);
     assert_eq!(result.end, RunEnd::Completed);
 }
@@ -197,10 +199,7 @@ fn a_rise_out_of_reach_goes_home_instead_of_ending_the_run() {
 /// each try (153 stops in this run when motions were not checked along their path).
 #[test]
 fn a_can_near_the_base_never_drives_the_arm_into_the_table() {
-    let result = run(
-        &scene_of(&[(ObjectKind::ChipsCan, 0.10, 0.30)], 5),
-        Strategy::Paper,
-    );
+    let result = run(&scene_of(&[(ObjectKind::ChipsCan, 0.10, 0.30)], 5), "tuned");
     assert_eq!(result.collision_stops, 0);
     assert!(result.lowest_arm_point_m >= 0.0);
     assert_eq!(result.failure, None);

@@ -6,6 +6,8 @@
 //! arm's limits, so it ends a little past the point of detection, as a real arm does.
 
 pub mod detect;
+#[cfg(feature = "fake")]
+pub mod fake;
 
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;

@@ -1,85 +1,46 @@
-//! The end-effector-only baseline (paper II-E): no skin; the whole table is explored with the
-//! probe sweeps of Algorithm 1, and each object found is grasped as in the paper's method.
-
-use nalgebra::Point2;
+//! The end-effector-only baseline (paper II-E): no skin; Algorithm 1 over the whole table,
+//! each object found grasped as in the paper's method, until the table's last line.
 
 use blindgrasp_hardware::Robot;
 
+use crate::algorithm1::Algorithm1;
 use crate::events::{Event, Observer, Phase};
-use crate::geometry::{GraspPose, OrientedRect, orthogonal_sweep, ray_intersection, sweep};
+use crate::geometry::OrientedRect;
+use crate::grasp::GraspPlan;
 use crate::session::{Session, Step};
 
-/// Objects cleared from one sweep line before moving on to the next.
-const MAX_FINDS_PER_LINE: usize = 3;
-
 impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
-    pub fn baseline(&mut self) -> Step<()> {
+    pub fn clear_whole_table(
+        &mut self,
+        area: &OrientedRect,
+        max_finds_per_line: usize,
+        min_object_height_m: f64,
+    ) -> Step<()> {
         self.emit(Event::Phase {
             phase: Phase::BaselineSweeps,
         });
         self.go_home()?;
+        // Validation gives a whole-table search a fixed probe height.
+        let Some(height_m) = self.probe_height_m(None) else {
+            return Ok(());
+        };
         let config = self.config;
-        let area = config.baseline_area;
-        let lead = config.finger_lead_m(2.0 * self.robot.gripper_model().finger_half_m.y);
-        let threshold = config.baseline_contact_force_n;
-        for index in 0.. {
-            let Some(line) = sweep(
-                &area,
-                index,
-                config.sweep_step_m,
-                lead,
-                config.sweep_clearance_m,
-            ) else {
-                break;
-            };
-            for _ in 0..MAX_FINDS_PER_LINE {
-                let Some(p1) = self.probe_sweep(line, threshold)? else {
-                    break;
-                };
-                // Only the orthogonal part of Algorithm 1 is left: across this line, starting
-                // from the previous line (swept clear) rather than the table's edge.
-                let local = OrientedRect {
-                    centre: line_point_nearest(&area, p1),
-                    half_width_m: config.sweep_step_m,
-                    ..area
-                };
-                let orthogonal = orthogonal_sweep(
-                    &local,
-                    p1,
-                    config.orthogonal_depth_m,
-                    lead,
-                    config.sweep_clearance_m,
-                );
-                let Some(p2) = self.probe_sweep(orthogonal, threshold)? else {
-                    continue;
-                };
-                let (v1, v2) = (line.direction(), orthogonal.direction());
-                let centre = ray_intersection(p1, v1, p2, v2);
-                let height = config.baseline_grasp_height_m;
-                self.emit(Event::CentreEstimate {
-                    p1,
-                    v1,
-                    p2,
-                    v2,
-                    centre,
-                    grasp_height_m: height,
-                });
-                self.grasp_and_place(
-                    GraspPose {
-                        centre,
-                        approach: v2,
-                    },
-                    height,
-                )?;
+        let mut planner = Algorithm1::new(
+            *area,
+            self.sweep_geometry(height_m, min_object_height_m),
+            &config.localization,
+        );
+        while let Some(found) = self.localize_with(&mut planner, height_m)? {
+            if let Some(plan) = GraspPlan::new(&found, None, &config.grasp) {
+                self.emit_estimate(&found, &plan);
+                self.grasp_and_place(plan)?;
                 self.go_home()?;
+                self.emit(Event::Phase {
+                    phase: Phase::BaselineSweeps,
+                });
             }
+            planner.resume_after_clearing(max_finds_per_line);
         }
         Ok(())
     }
-}
-
-/// The point of the area's centre line (along its length) level with `p`.
-fn line_point_nearest(area: &OrientedRect, p: Point2<f64>) -> Point2<f64> {
-    let across = (p - area.centre).dot(&area.left());
-    area.centre + area.left() * across
 }

@@ -1,197 +1,430 @@
-//! Every parameter of the method, with the paper's value or the reason for ours.
+//! Every parameter of a method, as data: the types, and what makes a set of them valid.
+//!
+//! The values of the named methods, with the paper's value or the reason for ours, are in
+//! [`crate::presets`]; `blindgrasp method show NAME` prints them as TOML, and a TOML file of
+//! the same shape overrides any of them ([`crate::presets::Method::with_overrides`]).
 
-use std::f64::consts::PI;
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
 
-use nalgebra::{Point2, Point3, Vector2};
+use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
-use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
+use crate::geometry::{GraspOffset, OrientedRect};
 
-const DEG: f64 = PI / 180.0;
-
-/// How the centre of an object follows from the two contacts of Algorithm 1.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CentreEstimate {
-    /// The paper: the intersection of the rays p1 + s·v1 and p2 + s·v2. Across the first sweep
-    /// it only knows which sweep line hit: off by up to the object's radius plus half the
-    /// finger (≈ 5 cm), and that error lies along the grasp's approach.
-    RayIntersection,
-    /// Ours: the first contact is often a graze on the object's flank, so the next sweep line
-    /// runs too. If it also touches, the object spans both lines and a circle of `radius_m`
-    /// through the two contacts (at least half a radius behind them: a flat face looks the
-    /// same) places the centre; the orthogonal sweep then runs through it and meets the object
-    /// head-on, and the centre is the surface it found plus `radius_m`. If only one line
-    /// touches (an object narrower than the step), `refinements` sweeps through the estimate,
-    /// alternately along v1 and v2, fix one coordinate each from the surface found plus
-    /// `radius_m`.
-    SurfacesPlusRadius { radius_m: f64, refinements: usize },
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodConfig {
+    /// How objects are found before Algorithm 1 pins them down.
+    pub search: Search,
+    pub scan: ScanConfig,
+    pub localization: LocalizationConfig,
+    pub grasp: GraspConfig,
+    pub motion: MotionConfig,
 }
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct MethodConfig {
-    // --- Rough scan (paper II-B, Fig. 3) ---
-    /// First (rightmost, +x) and last pan angle of the stretched arm. Pan 90° points along +y;
-    /// 35°…145° sweeps the arm over every reachable point of the table (x ±0.43 m from
-    /// y ≈ 0.25 m on), with the forearm's pads reaching past the table's sides.
-    pub scan_pan_start_rad: f64,
-    pub scan_pan_end_rad: f64,
-    /// Sideways step. The stretched arm's pads sense a strip 13–15 cm wide; an object at least
-    /// 6 cm across is under some descent if the strips' gaps at the farthest pad (1.24 m from
-    /// the base) stay below 13 + 6 cm: ≤ 8.8°. 8°.
-    pub scan_pan_step_rad: f64,
-    /// How far the stretched arm is raised between descents: the pads near the elbow clear
-    /// the tallest object (27 cm) by 4 cm at 0.6 m from the base. Sideways moves also stop on
-    /// a touch, so an object nearer the base that the raised arm meets is found that way.
-    pub scan_raise_rad: f64,
-    /// Lowest point of the descent: the arm horizontal, its pads over the table 10.3 cm above
-    /// it (the paper's 10 cm safety height).
-    pub scan_lowest_raise_rad: f64,
-    /// Descent speed of the shoulder. The stop takes up to one skin period plus the latency
-    /// (≈ 53 ms) and a deceleration at `scan_descent.accel_rad_s2`; 0.12 rad/s keeps the
-    /// overshoot at the forearm's end (1.1 m out) under the 15–20 mm of the air cushion.
-    pub scan_descent: blindgrasp_hardware::JointMoveSettings,
-    /// Free joint moves (URScript defaults).
-    pub travel: blindgrasp_hardware::JointMoveSettings,
-    /// The move to the basket with an object in hand, a straight line at `carry_height_m`.
-    pub carry: blindgrasp_hardware::LinearMoveSettings,
+/// Where Algorithm 1 runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Search {
+    /// The paper's method (II-B, II-C): the skin's rough scan; Algorithm 1 in the touched
+    /// pad's footprint.
+    Skin,
+    /// The paper's baseline (II-E): no skin; Algorithm 1 over `area`. After each object it
+    /// clears, the same line is swept again, at most `max_finds_per_line` times. Without a
+    /// touched pad to say how tall objects are, they are assumed at least
+    /// `min_object_height_m` tall (the paper's assumption (iv)).
+    WholeTable {
+        area: OrientedRect,
+        max_finds_per_line: usize,
+        min_object_height_m: f64,
+    },
+}
 
-    // --- Pad projection (II-C) ---
-    /// Inflation of the touched pad's footprint, for objects that hit the pad's edge. The paper
-    /// does not give its value; a typical object radius, 4 cm.
+/// The whole-body rough scan (paper II-B, Fig. 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScanConfig {
+    /// First (rightmost, +x) and last pan angle of the stretched arm.
+    pub pan_start_rad: f64,
+    pub pan_end_rad: f64,
+    pub pan_step_rad: f64,
+    /// Shoulder raise of the stretched arm between descents, and at the descent's bottom.
+    pub raise_rad: f64,
+    pub lowest_raise_rad: f64,
+    pub descent: JointMoveSettings,
+    /// Touches met while getting back to a scan pose before it is reached without watching.
+    pub max_touches_per_move: usize,
+    /// Inflation of the touched pad's footprint (II-C: "slightly inflated").
     pub pad_margin_m: f64,
+}
 
-    // --- Precise localization (Algorithm 1) ---
-    /// Height of the probe's centre (tool pointing down). The paper probes at the touched
-    /// pad's lowest point, near the object's top; pushed that high, every object here topples
-    /// before its resistance reaches a detectable force (a 450 g can needs 0.7 N at its top,
-    /// under the F/T noise). Below r/μ ≈ 4.5 cm the objects slide instead and push back with
-    /// μ·m·g ≥ 3.5 N. The leading finger spans 0.5–7.7 cm.
-    pub probe_height_m: f64,
-    /// The fingers open fully along the sweep so that one finger leads, alone, 10.6 cm ahead of
-    /// the tool centre and below the palm: what touches is thin and low.
+/// The height the probe sweeps at.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ProbeHeight {
+    /// The paper: the tool centre at the lowest point of the pad in contact.
+    PadLowest,
+    /// The tool centre at this height above the table.
+    Fixed { height_m: f64 },
+}
+
+/// The distance between neighbouring sweep lines.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LineSpacing {
+    /// The paper: "the effective width of the gripper side that faces the objects": the
+    /// widest part of the probe, across the sweep, that reaches below the objects' tops (at
+    /// the pad's lowest point only the fingers do), so that the lines tile the area.
+    ProbeWidth,
+    Fixed {
+        step_m: f64,
+    },
+}
+
+/// What Algorithm 1 does when the orthogonal sweep finds nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WithoutSecondContact {
+    /// The paper: p1 is discarded "and the process continues with the same starting and
+    /// ending position", here at most `max_repeats` times before the next line.
+    RepeatLine { max_repeats: usize },
+    /// The next line.
+    NextLine,
+}
+
+/// How the centre of an object follows from the contacts of Algorithm 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CentreEstimate {
+    /// The paper (II-D): the intersection of the rays p1 + s·v1 and p2 + s·v2, p the tool
+    /// centre at each contact.
+    RayIntersection,
+    /// Ours: the next sweep line runs too; if it also touches, a circle of `radius_m` through
+    /// the two contacts places the centre and the orthogonal sweep runs through it, and the
+    /// centre is the surface it found plus `radius_m`. If only one line touches,
+    /// `refinements` sweeps through the estimate, alternately along v1 and v2, each fix one
+    /// coordinate from the surface found plus `radius_m`; they run `refinement_overrun_m` past
+    /// the estimate.
+    SurfacesPlusRadius {
+        radius_m: f64,
+        refinements: usize,
+        refinement_overrun_m: f64,
+    },
+}
+
+/// Precise localization with the wrist force sensor (Algorithm 1) and the probe sweeps it
+/// runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocalizationConfig {
+    pub probe_height: ProbeHeight,
+    /// Opening of the fingers along the sweep: one finger leads.
     pub probe_opening_m: f64,
-    /// Spacing of the sweep lines: the leading finger is 2.5 cm wide and the narrowest object
-    /// side 6 cm; lines 8 cm apart cannot pass either side of an object.
-    pub sweep_step_m: f64,
-    /// Slow enough that the 50 ms force filter plus the stop push an object only millimetres.
+    pub line_spacing: LineSpacing,
     pub sweep_speed_m_s: f64,
-    /// Force against the motion that means contact: ~4σ of the filtered UR10e noise, above the
-    /// tool's own inertia (1.2 N at 1.2 m/s²), below the sliding resistance of the lightest
-    /// object (3.5 N).
+    /// Force against the motion that means contact.
     pub contact_force_n: f64,
-    /// How far outside the area the sweeps start and end, beyond the finger's lead: the area
-    /// bounds where objects' centres can be, and an object reaches out by up to 5 cm.
+    /// How far outside the area the sweeps start and end, beyond the finger's lead.
     pub sweep_clearance_m: f64,
-    /// The orthogonal sweep runs this far nearer the base than p1's tool centre: the finger's
-    /// lead (10.6 cm) plus a typical object radius (4 cm), to cross the object's middle.
-    pub orthogonal_depth_m: f64,
-    /// How the two contacts become a centre.
+    /// The orthogonal sweep runs this much more than the finger's lead nearer the base than
+    /// p1's tool centre.
+    pub orthogonal_depth_beyond_lead_m: f64,
+    pub without_second_contact: WithoutSecondContact,
     pub centre_estimate: CentreEstimate,
-    /// Arm configurations must keep every link at least this far above the table top (IK's
-    /// elbow-down solutions reach 0.3 m under it; a lateral grasp at 5 cm brings the flange
-    /// within 4 mm of it).
-    pub min_arm_clearance_m: f64,
-    /// Height for moving the tool over the table between sweeps and grasps.
-    pub travel_height_m: f64,
-    /// Vertical moves down to the probe or grasp height.
-    pub descend_speed_m_s: f64,
+    /// A descent to a sweep's start stops on this force: the probe landed on something.
+    pub landing_force_n: f64,
+    /// After a landing the start moves this far back along the line, and at most
+    /// `max_landing_retreat_m` behind the first landing.
+    pub landing_retreat_m: f64,
+    pub max_landing_retreat_m: f64,
+    /// A start the arm cannot reach moves this far along the line; an end it cannot reach
+    /// comes this much nearer the start.
+    pub unreachable_start_step_m: f64,
+    pub unreachable_end_step_m: f64,
+    /// A sweep shorter than this is not run.
+    pub min_sweep_length_m: f64,
+    /// After a contact the probe backs off this far, at this speed, before it rises.
+    pub back_off_m: f64,
+    pub back_off_speed_m_s: f64,
+}
 
-    // --- Grasping (II-D) ---
-    /// The paper grasps at the touched pad's lowest point, near the object's top, where the
-    /// RG6's 25 mm finger pads find little to hold; we grasp this far below it (below the
-    /// bottles' necks and the Windex head), never lower than `min_grasp_height_m`. (Taking the
-    /// pad's underside above the estimated centre instead was tried: it raised grasps into
-    /// poses the arm could not reach and cleared fewer runs.)
-    pub grasp_depth_below_pad_m: f64,
-    pub min_grasp_height_m: f64,
-    /// Squeeze per finger (RG6: up to 120 N); a third of it holds every object firmly.
-    pub grasp_force_n: f64,
+/// The grasp's height above the table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GraspHeight {
+    /// The paper: "the minimum height of the skin pad in contact".
+    PadLowest,
+    /// `depth_m` below the pad's lowest point, but not below `min_height_m`.
+    BelowPad {
+        depth_m: f64,
+        min_height_m: f64,
+    },
+    Fixed {
+        height_m: f64,
+    },
+}
+
+/// What ends the lateral approach before the grasp pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ApproachStop {
+    /// The approach runs to the grasp pose.
+    Never,
+    /// The force against the approach exceeds `force_n` (the palm met the object).
+    ForceAgainst { force_n: f64 },
+}
+
+/// Grasping with retries and placing in the basket (paper II-D).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspConfig {
+    pub height: GraspHeight,
+    /// Squeeze per finger.
+    pub force_n: f64,
     /// The lateral approach starts this far before the grasp centre.
     pub approach_distance_m: f64,
     pub approach_speed_m_s: f64,
+    pub approach_stop: ApproachStop,
     /// Below this width the fingers closed on nothing (the paper's width criterion).
     pub min_grip_width_m: f64,
     /// The initial grasp and its refinements, tried in order (the paper's G_i).
-    pub grasp_offsets: Vec<GraspOffset>,
-    /// Lift after a successful grasp, and where the object is let go (above the basket's
-    /// middle, tool horizontal along +x).
+    pub offsets: Vec<GraspOffset>,
+    /// Lift after a successful grasp (to the travel height at least); the held object is then
+    /// carried in a straight line to `drop_point` and let go there (above the basket, tool
+    /// horizontal along +x).
     pub lift_m: f64,
-    /// The held object is lifted at least to this height before the transfer, clear of the
-    /// robot's base and the other objects.
-    pub carry_height_m: f64,
     pub drop_point: Point3<f64>,
-
-    // --- Baseline (II-E) ---
-    /// The whole table within reach, swept like Algorithm 1's rectangle.
-    pub baseline_area: OrientedRect,
-    /// The paper lowered the F/T sensitivity for the baseline's long sweeps.
-    pub baseline_contact_force_n: f64,
-    /// Without a pad touch there is no object height: grasp the bodies at 10 cm, below every
-    /// neck and within every body (19–27 cm tall objects).
-    pub baseline_grasp_height_m: f64,
+    /// Time the opened gripper waits over the basket for the object to fall clear.
+    pub release_wait_s: f64,
 }
 
-impl Default for MethodConfig {
-    fn default() -> Self {
-        let finger_lead_m = 0.15 / 2.0 + 0.031;
-        MethodConfig {
-            scan_pan_start_rad: 35.0 * DEG,
-            scan_pan_end_rad: 145.0 * DEG,
-            scan_pan_step_rad: 8.0 * DEG,
-            scan_raise_rad: 0.5,
-            scan_lowest_raise_rad: 0.0,
-            scan_descent: blindgrasp_hardware::JointMoveSettings {
-                speed_rad_s: 0.12,
-                accel_rad_s2: 2.8,
-            },
-            travel: blindgrasp_hardware::JointMoveSettings::default(),
-            carry: blindgrasp_hardware::LinearMoveSettings {
-                speed_m_s: 0.5,
-                accel_m_s2: 0.8,
-            },
-            pad_margin_m: 0.04,
-            probe_height_m: 0.04,
-            probe_opening_m: 0.15,
-            sweep_step_m: 0.08,
-            sweep_speed_m_s: 0.05,
-            contact_force_n: 3.0,
-            sweep_clearance_m: 0.07,
-            orthogonal_depth_m: finger_lead_m + 0.04,
-            // Measured on the five objects at (0, 0.6): the paper's estimate was 58–86 mm off
-            // and cleared 4 of 10 runs; this one 8–27 mm, 40 of 40 (BENCHMARKS.md).
-            centre_estimate: CentreEstimate::SurfacesPlusRadius {
-                radius_m: 0.04,
-                refinements: 1,
-            },
-            min_arm_clearance_m: 0.0,
-            travel_height_m: 0.36,
-            descend_speed_m_s: 0.15,
-            grasp_depth_below_pad_m: 0.10,
-            // A lateral grasp lower than about 7 cm cannot be reached without a link in the
-            // table (IK over the workspace); 8 cm.
-            min_grasp_height_m: 0.08,
-            grasp_force_n: 40.0,
-            approach_distance_m: 0.20,
-            approach_speed_m_s: 0.1,
-            min_grip_width_m: 0.02,
-            grasp_offsets: grasp_offsets(),
-            lift_m: 0.15,
-            carry_height_m: 0.45,
-            drop_point: Point3::new(0.75, 0.85, 0.45),
-            baseline_area: OrientedRect {
-                centre: Point2::new(0.0, 0.65),
-                rear: Vector2::y(),
-                half_length_m: 0.40,
-                half_width_m: 0.40,
-            },
-            baseline_contact_force_n: 4.0,
-            baseline_grasp_height_m: 0.10,
+/// Free motions between the phases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionConfig {
+    pub travel: JointMoveSettings,
+    /// The move to the basket with an object in hand, a straight line.
+    pub carry: LinearMoveSettings,
+    /// Height for moving the tool over the table between sweeps and grasps.
+    pub travel_height_m: f64,
+    /// Vertical moves down to the probe or grasp height, and back up.
+    pub descend_speed_m_s: f64,
+    /// Arm configurations keep every link at least this far above the table top.
+    pub min_arm_clearance_m: f64,
+}
+
+/// A parameter that is not valid, named by its path in the TOML (`grasp.force_n`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct ConfigError {
+    pub field: String,
+    pub problem: String,
+}
+
+impl ConfigError {
+    pub fn new(field: impl Into<String>, problem: impl Into<String>) -> Self {
+        ConfigError {
+            field: field.into(),
+            problem: problem.into(),
         }
     }
 }
 
+/// Sweep lines and scan steps a run may plan at most: a step of a micrometre is a typo, not a
+/// plan, and would never end.
+const MAX_STEPS: f64 = 10_000.0;
+
+fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be positive, is {value}"),
+        ))
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must not be negative, is {value}"),
+        ))
+    }
+}
+
+/// A step that divides `span` into at most [`MAX_STEPS`] pieces.
+fn step(field: &str, value: f64, span: f64) -> Result<(), ConfigError> {
+    positive(field, value)?;
+    if span / value > MAX_STEPS {
+        return Err(ConfigError::new(
+            field,
+            format!("{value} makes more than {MAX_STEPS} steps of {span}"),
+        ));
+    }
+    Ok(())
+}
+
 impl MethodConfig {
+    /// Every rule a usable parameter set keeps; non-finite numbers are refused before this
+    /// (see [`crate::presets::Method::with_overrides`]).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_search()?;
+        self.validate_scan()?;
+        self.validate_localization()?;
+        self.validate_grasp()?;
+        self.validate_motion()
+    }
+
+    fn validate_search(&self) -> Result<(), ConfigError> {
+        let Search::WholeTable {
+            area,
+            max_finds_per_line,
+            min_object_height_m,
+        } = &self.search
+        else {
+            return Ok(());
+        };
+        positive("search.min_object_height_m", *min_object_height_m)?;
+        positive("search.area.half_length_m", area.half_length_m)?;
+        positive("search.area.half_width_m", area.half_width_m)?;
+        if (area.rear.norm() - 1.0).abs() > 1e-6 {
+            return Err(ConfigError::new(
+                "search.area.rear",
+                "must be a unit vector",
+            ));
+        }
+        if *max_finds_per_line == 0 {
+            return Err(ConfigError::new(
+                "search.max_finds_per_line",
+                "must be at least 1",
+            ));
+        }
+        // Without a touched pad there is no pad height to probe or grasp at.
+        if matches!(self.localization.probe_height, ProbeHeight::PadLowest) {
+            return Err(ConfigError::new(
+                "localization.probe_height",
+                "a whole-table search has no touched pad: use kind = \"fixed\"",
+            ));
+        }
+        if !matches!(self.grasp.height, GraspHeight::Fixed { .. }) {
+            return Err(ConfigError::new(
+                "grasp.height",
+                "a whole-table search has no touched pad: use kind = \"fixed\"",
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_scan(&self) -> Result<(), ConfigError> {
+        let scan = &self.scan;
+        if scan.pan_end_rad <= scan.pan_start_rad {
+            return Err(ConfigError::new(
+                "scan.pan_end_rad",
+                "must be greater than scan.pan_start_rad",
+            ));
+        }
+        step(
+            "scan.pan_step_rad",
+            scan.pan_step_rad,
+            scan.pan_end_rad - scan.pan_start_rad,
+        )?;
+        positive("scan.descent.speed_rad_s", scan.descent.speed_rad_s)?;
+        positive("scan.descent.accel_rad_s2", scan.descent.accel_rad_s2)?;
+        non_negative("scan.pad_margin_m", scan.pad_margin_m)
+    }
+
+    fn validate_localization(&self) -> Result<(), ConfigError> {
+        let l = &self.localization;
+        if let ProbeHeight::Fixed { height_m } = l.probe_height {
+            positive("localization.probe_height.height_m", height_m)?;
+        }
+        if let LineSpacing::Fixed { step_m } = l.line_spacing {
+            // Over the whole table's width at most.
+            step("localization.line_spacing.step_m", step_m, 2.0)?;
+        }
+        if let CentreEstimate::SurfacesPlusRadius {
+            radius_m,
+            refinement_overrun_m,
+            ..
+        } = l.centre_estimate
+        {
+            positive("localization.centre_estimate.radius_m", radius_m)?;
+            non_negative(
+                "localization.centre_estimate.refinement_overrun_m",
+                refinement_overrun_m,
+            )?;
+        }
+        positive("localization.probe_opening_m", l.probe_opening_m)?;
+        positive("localization.sweep_speed_m_s", l.sweep_speed_m_s)?;
+        positive("localization.contact_force_n", l.contact_force_n)?;
+        positive("localization.landing_force_n", l.landing_force_n)?;
+        non_negative("localization.sweep_clearance_m", l.sweep_clearance_m)?;
+        step("localization.landing_retreat_m", l.landing_retreat_m, 2.0)?;
+        non_negative(
+            "localization.max_landing_retreat_m",
+            l.max_landing_retreat_m,
+        )?;
+        step(
+            "localization.unreachable_start_step_m",
+            l.unreachable_start_step_m,
+            2.0,
+        )?;
+        step(
+            "localization.unreachable_end_step_m",
+            l.unreachable_end_step_m,
+            2.0,
+        )?;
+        positive("localization.min_sweep_length_m", l.min_sweep_length_m)?;
+        non_negative("localization.back_off_m", l.back_off_m)?;
+        positive("localization.back_off_speed_m_s", l.back_off_speed_m_s)
+    }
+
+    fn validate_grasp(&self) -> Result<(), ConfigError> {
+        let g = &self.grasp;
+        match g.height {
+            GraspHeight::PadLowest => {}
+            GraspHeight::BelowPad {
+                depth_m,
+                min_height_m,
+            } => {
+                non_negative("grasp.height.depth_m", depth_m)?;
+                positive("grasp.height.min_height_m", min_height_m)?;
+            }
+            GraspHeight::Fixed { height_m } => positive("grasp.height.height_m", height_m)?,
+        }
+        if let ApproachStop::ForceAgainst { force_n } = g.approach_stop {
+            positive("grasp.approach_stop.force_n", force_n)?;
+        }
+        if g.offsets.is_empty() {
+            return Err(ConfigError::new(
+                "grasp.offsets",
+                "needs at least the initial grasp",
+            ));
+        }
+        positive("grasp.force_n", g.force_n)?;
+        positive("grasp.approach_distance_m", g.approach_distance_m)?;
+        positive("grasp.approach_speed_m_s", g.approach_speed_m_s)?;
+        non_negative("grasp.min_grip_width_m", g.min_grip_width_m)?;
+        non_negative("grasp.lift_m", g.lift_m)?;
+        non_negative("grasp.release_wait_s", g.release_wait_s)
+    }
+
+    fn validate_motion(&self) -> Result<(), ConfigError> {
+        let m = &self.motion;
+        positive("motion.travel.speed_rad_s", m.travel.speed_rad_s)?;
+        positive("motion.travel.accel_rad_s2", m.travel.accel_rad_s2)?;
+        positive("motion.carry.speed_m_s", m.carry.speed_m_s)?;
+        positive("motion.carry.accel_m_s2", m.carry.accel_m_s2)?;
+        positive("motion.travel_height_m", m.travel_height_m)?;
+        positive("motion.descend_speed_m_s", m.descend_speed_m_s)
+    }
+
     /// How far the leading finger's front is ahead of the tool centre during sweeps.
     pub fn finger_lead_m(&self, finger_thickness_m: f64) -> f64 {
-        self.probe_opening_m / 2.0 + finger_thickness_m
+        self.localization.probe_opening_m / 2.0 + finger_thickness_m
     }
 }

@@ -3,6 +3,7 @@
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
+use crate::algorithm1::{Blocked, SweepRole};
 use crate::geometry::{GraspPose, OrientedRect, Sweep};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -33,10 +34,18 @@ pub enum Event {
         area: OrientedRect,
         pad_lowest_m: f64,
     },
-    /// A probe sweep and where it felt something, if it did.
+    /// A probe sweep, why it ran, and where it felt something, if it did.
     Sweep {
+        role: SweepRole,
         sweep: Sweep,
         contact: Option<Point2<f64>>,
+    },
+    /// A sweep that could not start: every reachable start landed on something, or none was
+    /// within reach.
+    SweepBlocked {
+        role: SweepRole,
+        sweep: Sweep,
+        blocked: Blocked,
     },
     /// Two contacts and the centre their rays give.
     CentreEstimate {

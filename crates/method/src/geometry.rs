@@ -1,15 +1,17 @@
 //! Table-plane geometry of the method: pad footprints, sweep lines, rays, grasp poses.
 
 use nalgebra::{Point2, Rotation2, Vector2};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use blindgrasp_model::Joints;
+use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 
 /// A rectangle on the table, oriented: `rear` is the unit direction away from the robot base
 /// along its length; "left" is `rear` turned 90° counter-clockwise (seen from above).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct OrientedRect {
     pub centre: Point2<f64>,
     pub rear: Vector2<f64>,
@@ -90,6 +92,28 @@ pub fn pad_footprint(arm: &Ur10e, pad: &PadBox, joints: &Joints) -> (OrientedRec
         },
         lowest,
     )
+}
+
+/// The width across the sweep of the widest part of the tool-down probe (the RG6's body and
+/// its fingers, each finger's inner face `finger_opening_m` off the centre) that reaches
+/// below `objects_top_m` with the tool centre at `tcp_height_m`: the paper's "effective width
+/// of the gripper side that faces the objects".
+pub fn probe_face_width_m(
+    gripper: &Rg6,
+    finger_opening_m: f64,
+    tcp_height_m: f64,
+    objects_top_m: f64,
+) -> f64 {
+    gripper
+        .boxes(finger_opening_m)
+        .iter()
+        // Tool down: flange-frame z runs downwards from the flange, tcp_from_flange above the
+        // tool centre; x lies across the sweep.
+        .filter(|(centre, half)| {
+            tcp_height_m + gripper.tcp_from_flange_m - (centre.z + half.z) < objects_top_m
+        })
+        .map(|(_, half)| 2.0 * half.x)
+        .fold(0.0, f64::max)
 }
 
 /// One straight sweep of the probe on the table plane.
@@ -221,7 +245,8 @@ pub struct GraspPose {
 }
 
 /// One refinement of the initial grasp (the paper's G_i), in the gripper's view.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GraspOffset {
     /// Behind the centre, along the approach.
     pub behind_m: f64,
@@ -403,6 +428,17 @@ mod tests {
         assert!((orth.direction() - Vector2::x()).norm() < 1e-12);
         assert!((orth.start.y - 0.57).abs() < 1e-12 && (orth.start.x + 0.22).abs() < 1e-12);
         assert!(area.contains(Point2::new(0.09, 0.79)) && !area.contains(Point2::new(0.11, 0.6)));
+    }
+
+    #[test]
+    fn the_probe_face_is_the_finger_at_an_objects_top_and_the_body_lower_down() {
+        let rg6 = Rg6::default();
+        // At the pad's lowest point (the object's top) only the fingers reach into it.
+        assert!((probe_face_width_m(&rg6, 0.075, 0.20, 0.20) - 0.025).abs() < 1e-12);
+        // 4 cm up among objects at least 10 cm tall the 7 cm body sweeps them too.
+        assert!((probe_face_width_m(&rg6, 0.075, 0.04, 0.10) - 0.07).abs() < 1e-12);
+        // Above everything, nothing faces the objects.
+        assert_eq!(probe_face_width_m(&rg6, 0.075, 0.30, 0.20), 0.0);
     }
 
     #[test]

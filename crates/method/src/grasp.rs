@@ -1,13 +1,49 @@
 //! Grasping with retries and placing in the basket (paper II-D).
 
 use nalgebra::{Point3, Vector2, Vector3};
+use serde::Serialize;
 
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
+use crate::algorithm1::Localization;
+use crate::config::{ApproachStop, GraspConfig, GraspHeight};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::GraspPose;
 use crate::session::{Session, Step, is_unreachable};
+
+/// The initial grasp: jaws centred on the estimate, approaching along v2 (II-D), at a height.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GraspPlan {
+    pub initial: GraspPose,
+    pub height_m: f64,
+}
+
+impl GraspPlan {
+    /// `None` when the height rule needs a pad height and there was no touch (validation
+    /// keeps that from happening).
+    pub fn new(
+        found: &Localization,
+        pad_lowest_m: Option<f64>,
+        config: &GraspConfig,
+    ) -> Option<Self> {
+        let height_m = match config.height {
+            GraspHeight::PadLowest => pad_lowest_m?,
+            GraspHeight::BelowPad {
+                depth_m,
+                min_height_m,
+            } => (pad_lowest_m? - depth_m).max(min_height_m),
+            GraspHeight::Fixed { height_m } => height_m,
+        };
+        Some(GraspPlan {
+            initial: GraspPose {
+                centre: found.centre,
+                approach: found.p2.direction,
+            },
+            height_m,
+        })
+    }
+}
 
 /// How a grasp ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,19 +55,30 @@ pub enum GraspOutcome {
 }
 
 impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
-    /// The initial lateral grasp at `initial` (jaws centred, approaching along its
-    /// direction), then the refinements in order until one holds.
-    pub fn grasp_and_place(&mut self, initial: GraspPose, height_m: f64) -> Step<GraspOutcome> {
+    pub fn emit_estimate(&mut self, found: &Localization, plan: &GraspPlan) {
+        self.emit(Event::CentreEstimate {
+            p1: found.p1.point,
+            v1: found.p1.direction,
+            p2: found.p2.point,
+            v2: found.p2.direction,
+            centre: found.centre,
+            grasp_height_m: plan.height_m,
+        });
+    }
+
+    /// The initial lateral grasp, then the refinements in order until one holds.
+    pub fn grasp_and_place(&mut self, plan: GraspPlan) -> Step<GraspOutcome> {
         self.emit(Event::Phase {
             phase: Phase::Grasping,
         });
-        let offsets = self.config.grasp_offsets.clone();
-        for (attempt, offset) in offsets.iter().enumerate() {
-            let pose = offset.apply(&initial);
-            match self.try_grasp(pose, height_m) {
+        let config = self.config;
+        let config = &config.grasp;
+        for (attempt, offset) in config.offsets.iter().enumerate() {
+            let pose = offset.apply(&plan.initial);
+            match self.try_grasp(pose, plan.height_m) {
                 Ok(Some(width_m)) => {
-                    let success = width_m >= self.config.min_grip_width_m
-                        && self.robot.gripper().grip_detected;
+                    let success =
+                        width_m >= config.min_grip_width_m && self.robot.gripper().grip_detected;
                     self.emit(Event::GraspAttempt {
                         attempt,
                         pose,
@@ -58,9 +105,12 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Approach and close; the width the fingers stopped at, or `None` if out of reach.
     fn try_grasp(&mut self, pose: GraspPose, height_m: f64) -> Step<Option<f64>> {
+        let config = self.config;
+        let config = &config.grasp;
         let rotation = Self::grasp_rotation(pose.approach);
         let centre = Point3::new(pose.centre.x, pose.centre.y, height_m);
-        let start = pose.centre - pose.approach * self.config.approach_distance_m;
+        let start = pose.centre - pose.approach * config.approach_distance_m;
+        let approach_speed = LinearMoveSettings::at_speed(config.approach_speed_m_s);
         // The whole approach must be drivable before the arm goes anywhere near the object.
         let Ok(at_start) = self.reach(Point3::new(start.x, start.y, height_m), rotation) else {
             return Ok(None);
@@ -70,7 +120,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             at_start,
             &self.robot.gripper_model().flange_from_tcp(),
             centre,
-            LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
+            approach_speed,
         );
         match approach {
             Ok(path) if self.check_clearance(&path).is_ok() => {}
@@ -87,29 +137,29 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             self.rise()?;
             return Ok(None);
         }
-        // The palm meeting the object (an estimate past its centre) ends the approach: pushed
-        // on, the object slides out of the jaws or turns across them.
-        let along = Vector3::new(pose.approach.x, pose.approach.y, 0.0);
-        self.robot.move_linear(
-            centre,
-            LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
-            StopWhen::force_against(along, self.config.contact_force_n),
-        )?;
-        Ok(Some(
-            self.robot.close_gripper(self.config.grasp_force_n)?.width_m,
-        ))
+        let stop = match config.approach_stop {
+            ApproachStop::Never => StopWhen::NEVER,
+            ApproachStop::ForceAgainst { force_n } => StopWhen::force_against(
+                Vector3::new(pose.approach.x, pose.approach.y, 0.0),
+                force_n,
+            ),
+        };
+        self.robot.move_linear(centre, approach_speed, stop)?;
+        Ok(Some(self.robot.close_gripper(config.force_n)?.width_m))
     }
 
     /// Open, back out along the approach and rise.
     fn withdraw(&mut self, pose: GraspPose) -> Step<()> {
+        let config = self.config;
+        let config = &config.grasp;
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
         let tcp = self.robot.tcp_pose().translation.vector;
-        let back = pose.approach * self.config.approach_distance_m;
+        let back = pose.approach * config.approach_distance_m;
         let out = Point3::new(tcp.x - back.x, tcp.y - back.y, tcp.z);
         match self.robot.move_linear(
             out,
-            LinearMoveSettings::at_speed(self.config.approach_speed_m_s),
+            LinearMoveSettings::at_speed(config.approach_speed_m_s),
             StopWhen::NEVER,
         ) {
             Ok(_) => {}
@@ -124,36 +174,37 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         self.emit(Event::Phase {
             phase: Phase::Placing,
         });
+        let config = self.config;
         let tcp = self.robot.tcp_pose().translation.vector;
         let lifted = Point3::new(
             tcp.x,
             tcp.y,
-            (tcp.z + self.config.lift_m).max(self.config.travel_height_m),
+            (tcp.z + config.grasp.lift_m).max(config.motion.travel_height_m),
         );
         self.robot.move_linear(
             lifted,
-            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+            LinearMoveSettings::at_speed(config.motion.descend_speed_m_s),
             StopWhen::NEVER,
         )?;
         // A straight line at the carry height keeps the object level and high (a joint move
         // dips between its ends, and a wide object then clips the table's edge); a joint move
         // only where the line cannot be driven.
-        let carried =
-            self.robot
-                .move_linear(self.config.drop_point, self.config.carry, StopWhen::NEVER);
+        let drop_point = config.grasp.drop_point;
+        let carried = self
+            .robot
+            .move_linear(drop_point, config.motion.carry, StopWhen::NEVER);
         match carried {
             Ok(_) => {}
             Err(e) if is_unreachable(&e) => {
-                let drop =
-                    self.reach(self.config.drop_point, Self::grasp_rotation(Vector2::x()))?;
+                let drop = self.reach(drop_point, Self::grasp_rotation(Vector2::x()))?;
                 self.robot
-                    .move_joints(drop, self.config.travel, StopWhen::NEVER)?;
+                    .move_joints(drop, config.motion.travel, StopWhen::NEVER)?;
             }
             Err(e) => return Err(e),
         }
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
-        self.robot.wait(0.5)?;
+        self.robot.wait(config.grasp.release_wait_s)?;
         self.emit(Event::Released);
         Ok(())
     }

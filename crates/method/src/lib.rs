@@ -1,40 +1,38 @@
-//! The touch-only method, against the `hardware::Robot` trait only: the same code can drive
-//! the simulator or a real arm.
+//! The touch-only methods, against the `hardware::Robot` trait only: the same code can drive
+//! the simulator or a real arm. A method is a parameter set ([`MethodConfig`]); the named ones
+//! are in [`presets`]:
 //!
-//! - [`Strategy::Paper`]: whole-body rough scan with the skin, precise localization with the
-//!   wrist force sensor (Algorithm 1), lateral grasp with retries, placing in the basket.
-//! - [`Strategy::Baseline`]: no skin; the whole table is swept with the force sensor.
+//! - `paper`: whole-body rough scan with the skin, precise localization with the wrist force
+//!   sensor (Algorithm 1), lateral grasp with retries, placing in the basket — as published.
+//! - `tuned`: the same pipeline with our measured departures, each named in [`presets`].
+//! - `baseline`: no skin; Algorithm 1 over the whole table.
 
+pub mod algorithm1;
 mod baseline;
 pub mod config;
 pub mod events;
 pub mod geometry;
-mod grasp;
+pub mod grasp;
 mod localize;
-mod scan;
+pub mod presets;
+pub mod scan;
 mod session;
 
 use serde::Serialize;
 
 use blindgrasp_hardware::{HardwareError, Robot};
 
-pub use config::MethodConfig;
+pub use config::{ConfigError, MethodConfig, Search};
 pub use events::{Event, Observer, Phase, TimedEvent};
+pub use presets::{METHOD_NAMES, Method};
 
 use session::Session;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Strategy {
-    Paper,
-    Baseline,
-}
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RunEnd {
-    /// The scan reached its end.
+    /// The search reached its end.
     Completed,
     /// The scene's time limit came first.
     TimeLimit,
@@ -48,17 +46,20 @@ pub struct RunLog {
     pub timeline: Vec<TimedEvent>,
 }
 
-/// Clears the table with `strategy`.
+/// Clears the table with the method `config`.
 pub fn run<R: Robot, O: Observer<R>>(
     robot: &mut R,
-    strategy: Strategy,
     config: &MethodConfig,
     observer: &mut O,
 ) -> RunLog {
     let mut session = Session::new(robot, config, observer);
-    let result = match strategy {
-        Strategy::Paper => session.rough_scan(),
-        Strategy::Baseline => session.baseline(),
+    let result = match &config.search {
+        Search::Skin => session.rough_scan(),
+        Search::WholeTable {
+            area,
+            max_finds_per_line,
+            min_object_height_m,
+        } => session.clear_whole_table(area, *max_finds_per_line, *min_object_height_m),
     };
     let end = match result {
         Ok(()) => RunEnd::Completed,

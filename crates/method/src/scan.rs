@@ -1,16 +1,25 @@
 //! The whole-body rough scan (paper II-B, Fig. 3): the stretched arm steps from right to left
 //! and descends at every step, watching every pad.
 
+use serde::Serialize;
+
 use blindgrasp_hardware::{Detection, Robot, StopCause, StopWhen};
 use blindgrasp_model::Joints;
 use blindgrasp_model::ur10e::Ur10e;
 
 use crate::events::{Event, Observer, Phase};
-use crate::geometry::{GraspPose, pad_footprint};
+use crate::geometry::{OrientedRect, pad_footprint};
+use crate::grasp::GraspPlan;
 use crate::session::{Session, Step};
 
-/// Touches met while getting back to a scan pose before giving up on it.
-const MAX_TOUCHES_PER_MOVE: usize = 3;
+/// A pad touched something: where to search, and the pad's lowest point at the touch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Touch {
+    pub pad: usize,
+    /// The pad's footprint on the table, inflated (II-C).
+    pub area: OrientedRect,
+    pub pad_lowest_m: f64,
+}
 
 impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     pub fn rough_scan(&mut self) -> Step<()> {
@@ -18,26 +27,22 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             phase: Phase::RoughScan,
         });
         let config = self.config;
-        let steps = ((config.scan_pan_end_rad - config.scan_pan_start_rad)
-            / config.scan_pan_step_rad)
-            .floor() as usize;
+        let scan = &config.scan;
+        let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize;
         for k in 0..=steps {
-            let pan = config.scan_pan_start_rad + k as f64 * config.scan_pan_step_rad;
-            let raised = Ur10e::stretched(pan, config.scan_raise_rad);
+            let pan = scan.pan_start_rad + k as f64 * scan.pan_step_rad;
+            let raised = Ur10e::stretched(pan, scan.raise_rad);
+            let lowest = Ur10e::stretched(pan, scan.lowest_raise_rad);
+            let descent = scan.descent;
             self.reach_scan_pose(raised)?;
-            let down = self.robot.move_joints(
-                Ur10e::stretched(pan, config.scan_lowest_raise_rad),
-                config.scan_descent,
-                StopWhen::skin(),
-            )?;
+            let down = self.robot.move_joints(lowest, descent, StopWhen::skin())?;
             self.emit(Event::Descent {
                 pan_rad: pan,
                 touched: down.detection.is_some(),
             });
             match down.detection {
                 Some(detection) => {
-                    self.robot
-                        .move_joints(raised, config.scan_descent, StopWhen::NEVER)?;
+                    self.robot.move_joints(raised, descent, StopWhen::NEVER)?;
                     self.search_and_clear(&detection)?;
                     self.emit(Event::Phase {
                         phase: Phase::RoughScan,
@@ -45,7 +50,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 }
                 None => {
                     self.robot
-                        .move_joints(raised, config.travel, StopWhen::NEVER)?;
+                        .move_joints(raised, config.motion.travel, StopWhen::NEVER)?;
                 }
             }
         }
@@ -54,66 +59,65 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
     fn reach_scan_pose(&mut self, raised: Joints) -> Step<()> {
-        for _ in 0..MAX_TOUCHES_PER_MOVE {
-            let moved = self
-                .robot
-                .move_joints(raised, self.config.travel, StopWhen::skin())?;
+        let travel = self.config.motion.travel;
+        for _ in 0..self.config.scan.max_touches_per_move {
+            let moved = self.robot.move_joints(raised, travel, StopWhen::skin())?;
             let Some(detection) = moved.detection else {
                 return Ok(());
             };
             self.search_and_clear(&detection)?;
         }
-        self.robot
-            .move_joints(raised, self.config.travel, StopWhen::NEVER)?;
+        self.robot.move_joints(raised, travel, StopWhen::NEVER)?;
         Ok(())
+    }
+
+    /// The touch a detection means: the pad that read the most, its footprint and height.
+    fn touch_of(&self, detection: &Detection) -> Option<Touch> {
+        let StopCause::Skin { pads } = &detection.cause else {
+            return None;
+        };
+        let reading = self.robot.skin();
+        let value = |p: usize| reading.pads[p].value.unwrap_or(0.0);
+        let &pad = pads
+            .iter()
+            .max_by(|a, b| value(**a).total_cmp(&value(**b)))?;
+        let layout = self
+            .robot
+            .workcell()
+            .pads
+            .into_iter()
+            .find(|p| p.index == pad)?;
+        let (footprint, pad_lowest_m) = pad_footprint(self.robot.arm(), &layout, &detection.joints);
+        Some(Touch {
+            pad,
+            area: footprint.inflated(self.config.scan.pad_margin_m),
+            pad_lowest_m,
+        })
     }
 
     /// A pad fired: search its footprint with the probe, grasp what is there, then go back
     /// over the table by way of the home pose.
     fn search_and_clear(&mut self, detection: &Detection) -> Step<()> {
-        let StopCause::Skin { pads } = &detection.cause else {
+        let Some(touch) = self.touch_of(detection) else {
             return Ok(());
         };
-        let reading = self.robot.skin();
-        let Some(&pad) = pads.iter().max_by(|a, b| {
-            let value = |p: usize| reading.pads[p].value.unwrap_or(0.0);
-            value(**a).total_cmp(&value(**b))
-        }) else {
-            return Ok(());
-        };
-        let pads = self.robot.workcell().pads;
-        let Some(layout) = pads.into_iter().find(|p| p.index == pad) else {
-            return Ok(());
-        };
-        let (footprint, pad_lowest_m) = pad_footprint(self.robot.arm(), &layout, &detection.joints);
-        let area = footprint.inflated(self.config.pad_margin_m);
         self.emit(Event::SkinTouch {
-            pad,
-            area,
-            pad_lowest_m,
+            pad: touch.pad,
+            area: touch.area,
+            pad_lowest_m: touch.pad_lowest_m,
         });
         self.go_home()?;
         self.emit(Event::Phase {
             phase: Phase::Localization,
         });
-        if let Some(found) = self.localize(&area, self.config.contact_force_n)? {
-            let height = (pad_lowest_m - self.config.grasp_depth_below_pad_m)
-                .max(self.config.min_grasp_height_m);
-            self.emit(Event::CentreEstimate {
-                p1: found.p1,
-                v1: found.v1,
-                p2: found.p2,
-                v2: found.v2,
-                centre: found.centre,
-                grasp_height_m: height,
-            });
-            self.grasp_and_place(
-                GraspPose {
-                    centre: found.centre,
-                    approach: found.v2,
-                },
-                height,
-            )?;
+        let config = self.config;
+        let height = self.probe_height_m(Some(touch.pad_lowest_m));
+        if let Some(height_m) = height
+            && let Some(found) = self.localize(&touch.area, height_m, touch.pad_lowest_m)?
+            && let Some(plan) = GraspPlan::new(&found, Some(touch.pad_lowest_m), &config.grasp)
+        {
+            self.emit_estimate(&found, &plan);
+            self.grasp_and_place(plan)?;
         }
         self.go_home()
     }

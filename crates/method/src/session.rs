@@ -68,7 +68,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             .into_iter()
             .find(|q| {
                 lowest_arm_point(capsules, &workcell.arm.link_frames(q))
-                    >= self.config.min_arm_clearance_m
+                    >= self.config.motion.min_arm_clearance_m
             })
             .ok_or(HardwareError::Plan(PlanError::Unreachable(
                 blindgrasp_model::ur10e::IkError::OutsideJointLimits,
@@ -82,11 +82,11 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             self.robot.arm(),
             self.robot.joints(),
             target,
-            self.config.travel,
+            self.config.motion.travel,
         )?;
         self.check_clearance(&path)?;
         self.robot
-            .move_joints(target, self.config.travel, StopWhen::NEVER)
+            .move_joints(target, self.config.motion.travel, StopWhen::NEVER)
     }
 
     /// An error for a planned motion that would meet the fixed workcell somewhere along it.
@@ -104,14 +104,15 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// Straight up from where the tool is to the travel height; where a straight rise cannot
     /// be driven (near the base, or at the edge of reach), back to the home pose instead.
     pub fn rise(&mut self) -> Step<()> {
+        let motion = &self.config.motion;
         let tcp = self.robot.tcp_pose().translation.vector;
-        if tcp.z >= self.config.travel_height_m - 1e-3 {
+        if tcp.z >= motion.travel_height_m - 1e-3 {
             return Ok(());
         }
-        let up = Point3::new(tcp.x, tcp.y, self.config.travel_height_m);
+        let up = Point3::new(tcp.x, tcp.y, motion.travel_height_m);
         match self.robot.move_linear(
             up,
-            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+            LinearMoveSettings::at_speed(motion.descend_speed_m_s),
             StopWhen::NEVER,
         ) {
             Ok(_) => Ok(()),
@@ -128,7 +129,9 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         height_m: f64,
         rotation: UnitQuaternion<f64>,
     ) -> Step<MotionOutcome> {
-        let above = Point3::new(at.x, at.y, self.config.travel_height_m);
+        let config = self.config;
+        let down_speed = LinearMoveSettings::at_speed(config.motion.descend_speed_m_s);
+        let above = Point3::new(at.x, at.y, config.motion.travel_height_m);
         let q = self.reach(above, rotation)?;
         // Plan the way down before going there: a pose found unreachable only after the arm
         // has swung over the table is a knocked-over object.
@@ -137,15 +140,15 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             q,
             &self.robot.gripper_model().flange_from_tcp(),
             Point3::new(at.x, at.y, height_m),
-            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
+            down_speed,
         )?;
         self.check_clearance(&down)?;
         self.rise()?;
         self.travel_to(q)?;
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
-            LinearMoveSettings::at_speed(self.config.descend_speed_m_s),
-            StopWhen::force_above(2.0 * self.config.contact_force_n),
+            down_speed,
+            StopWhen::force_above(config.localization.landing_force_n),
         )
     }
 

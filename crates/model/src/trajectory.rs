@@ -12,7 +12,8 @@ use crate::ur10e::{IkError, Ur10e};
 use crate::{Joints, Pose};
 
 /// Speed and acceleration asked of a joint-space move (URScript `movej` defaults).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct JointMoveSettings {
     /// Speed of the leading joint, rad/s (clamped per joint to its limit).
     pub speed_rad_s: f64,
@@ -30,7 +31,8 @@ impl Default for JointMoveSettings {
 }
 
 /// Speed and acceleration asked of a straight tool move.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LinearMoveSettings {
     pub speed_m_s: f64,
     /// URScript `movel` default.

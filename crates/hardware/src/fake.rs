@@ -1,0 +1,449 @@
+//! A scripted fake [`Robot`] for testing the method's control flow without physics.
+//!
+//! The arm's kinematics, limits and planning are the real ones (`model::trajectory`), so an
+//! unreachable pose is unreachable here too; the world is a few fixed cylinders on the table,
+//! found by geometry instead of contact forces:
+//!
+//! - a probe sweep (tool down, force watched against the motion) stops where the leading
+//!   finger's front meets a cylinder below its top;
+//! - a descent that watches the force stops where any part of the tool's footprint comes down
+//!   on a cylinder;
+//! - a lateral approach that watches the force stops where the palm meets one;
+//! - a joint move that watches the skin stops at the first sample where a pad's box comes down
+//!   on a cylinder;
+//! - closing the gripper holds a cylinder that sits between the jaws; opening it over the
+//!   basket clears it.
+//!
+//! Objects never move: tests about pushing, toppling or slipping belong to the simulator.
+//! Every motion is logged for the test to read back.
+
+use std::collections::VecDeque;
+
+use nalgebra::{Point2, Point3, Vector2, Vector3};
+
+use blindgrasp_model::skin::{GRIPPER_PAD, PAD_COUNT};
+use blindgrasp_model::trajectory::{JointMoveSettings, LinearMoveSettings, Trajectory};
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
+use blindgrasp_model::{Joints, Pose};
+
+use crate::{
+    Detection, GripperState, HardwareError, MotionOutcome, PadReading, Robot, SkinReading,
+    StopCause, StopWhen, Wrench,
+};
+
+/// A fixed upright cylinder on the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FakeObject {
+    pub centre: Point2<f64>,
+    pub radius_m: f64,
+    pub height_m: f64,
+}
+
+/// One motion as the fake executed it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FakeMotion {
+    Joints {
+        to: Joints,
+        watched_skin: bool,
+        touched_pad: Option<usize>,
+    },
+    Linear {
+        from: Point3<f64>,
+        to: Point3<f64>,
+        /// Where it stopped on a contact, if it did.
+        contact: Option<Point3<f64>>,
+        watched_force: bool,
+    },
+    Gripper {
+        closed: bool,
+        held: Option<usize>,
+    },
+}
+
+/// A straight tool motion that watched the force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WatchedLine {
+    pub from: Point3<f64>,
+    pub to: Point3<f64>,
+    pub contact: Option<Point3<f64>>,
+}
+
+pub struct FakeRobot {
+    workcell: Workcell,
+    joints: Joints,
+    time_s: f64,
+    time_limit_s: f64,
+    opening_m: f64,
+    grip: GripperState,
+    held: Option<usize>,
+    last_skin: SkinReading,
+    pub objects: Vec<FakeObject>,
+    /// Objects let go over the basket, in order.
+    pub cleared: Vec<usize>,
+    pub log: Vec<FakeMotion>,
+    pending_skin: VecDeque<usize>,
+}
+
+/// The time steps at which the fake looks for contacts along a motion.
+const SAMPLE_S: f64 = 0.005;
+
+impl FakeRobot {
+    pub fn new(workcell: Workcell, objects: Vec<FakeObject>, time_limit_s: f64) -> Self {
+        let opening_m = workcell.gripper.max_opening_m;
+        FakeRobot {
+            workcell,
+            joints: Ur10e::HOME,
+            time_s: 0.0,
+            time_limit_s,
+            opening_m,
+            grip: GripperState {
+                width_m: opening_m,
+                grip_detected: false,
+            },
+            held: None,
+            last_skin: SkinReading {
+                time_s: 0.0,
+                pads: [PadReading {
+                    value: Some(0.0),
+                    touched: false,
+                }; PAD_COUNT],
+            },
+            objects,
+            cleared: Vec::new(),
+            log: Vec::new(),
+            pending_skin: VecDeque::new(),
+        }
+    }
+
+    /// The linear motions that watched the force, in order: the probe sweeps, descents and
+    /// approaches.
+    pub fn watched_lines(&self) -> Vec<WatchedLine> {
+        self.log
+            .iter()
+            .filter_map(|m| match m {
+                FakeMotion::Linear {
+                    from,
+                    to,
+                    contact,
+                    watched_force: true,
+                } => Some(WatchedLine {
+                    from: *from,
+                    to: *to,
+                    contact: *contact,
+                }),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn advance(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        self.time_s += duration_s;
+        if self.time_s > self.time_limit_s {
+            return Err(HardwareError::TimeLimit {
+                limit_s: self.time_limit_s,
+            });
+        }
+        Ok(())
+    }
+
+    fn tcp_at(&self, q: &Joints) -> Pose {
+        self.workcell.arm.flange_pose(q) * self.workcell.gripper.flange_from_tcp()
+    }
+
+    /// The first object the tool touches with the tool at `tcp`, moving along `motion`.
+    fn tool_contact(&self, tcp: &Pose, motion: Vector3<f64>) -> Option<usize> {
+        let gripper = &self.workcell.gripper;
+        let axis = tcp.rotation * Vector3::z();
+        let at = Point2::new(tcp.translation.vector.x, tcp.translation.vector.y);
+        let tips_z = tcp.translation.vector.z - gripper.finger_half_m.z;
+        let lead_m = self.opening_m / 2.0 + 2.0 * gripper.finger_half_m.y;
+        let horizontal = Vector2::new(motion.x, motion.y);
+        self.objects.iter().enumerate().position(|(i, o)| {
+            if Some(i) == self.held || self.cleared.contains(&i) {
+                return false;
+            }
+            let below_top = if axis.z < -0.7 {
+                tips_z < o.height_m
+            } else {
+                tcp.translation.vector.z < o.height_m
+            };
+            if !below_top {
+                return false;
+            }
+            let d = o.centre - at;
+            match horizontal.try_normalize(1e-9) {
+                // Tool down, moving sideways: the leading finger.
+                Some(dir) if axis.z < -0.7 => {
+                    (o.centre - (at + dir * lead_m)).norm() <= o.radius_m + gripper.finger_half_m.x
+                }
+                // Lateral, moving along the tool axis: the palm, 4 cm behind the tool centre.
+                Some(dir) => (d + dir * 0.04).norm() <= o.radius_m,
+                // Coming down: anywhere under the tool.
+                None => d.norm() <= o.radius_m + lead_m,
+            }
+        })
+    }
+
+    /// A pad whose box comes down on an object at `q`.
+    fn pad_contact(&self, q: &Joints) -> Option<usize> {
+        let frames = self.workcell.arm.link_frames(q);
+        for pad in &self.workcell.pads {
+            let corners: Vec<Point3<f64>> = pad
+                .corners()
+                .iter()
+                .map(|c| frames.pose(pad.link) * c)
+                .collect();
+            let low = corners.iter().map(|c| c.z).fold(f64::INFINITY, f64::min);
+            let (mut lo, mut hi) = (
+                Point2::new(f64::MAX, f64::MAX),
+                Point2::new(f64::MIN, f64::MIN),
+            );
+            for c in &corners {
+                lo = Point2::new(lo.x.min(c.x), lo.y.min(c.y));
+                hi = Point2::new(hi.x.max(c.x), hi.y.max(c.y));
+            }
+            let under = self.objects.iter().enumerate().any(|(i, o)| {
+                Some(i) != self.held
+                    && !self.cleared.contains(&i)
+                    && low <= o.height_m
+                    && o.centre.x >= lo.x - o.radius_m
+                    && o.centre.x <= hi.x + o.radius_m
+                    && o.centre.y >= lo.y - o.radius_m
+                    && o.centre.y <= hi.y + o.radius_m
+            });
+            if under {
+                return Some(pad.index);
+            }
+        }
+        None
+    }
+
+    /// Walks `path` in time; the first sample where `contact` fires, if any.
+    fn first_contact<T>(
+        &self,
+        path: &Trajectory,
+        mut contact: impl FnMut(&Joints) -> Option<T>,
+    ) -> Option<(f64, Joints, T)> {
+        let steps = (path.duration() / SAMPLE_S).ceil() as usize;
+        (1..=steps.max(1)).find_map(|k| {
+            let t = (k as f64 * SAMPLE_S).min(path.duration());
+            let q = path.joints_at(t);
+            contact(&q).map(|found| (t, q, found))
+        })
+    }
+
+    fn set_skin(&mut self, touched: Option<usize>) {
+        self.last_skin.time_s = self.time_s;
+        for (i, pad) in self.last_skin.pads.iter_mut().enumerate() {
+            let on = Some(i) == touched;
+            *pad = PadReading {
+                value: Some(if on { 100.0 } else { 0.0 }),
+                touched: on,
+            };
+        }
+    }
+
+    /// Queues a pad to report touched on the next motion that watches the skin, whatever the
+    /// geometry says (a false positive).
+    pub fn queue_skin_touch(&mut self, pad: usize) {
+        self.pending_skin.push_back(pad);
+    }
+}
+
+impl Robot for FakeRobot {
+    fn workcell(&self) -> &Workcell {
+        &self.workcell
+    }
+
+    fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    fn joints(&self) -> Joints {
+        self.joints
+    }
+
+    fn move_joints(
+        &mut self,
+        target: Joints,
+        settings: JointMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let path = Trajectory::joint_move(&self.workcell.arm, self.joints, target, settings)?;
+        let start_s = self.time_s;
+        let found = if stop.skin_touch {
+            match self.pending_skin.pop_front() {
+                Some(pad) => Some((
+                    path.duration() / 2.0,
+                    path.joints_at(path.duration() / 2.0),
+                    pad,
+                )),
+                None => self.first_contact(&path, |q| self.pad_contact(q)),
+            }
+        } else {
+            None
+        };
+        let (duration_s, end, detection) = match found {
+            Some((t, q, pad)) if pad != GRIPPER_PAD || stop.include_gripper_pad => (
+                t,
+                q,
+                Some(Detection {
+                    cause: StopCause::Skin { pads: vec![pad] },
+                    time_s: start_s + t,
+                    joints: q,
+                    tcp: Point3::from(self.tcp_at(&q).translation.vector),
+                }),
+            ),
+            _ => (path.duration(), path.end_joints(), None),
+        };
+        self.set_skin(found.map(|(_, _, pad)| pad));
+        self.log.push(FakeMotion::Joints {
+            to: target,
+            watched_skin: stop.skin_touch,
+            touched_pad: found.map(|(_, _, pad)| pad),
+        });
+        self.joints = end;
+        self.advance(duration_s)?;
+        Ok(MotionOutcome {
+            detection,
+            end_time_s: self.time_s,
+            end_joints: end,
+        })
+    }
+
+    fn move_linear(
+        &mut self,
+        target: Point3<f64>,
+        settings: LinearMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let flange_from_tcp = self.workcell.gripper.flange_from_tcp();
+        let path = Trajectory::linear_move(
+            &self.workcell.arm,
+            self.joints,
+            &flange_from_tcp,
+            target,
+            settings,
+        )?;
+        let from = Point3::from(self.tcp_at(&self.joints).translation.vector);
+        let motion = target - from;
+        let watched_force = stop.force_above_n.is_some();
+        let found = if watched_force {
+            let sideways = match stop.force_along {
+                Some(_) => motion,
+                None => Vector3::zeros(),
+            };
+            self.first_contact(&path, |q| self.tool_contact(&self.tcp_at(q), sideways))
+        } else {
+            None
+        };
+        let start_s = self.time_s;
+        let (duration_s, end, detection) = match found {
+            Some((t, q, _)) => {
+                let tcp = Point3::from(self.tcp_at(&q).translation.vector);
+                (
+                    t,
+                    q,
+                    Some(Detection {
+                        cause: StopCause::Force {
+                            force_n: [0.0, 0.0, 0.0],
+                        },
+                        time_s: start_s + t,
+                        joints: q,
+                        tcp,
+                    }),
+                )
+            }
+            None => (path.duration(), path.end_joints(), None),
+        };
+        self.log.push(FakeMotion::Linear {
+            from,
+            to: target,
+            contact: detection.as_ref().map(|d| d.tcp),
+            watched_force,
+        });
+        self.joints = end;
+        self.advance(duration_s)?;
+        Ok(MotionOutcome {
+            detection,
+            end_time_s: self.time_s,
+            end_joints: end,
+        })
+    }
+
+    fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        self.advance(duration_s)
+    }
+
+    fn skin(&self) -> SkinReading {
+        self.last_skin
+    }
+
+    fn wrench(&self) -> Wrench {
+        Wrench {
+            time_s: self.time_s,
+            force_n: Vector3::zeros(),
+            torque_nm: Vector3::zeros(),
+        }
+    }
+
+    fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
+        if let Some(i) = self.held.take() {
+            let tcp = self.tcp_pose().translation.vector;
+            if self
+                .workcell
+                .cell
+                .basket
+                .contains(Point2::new(tcp.x, tcp.y))
+            {
+                self.cleared.push(i);
+            } else {
+                self.objects[i].centre = Point2::new(tcp.x, tcp.y);
+            }
+        }
+        self.opening_m = width_m.min(self.workcell.gripper.max_opening_m);
+        self.grip = GripperState {
+            width_m: self.opening_m,
+            grip_detected: false,
+        };
+        self.log.push(FakeMotion::Gripper {
+            closed: false,
+            held: None,
+        });
+        self.advance(1.0)?;
+        Ok(self.grip)
+    }
+
+    fn close_gripper(&mut self, _force_n: f64) -> Result<GripperState, HardwareError> {
+        let tcp = self.tcp_pose();
+        let at = Point2::new(tcp.translation.vector.x, tcp.translation.vector.y);
+        let across = tcp.rotation * Vector3::y();
+        let across = Vector2::new(across.x, across.y);
+        let opening_m = self.opening_m;
+        let between = self.objects.iter().enumerate().position(|(i, o)| {
+            let d = o.centre - at;
+            !self.cleared.contains(&i)
+                && 2.0 * o.radius_m < opening_m
+                && tcp.translation.vector.z < o.height_m
+                && d.dot(&across).abs() < opening_m / 2.0
+                && (d - across * d.dot(&across)).norm() < o.radius_m
+        });
+        self.held = between;
+        self.grip = GripperState {
+            width_m: between.map_or(0.0, |i| 2.0 * self.objects[i].radius_m),
+            grip_detected: between.is_some(),
+        };
+        self.opening_m = self.grip.width_m;
+        self.log.push(FakeMotion::Gripper {
+            closed: true,
+            held: between,
+        });
+        self.advance(1.0)?;
+        Ok(self.grip)
+    }
+
+    fn gripper(&self) -> GripperState {
+        self.grip
+    }
+}

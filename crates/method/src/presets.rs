@@ -1,0 +1,418 @@
+//! The named methods — `paper`, `tuned`, `baseline` — as parameter sets, each value with the
+//! paper's word or the reason for ours (docs/fidelity.md maps the paper's sentences to them),
+//! and the TOML they are shown and overridden in.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Point2, Point3, Vector2};
+use serde::Serialize;
+
+use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
+
+use crate::config::{
+    ApproachStop, CentreEstimate, ConfigError, GraspConfig, GraspHeight, LineSpacing,
+    LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, ScanConfig, Search,
+    WithoutSecondContact,
+};
+use crate::geometry::{OrientedRect, grasp_offsets};
+
+const DEG: f64 = PI / 180.0;
+
+/// A method: a name and every parameter that makes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Method {
+    pub name: String,
+    pub config: MethodConfig,
+}
+
+/// The names `Method::named` knows, in the order `--help` lists them.
+pub const METHOD_NAMES: [&str; 3] = ["paper", "tuned", "baseline"];
+
+impl Method {
+    pub fn named(name: &str) -> Option<Method> {
+        let config = match name {
+            "paper" => paper(),
+            "tuned" => tuned(),
+            "baseline" => baseline(),
+            _ => return None,
+        };
+        Some(Method {
+            name: name.to_string(),
+            config,
+        })
+    }
+
+    /// This method with the parameters `text` (TOML, the shape `to_toml` prints) replaced. A
+    /// table with a `kind` replaces the whole rule; any other table merges key by key.
+    pub fn with_overrides(&self, text: &str) -> Result<Method, ConfigError> {
+        let overrides: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e
+                .span()
+                .map_or(0, |span| text[..span.start].matches('\n').count() + 1);
+            ConfigError::new(
+                format!("line {line}"),
+                e.message().trim().replace('\n', " "),
+            )
+        })?;
+        let mut merged = toml::Table::try_from(&self.config)
+            .map_err(|e| ConfigError::new("(method)", e.to_string()))?;
+        merge(&mut merged, overrides, "")?;
+        let config: MethodConfig = serde_path_to_error::deserialize(toml::Value::Table(merged))
+            .map_err(|e| {
+                ConfigError::new(
+                    e.path().to_string(),
+                    e.inner().message().trim().replace('\n', " "),
+                )
+            })?;
+        let method = Method {
+            name: self.name.clone(),
+            config,
+        };
+        method.validate()?;
+        Ok(method)
+    }
+
+    /// Non-finite numbers anywhere, then the rules of [`MethodConfig::validate`].
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let table = toml::Table::try_from(&self.config)
+            .map_err(|e| ConfigError::new("(method)", e.to_string()))?;
+        refuse_non_finite(&toml::Value::Table(table), "")?;
+        self.config.validate()
+    }
+
+    /// Every parameter, as the TOML `with_overrides` reads.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.config).expect("a method's parameters are plain TOML values")
+    }
+
+    /// A short stable fingerprint of the parameters (64-bit FNV-1a of `to_toml`, in hex): runs
+    /// with the same hash ran the same parameters.
+    pub fn parameters_hash(&self) -> String {
+        let hash = self
+            .to_toml()
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            });
+        format!("{hash:016x}")
+    }
+}
+
+fn merge(base: &mut toml::Table, overrides: toml::Table, path: &str) -> Result<(), ConfigError> {
+    for (key, value) in overrides {
+        let field = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        match (base.get_mut(&key), value) {
+            (None, _) => return Err(ConfigError::new(field, "unknown parameter")),
+            (Some(toml::Value::Table(inner)), toml::Value::Table(new))
+                if !new.contains_key("kind") =>
+            {
+                merge(inner, new, &field)?
+            }
+            (Some(slot), value) => *slot = value,
+        }
+    }
+    Ok(())
+}
+
+fn refuse_non_finite(value: &toml::Value, path: &str) -> Result<(), ConfigError> {
+    match value {
+        toml::Value::Float(f) if !f.is_finite() => Err(ConfigError::new(
+            path,
+            format!("must be a finite number, is {f}"),
+        )),
+        toml::Value::Table(table) => table.iter().try_for_each(|(key, v)| {
+            let field = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            refuse_non_finite(v, &field)
+        }),
+        toml::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, v)| refuse_non_finite(v, &format!("{path}[{i}]"))),
+        _ => Ok(()),
+    }
+}
+
+/// The paper's method as published: wherever Section II states a rule, that rule; where it is
+/// silent, the same choices as `tuned` (docs/fidelity.md).
+pub fn paper() -> MethodConfig {
+    let shared = tuned();
+    MethodConfig {
+        search: Search::Skin,
+        localization: LocalizationConfig {
+            // II-C: "points to the table in the height of the lowest point of the pad in
+            // contact".
+            probe_height: ProbeHeight::PadLowest,
+            // II-C: "the effective width of the gripper side that faces the objects".
+            line_spacing: LineSpacing::ProbeWidth,
+            // II-C: "p1 is discarded, and the process continues with the same starting and
+            // ending position". Silent on how often: a second identical miss adds nothing the
+            // first did not, so twice, then the next line.
+            without_second_contact: WithoutSecondContact::RepeatLine { max_repeats: 2 },
+            // II-D: c = r1 ∩ r2.
+            centre_estimate: CentreEstimate::RayIntersection,
+            ..shared.localization
+        },
+        grasp: GraspConfig {
+            // II-D: "the grasp height is set to be the minimum height of the skin pad in
+            // contact".
+            height: GraspHeight::PadLowest,
+            // II-D: the poses are tested in turn; nothing stops an approach early.
+            approach_stop: ApproachStop::Never,
+            ..shared.grasp
+        },
+        ..shared
+    }
+}
+
+/// Ours: the paper's pipeline with every departure measured (BENCHMARKS.md) and named here.
+pub fn tuned() -> MethodConfig {
+    MethodConfig {
+        search: Search::Skin,
+        scan: scan(),
+        localization: LocalizationConfig {
+            // Departure: the paper probes at the pad's lowest point, near the object's top;
+            // pushed that high, every object here topples before its resistance reaches a
+            // detectable force (a 450 g can needs 0.7 N at its top, under the F/T noise).
+            // Below r/μ ≈ 4.5 cm the objects slide instead and push back with μ·m·g ≥ 3.5 N.
+            // The leading finger spans 0.5–7.7 cm.
+            probe_height: ProbeHeight::Fixed { height_m: 0.04 },
+            // The fingers open fully along the sweep so that one finger leads, alone, 10.6 cm
+            // ahead of the tool centre and below the palm: what touches is thin and low.
+            probe_opening_m: 0.15,
+            // Departure: the leading finger is 2.5 cm wide and the narrowest object side 6 cm;
+            // lines 8 cm apart cannot pass either side of an object, in a third of the lines.
+            line_spacing: LineSpacing::Fixed { step_m: 0.08 },
+            // Slow enough that the 50 ms force filter plus the stop push an object only
+            // millimetres.
+            sweep_speed_m_s: 0.05,
+            // ~4σ of the filtered UR10e noise, above the tool's own inertia (1.2 N at
+            // 1.2 m/s²), below the sliding resistance of the lightest object (3.5 N).
+            contact_force_n: 3.0,
+            // The area bounds where objects' centres can be, and an object reaches out by up
+            // to 5 cm.
+            sweep_clearance_m: 0.07,
+            // A typical object radius past the finger's lead, to cross the object's middle.
+            orthogonal_depth_beyond_lead_m: 0.04,
+            // Departure: a p1 the orthogonal sweep cannot confirm was a graze on the object's
+            // flank; the next line runs nearer its middle.
+            without_second_contact: WithoutSecondContact::NextLine,
+            // Departure, measured on the five objects at (0, 0.6): the ray intersection was
+            // 58–86 mm off and cleared 4 of 10 runs; this 8–27 mm, 40 of 40.
+            centre_estimate: CentreEstimate::SurfacesPlusRadius {
+                radius_m: 0.04,
+                refinements: 1,
+                // Past a centre that is off by up to the radius plus the finger's half width.
+                refinement_overrun_m: 0.10,
+            },
+            // Twice the contact force: coming down, the tool's own deceleration reads on the
+            // same axis.
+            landing_force_n: 6.0,
+            // A landing means something stands under the start: a hand's width back, up to
+            // three times.
+            landing_retreat_m: 0.05,
+            max_landing_retreat_m: 0.15,
+            // Fine enough to find the edge of reach within a few tries.
+            unreachable_start_step_m: 0.02,
+            unreachable_end_step_m: 0.03,
+            min_sweep_length_m: 0.05,
+            // Off the object before rising, so the fingers do not drag it along.
+            back_off_m: 0.03,
+            back_off_speed_m_s: 0.05,
+        },
+        grasp: GraspConfig {
+            // Departure: at the pad's lowest point, near the object's top, the RG6's 25 mm
+            // finger pads find little to hold; 10 cm below it (below the bottles' necks and
+            // the Windex head), never lower than 8 cm: lower than about 7 cm a lateral grasp
+            // cannot be reached without a link in the table (IK over the workspace).
+            height: GraspHeight::BelowPad {
+                depth_m: 0.10,
+                min_height_m: 0.08,
+            },
+            // RG6: up to 120 N; a third of it holds every object firmly.
+            force_n: 40.0,
+            approach_distance_m: 0.20,
+            approach_speed_m_s: 0.1,
+            // Departure: the palm meeting the object (an estimate past its centre) ends the
+            // approach; pushed on, the object slides out of the jaws or turns across them.
+            approach_stop: ApproachStop::ForceAgainst { force_n: 3.0 },
+            min_grip_width_m: 0.02,
+            // The paper gives only the ranges (0–40 mm behind, ±45 mm, ±30°).
+            offsets: grasp_offsets(),
+            lift_m: 0.15,
+            // Over the basket's middle, 0.45 m up: the carry line keeps the tallest object
+            // (27 cm) held at 10 cm clear of the robot's base and the other objects.
+            drop_point: Point3::new(0.75, 0.85, 0.45),
+            // A dropped object falls the 0.45 m in 0.3 s.
+            release_wait_s: 0.5,
+        },
+        motion: MotionConfig {
+            // URScript defaults.
+            travel: JointMoveSettings::default(),
+            carry: LinearMoveSettings {
+                speed_m_s: 0.5,
+                accel_m_s2: 0.8,
+            },
+            travel_height_m: 0.36,
+            descend_speed_m_s: 0.15,
+            // The clearance check of every planned motion keeps links off the table; this
+            // only filters IK solutions.
+            min_arm_clearance_m: 0.0,
+        },
+    }
+}
+
+/// The rough scan is not described numerically by the paper; both skin methods use this.
+fn scan() -> ScanConfig {
+    ScanConfig {
+        // Pan 90° points along +y; 35°…145° sweeps the arm over every reachable point of the
+        // table (x ±0.43 m from y ≈ 0.25 m on), the forearm's pads reaching past its sides.
+        pan_start_rad: 35.0 * DEG,
+        pan_end_rad: 145.0 * DEG,
+        // The stretched arm's pads sense a strip 13–15 cm wide; an object at least 6 cm
+        // across is under some descent if the strips' gaps at the farthest pad (1.24 m from
+        // the base) stay below 13 + 6 cm: ≤ 8.8°.
+        pan_step_rad: 8.0 * DEG,
+        // The pads near the elbow clear the tallest object (27 cm) by 4 cm at 0.6 m from the
+        // base; sideways moves also stop on a touch.
+        raise_rad: 0.5,
+        // The arm horizontal: its pads 10.3 cm over the table (the paper's 10 cm safety
+        // height, assumption (iv)).
+        lowest_raise_rad: 0.0,
+        // The stop takes up to one skin period plus the latency (≈ 53 ms) and a deceleration;
+        // 0.12 rad/s keeps the overshoot at the forearm's end (1.1 m out) under the 15–20 mm
+        // of the air cushion.
+        descent: JointMoveSettings {
+            speed_rad_s: 0.12,
+            accel_rad_s2: 2.8,
+        },
+        max_touches_per_move: 3,
+        // II-C: "slightly inflated"; a typical object radius.
+        pad_margin_m: 0.04,
+    }
+}
+
+/// The paper's baseline (II-E): "the same as the precise localization in II-C, but now the
+/// explored area is the entire table", with the F/T sensitivity lowered.
+pub fn baseline() -> MethodConfig {
+    let paper = paper();
+    MethodConfig {
+        search: Search::WholeTable {
+            // The table within reach: x ±0.40 m, y 0.25…1.05 m.
+            area: OrientedRect {
+                centre: Point2::new(0.0, 0.65),
+                rear: Vector2::y(),
+                half_length_m: 0.40,
+                half_width_m: 0.40,
+            },
+            // After an object is cleared the same line runs again (another may stand on it).
+            max_finds_per_line: 3,
+            // Assumption (iv): the objects are taller than the 10 cm safety height.
+            min_object_height_m: 0.10,
+        },
+        localization: LocalizationConfig {
+            // No pad, no pad height: the height where every object slides instead of
+            // toppling (see `tuned`).
+            probe_height: ProbeHeight::Fixed { height_m: 0.04 },
+            // III-A: "we needed to decrease the sensitivity of the F/T sensor to avoid false
+            // detection during long Cartesian-linear movements".
+            contact_force_n: 4.0,
+            ..paper.localization
+        },
+        grasp: GraspConfig {
+            // No pad height: below every neck and within every body (19–27 cm tall objects).
+            height: GraspHeight::Fixed { height_m: 0.10 },
+            ..paper.grasp
+        },
+        ..paper
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_named_method_is_valid_and_round_trips_through_its_toml() {
+        for name in METHOD_NAMES {
+            let method = Method::named(name).unwrap();
+            method.validate().unwrap();
+            let again = method.with_overrides(&method.to_toml()).unwrap();
+            assert_eq!(again, method, "{name}");
+            assert_eq!(again.parameters_hash(), method.parameters_hash());
+        }
+        let hashes: std::collections::HashSet<_> = METHOD_NAMES
+            .iter()
+            .map(|n| Method::named(n).unwrap().parameters_hash())
+            .collect();
+        assert_eq!(hashes.len(), 3);
+    }
+
+    #[test]
+    fn an_override_replaces_one_value_or_a_whole_rule() {
+        let paper = Method::named("paper").unwrap();
+        let changed = paper
+            .with_overrides(
+                "[localization]\ncontact_force_n = 5.5\n\
+                 [localization.probe_height]\nkind = \"fixed\"\nheight_m = 0.05\n",
+            )
+            .unwrap();
+        assert_eq!(changed.config.localization.contact_force_n, 5.5);
+        assert_eq!(
+            changed.config.localization.probe_height,
+            ProbeHeight::Fixed { height_m: 0.05 }
+        );
+        assert_eq!(changed.config.grasp, paper.config.grasp);
+        assert_ne!(changed.parameters_hash(), paper.parameters_hash());
+    }
+
+    #[test]
+    fn bad_overrides_name_the_field() {
+        let paper = Method::named("paper").unwrap();
+        let error = |text: &str| paper.with_overrides(text).unwrap_err().to_string();
+        assert!(error("[grasp]\nforse_n = 3.0").starts_with("grasp.forse_n: unknown"));
+        assert!(
+            error("[localization]\nsweep_speed_m_s = \"fast\"")
+                .starts_with("localization.sweep_speed_m_s: ")
+        );
+        assert!(
+            error("[localization]\nsweep_speed_m_s = nan")
+                .starts_with("localization.sweep_speed_m_s: must be a finite")
+        );
+        assert!(
+            error("[localization.line_spacing]\nkind = \"fixed\"\nstep_m = 0.0")
+                .starts_with("localization.line_spacing.step_m: must be positive")
+        );
+        assert!(
+            error("[scan]\npan_step_rad = 0.0").starts_with("scan.pan_step_rad: must be positive")
+        );
+        assert!(
+            error("[scan]\npan_step_rad = 1e-9")
+                .starts_with("scan.pan_step_rad: 0.000000001 makes more")
+        );
+        let unknown_rule = error("[localization.probe_height]\nkind = \"high\"");
+        assert!(
+            unknown_rule.starts_with("localization.probe_height.kind: unknown variant `high`"),
+            "{unknown_rule}"
+        );
+        assert!(error("[grasp\nforce_n = 1").starts_with("line 1: "));
+        for message in [
+            error("[grasp]\nforse_n = 3.0"),
+            error("[grasp\nforce_n = 1"),
+        ] {
+            assert!(!message.contains('\n'), "{message}");
+        }
+        let baseline = Method::named("baseline").unwrap();
+        let pad = baseline
+            .with_overrides("[localization.probe_height]\nkind = \"pad_lowest\"")
+            .unwrap_err();
+        assert_eq!(pad.field, "localization.probe_height");
+    }
+}

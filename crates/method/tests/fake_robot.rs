@@ -1,0 +1,265 @@
+//! Algorithm 1's control flow and the grasp retries on a scripted fake robot: the real arm
+//! kinematics and planning, fixed cylinders for objects, no physics — milliseconds per run.
+
+use nalgebra::{Point2, Vector2};
+
+use blindgrasp_hardware::fake::{FakeObject, FakeRobot};
+use blindgrasp_method::algorithm1::SweepRole;
+use blindgrasp_method::config::{GraspHeight, ProbeHeight, Search};
+use blindgrasp_method::geometry::{GraspPose, OrientedRect};
+use blindgrasp_method::{Event, Method, RunEnd, TimedEvent};
+use blindgrasp_model::workcell::Workcell;
+
+fn can(x: f64, y: f64, radius_m: f64) -> FakeObject {
+    FakeObject {
+        centre: Point2::new(x, y),
+        radius_m,
+        height_m: 0.25,
+    }
+}
+
+/// Records every event.
+#[derive(Default)]
+struct Events(Vec<TimedEvent>);
+
+impl<R> blindgrasp_method::Observer<R> for Events {
+    fn on_event(&mut self, _: &R, event: &TimedEvent) {
+        self.0.push(event.clone());
+    }
+}
+
+fn run(method: &Method, objects: Vec<FakeObject>) -> (FakeRobot, Vec<Event>, RunEnd) {
+    let mut robot = FakeRobot::new(Workcell::default(), objects, 3600.0);
+    let mut events = Events::default();
+    let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+    (
+        robot,
+        events.0.into_iter().map(|e| e.event).collect(),
+        log.end,
+    )
+}
+
+/// `name`'s Algorithm 1 run directly over `area` (a whole-table search of that area), with
+/// fixed probe and grasp heights. Objects are assumed only 5 cm tall, so that just the fingers
+/// face them and the paper's lines run 25 mm apart.
+fn over_area(name: &str, area: OrientedRect) -> Method {
+    let mut method = Method::named(name).unwrap();
+    method.config.search = Search::WholeTable {
+        area,
+        max_finds_per_line: 1,
+        min_object_height_m: 0.05,
+    };
+    method.config.localization.probe_height = ProbeHeight::Fixed { height_m: 0.04 };
+    method.config.grasp.height = GraspHeight::Fixed { height_m: 0.10 };
+    method.validate().unwrap();
+    method
+}
+
+fn area() -> OrientedRect {
+    OrientedRect {
+        centre: Point2::new(0.0, 0.6),
+        rear: Vector2::y(),
+        half_length_m: 0.12,
+        half_width_m: 0.1,
+    }
+}
+
+fn sweeps(events: &[Event]) -> Vec<(SweepRole, bool)> {
+    events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Sweep { role, contact, .. } => Some((*role, contact.is_some())),
+            _ => None,
+        })
+        .collect()
+}
+
+fn line(index: usize) -> SweepRole {
+    SweepRole::Line { index }
+}
+
+fn first<T>(events: &[Event], pick: impl Fn(&Event) -> Option<T>) -> T {
+    events.iter().find_map(pick).expect("the event happened")
+}
+
+#[test]
+fn the_paper_method_finds_grasps_and_clears_a_can() {
+    let (robot, events, end) = run(&Method::named("paper").unwrap(), vec![can(0.0, 0.6, 0.035)]);
+    assert_eq!(end, RunEnd::Completed);
+    assert_eq!(robot.cleared, [0]);
+    let order: Vec<&str> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::SkinTouch { .. } => Some("touch"),
+            Event::Sweep {
+                role: SweepRole::Orthogonal,
+                contact: Some(_),
+                ..
+            } => Some("p2"),
+            Event::CentreEstimate { .. } => Some("estimate"),
+            Event::GraspAttempt { success: true, .. } => Some("grasp"),
+            Event::Released => Some("release"),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(order, ["touch", "p2", "estimate", "grasp", "release"]);
+    // The paper probes and grasps at the touched pad's lowest point.
+    let pad_lowest = first(&events, |e| match e {
+        Event::SkinTouch { pad_lowest_m, .. } => Some(*pad_lowest_m),
+        _ => None,
+    });
+    let grasp_height = first(&events, |e| match e {
+        Event::CentreEstimate { grasp_height_m, .. } => Some(*grasp_height_m),
+        _ => None,
+    });
+    assert_eq!(grasp_height, pad_lowest);
+    assert!(
+        robot
+            .watched_lines()
+            .iter()
+            .any(|l| (l.to.z - pad_lowest).abs() < 1e-9)
+    );
+}
+
+#[test]
+fn lines_run_s1_to_g1_then_s2_to_g2_the_paper_spacing_apart() {
+    let (robot, events, end) = run(&over_area("paper", area()), vec![]);
+    assert_eq!(end, RunEnd::Completed);
+    // 0.2 m across at the finger's 25 mm width: 9 lines, none touching.
+    let expected: Vec<_> = (0..9).map(|i| (line(i), false)).collect();
+    assert_eq!(sweeps(&events), expected);
+    assert!(events.iter().any(|e| matches!(e, Event::NothingFound)));
+    let level: Vec<_> = robot
+        .watched_lines()
+        .into_iter()
+        .filter(|l| (l.from.z - l.to.z).abs() < 1e-6)
+        .collect();
+    assert_eq!(level.len(), 9);
+    for (k, l) in level.iter().enumerate() {
+        assert!(l.to.y < l.from.y, "towards the base");
+        let x = -0.1 + 0.025 * k as f64;
+        assert!((l.from.x - x).abs() < 1e-6, "line {k} at x {}", l.from.x);
+    }
+}
+
+#[test]
+fn p1_then_the_orthogonal_sweep_then_the_grasp_on_the_estimate() {
+    let (robot, events, _) = run(&over_area("paper", area()), vec![can(0.0, 0.6, 0.03)]);
+    let roles = sweeps(&events);
+    let touch = roles.iter().position(|(_, touched)| *touched).unwrap();
+    assert!(matches!(roles[touch].0, SweepRole::Line { .. }));
+    assert_eq!(roles[touch + 1], (SweepRole::Orthogonal, true));
+    assert_eq!(robot.cleared, [0]);
+}
+
+#[test]
+fn without_p2_the_paper_sweeps_the_same_line_again_and_tuned_the_next() {
+    // A rod 5 mm thick: the orthogonal line, a typical radius past p1, passes in front of it.
+    let rod = || vec![can(-0.1, 0.6, 0.005)];
+    let orth = (SweepRole::Orthogonal, false);
+    let (_, events, _) = run(&over_area("paper", area()), rod());
+    assert_eq!(
+        sweeps(&events)[..7],
+        [
+            (line(0), true),
+            orth,
+            (line(0), true),
+            orth,
+            (line(0), true),
+            orth,
+            (line(1), false)
+        ]
+    );
+    let (_, events, _) = run(&over_area("tuned", area()), rod());
+    assert_eq!(
+        sweeps(&events)[..4],
+        [
+            (line(0), true),
+            (SweepRole::SpanCheck { index: 1 }, false),
+            orth,
+            (line(1), false)
+        ]
+    );
+}
+
+#[test]
+fn every_grasp_offset_is_tried_in_order_before_giving_up() {
+    // Wider than the open jaws: no grasp can hold it.
+    let (robot, events, end) = run(&over_area("paper", area()), vec![can(0.0, 0.6, 0.08)]);
+    assert_eq!(end, RunEnd::Completed);
+    assert!(robot.cleared.is_empty());
+    let offsets = Method::named("paper").unwrap().config.grasp.offsets;
+    let initial = first(&events, |e| match e {
+        Event::CentreEstimate { centre, v2, .. } => Some(GraspPose {
+            centre: *centre,
+            approach: *v2,
+        }),
+        _ => None,
+    });
+    // Up to the first give-up (the baseline's search then goes on and meets it again).
+    let gave_up = events
+        .iter()
+        .position(|e| matches!(e, Event::GaveUp))
+        .unwrap();
+    let tried: Vec<_> = events[..gave_up]
+        .iter()
+        .filter_map(|e| match e {
+            Event::GraspAttempt { attempt, pose, .. }
+            | Event::GraspUnreachable { attempt, pose } => Some((*attempt, *pose)),
+            _ => None,
+        })
+        .collect();
+    let expected: Vec<_> = offsets
+        .iter()
+        .enumerate()
+        .map(|(k, o)| (k, o.apply(&initial)))
+        .collect();
+    assert_eq!(tried, expected);
+}
+
+/// Found with this fake: a line whose start lay beyond reach and whose first reachable start
+/// came down on an object made the old retreat (a distance from the line's start in either
+/// direction) step back and forth between the two for the rest of the run (1566 motions, to
+/// the time limit).
+#[test]
+fn a_line_that_cannot_start_clear_is_given_up_and_said_so() {
+    use blindgrasp_model::gripper::{Rg6, tool_down};
+    use blindgrasp_model::ur10e::Ur10e;
+    let method = Method::named("tuned").unwrap();
+    let travel_height_m = method.config.motion.travel_height_m;
+    // The farthest y a tool-down pose at travel height reaches along x = 0.
+    let flange_from_tcp = Rg6::default().flange_from_tcp();
+    let reachable = |y: f64| {
+        let tcp = blindgrasp_model::Pose::from_parts(
+            nalgebra::Translation3::new(0.0, y, travel_height_m),
+            tool_down(-Vector2::y()),
+        );
+        Ur10e::default()
+            .inverse_nearest(&(tcp * flange_from_tcp.inverse()), &Ur10e::HOME)
+            .is_ok()
+    };
+    let mut edge = 0.9;
+    while reachable(edge + 0.01) {
+        edge += 0.01;
+    }
+    // One line, starting 9 cm beyond reach (past the area by the finger's lead and the
+    // clearance), with a can under its first reachable starts.
+    let beyond_area_m = method.config.finger_lead_m(0.031) + 0.07;
+    let method = over_area(
+        "tuned",
+        OrientedRect {
+            centre: Point2::new(0.0, edge - 0.2),
+            rear: Vector2::y(),
+            half_length_m: 0.2 + 0.09 - beyond_area_m,
+            half_width_m: 0.001,
+        },
+    );
+    let (robot, events, end) = run(&method, vec![can(0.0, edge - 0.05, 0.04)]);
+    assert_eq!(end, RunEnd::Completed, "{} motions", robot.log.len());
+    assert!(
+        events
+            .iter()
+            .any(|e| matches!(e, Event::SweepBlocked { .. })),
+        "{events:?}"
+    );
+}
