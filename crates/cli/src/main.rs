@@ -74,6 +74,10 @@ enum Command {
         /// Only slice I of N of the settings (1-based), e.g. for a Slurm job array.
         #[arg(long)]
         shard: Option<String>,
+        /// The sensors every scene runs with: lab (UR10e F/T noise) or paper (the paper's
+        /// simulator: a noise-free wrist sensor).
+        #[arg(long, value_enum, default_value_t = SensorsArg::Lab)]
+        sensors: SensorsArg,
     },
     /// Rebuild DIR/summary.json and DIR/report.md from DIR/runs.jsonl alone.
     Report { dir: PathBuf },
@@ -113,6 +117,12 @@ impl MethodName {
             MethodName::Baseline => "baseline",
         }
     }
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SensorsArg {
+    Lab,
+    Paper,
 }
 
 #[derive(clap::Args)]
@@ -188,6 +198,7 @@ fn main() -> ExitCode {
             out,
             quick,
             shard,
+            sensors,
         } => experiment(
             &workcell,
             &name,
@@ -197,6 +208,7 @@ fn main() -> ExitCode {
             out,
             quick,
             shard.as_deref(),
+            sensors,
         ),
     };
     match result {
@@ -297,6 +309,7 @@ fn experiment(
     out: PathBuf,
     quick: bool,
     shard: Option<&str>,
+    sensors: SensorsArg,
 ) -> Result<(), Failure> {
     let experiments = match name {
         "all" => Experiment::ALL.to_vec(),
@@ -322,6 +335,11 @@ fn experiment(
         experiments,
         method,
         baseline,
+        sensors: match sensors {
+            SensorsArg::Lab => "lab",
+            SensorsArg::Paper => "paper",
+        }
+        .to_string(),
         repetitions: reps,
         quick,
         shard,

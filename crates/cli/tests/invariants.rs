@@ -67,3 +67,61 @@ fn the_workcell_is_built_once_by_the_binary() {
         .expect("the binary's main.rs");
     assert_eq!(main.matches("Workcell::default()").count(), 1);
 }
+
+#[test]
+fn algorithm_1_is_planned_in_one_place() {
+    // The skin method and the baseline drive the same planner; neither lays out sweeps or
+    // combines contacts on its own.
+    let planning = [
+        "sweep(&",
+        "orthogonal_sweep(",
+        "ray_intersection(",
+        "surfaces_plus_radius(",
+        "circle_through(",
+    ];
+    for (path, code) in sources("method") {
+        let home = path.ends_with("algorithm1.rs") || path.ends_with("geometry.rs");
+        for call in planning {
+            assert!(
+                home || !code.contains(call),
+                "{} plans Algorithm 1's sweeps itself ({call})",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_methods_motions_take_their_numbers_from_the_config() {
+    // Every policy number is a parameter of `MethodConfig` (its value in `presets.rs`); the
+    // code that moves the robot holds no fractional literal outside a named constant.
+    for (path, code) in sources("method") {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if ["presets.rs", "config.rs", "geometry.rs"].contains(&name.as_str()) {
+            continue;
+        }
+        for (number, line) in code.lines().enumerate() {
+            let line = line.split("//").next().unwrap_or("");
+            if line.trim_start().starts_with("const ") {
+                continue;
+            }
+            let literal = line
+                .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+                .find(|token| {
+                    let mut parts = token.split('.');
+                    let digits = |p: Option<&str>| {
+                        p.is_some_and(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()))
+                    };
+                    // Whole numbers (2.0 × a half extent) are geometry, not policy.
+                    digits(parts.next()) && digits(parts.next()) && !token.ends_with(".0")
+                });
+            assert!(
+                literal.is_none(),
+                "{}:{}: literal {} in the method's motions",
+                path.display(),
+                number + 1,
+                literal.unwrap_or_default()
+            );
+        }
+    }
+}

@@ -12,6 +12,7 @@ use std::sync::{Arc, Mutex};
 use serde::{Deserialize, Serialize};
 
 use blindgrasp_method::{Method, Search};
+use blindgrasp_model::scene::{Scene, SensorSettings};
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
@@ -26,6 +27,9 @@ pub struct Campaign {
     pub method: Method,
     /// Table I's comparison.
     pub baseline: Method,
+    /// The sensor preset every scene runs with (`lab` or `paper`, see
+    /// `model::scene::SensorSettings::preset`).
+    pub sensors: String,
     /// Repetitions per setting; the paper's when `None`.
     pub repetitions: Option<usize>,
     /// A small but complete version: a few settings of each experiment, one repetition.
@@ -53,11 +57,19 @@ pub struct RunRecord {
     pub method: String,
     #[serde(default)]
     pub method_hash: String,
+    /// The sensor preset the scene ran with.
+    #[serde(default = "lab_sensors")]
+    pub sensors: String,
     pub result: serde_json::Value,
 }
 
-/// What identifies a run: the same setting and repetition by the same method and parameters.
-type RunKey = (String, String, usize, String, String);
+fn lab_sensors() -> String {
+    "lab".to_string()
+}
+
+/// What identifies a run: the same setting and repetition by the same method and parameters
+/// with the same sensors.
+type RunKey = (String, String, usize, String, String, String);
 
 impl RunRecord {
     fn key(&self) -> RunKey {
@@ -67,12 +79,15 @@ impl RunRecord {
             self.repetition,
             self.method.clone(),
             self.method_hash.clone(),
+            self.sensors.clone(),
         )
     }
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
+    #[error("unknown sensor preset `{name}`, expected lab or paper")]
+    UnknownSensors { name: String },
     #[error("{path}: {source}")]
     Io {
         path: String,
@@ -149,7 +164,20 @@ impl Campaign {
             repetition,
             method.name.clone(),
             method.parameters_hash(),
+            self.sensors.clone(),
         )
+    }
+
+    /// The scene of one run, with the campaign's sensors.
+    pub fn scene_of(&self, setting: &Setting, repetition: usize) -> Result<Scene, CampaignError> {
+        let sensors =
+            SensorSettings::preset(&self.sensors).ok_or_else(|| CampaignError::UnknownSensors {
+                name: self.sensors.clone(),
+            })?;
+        Ok(Scene {
+            sensors,
+            ..scene_of(setting, repetition)
+        })
     }
 
     /// `out/methods/NAME-HASH.toml` for every method the plan runs: what the hashes in
@@ -182,6 +210,9 @@ impl Campaign {
         let path = self.runs_path();
         let done = read_done(&path).map_err(io(&path))?;
         let plan = self.plan();
+        if let Some((setting, repetition)) = plan.first() {
+            self.scene_of(setting, *repetition)?;
+        }
         self.write_methods(&plan).map_err(io(&self.out))?;
         let mut pending: Vec<(Setting, usize)> = plan
             .iter()
@@ -208,7 +239,9 @@ impl Campaign {
                         let Some((setting, repetition)) = pending.get(i) else {
                             break;
                         };
-                        let scene = scene_of(setting, *repetition);
+                        let Ok(scene) = self.scene_of(setting, *repetition) else {
+                            break;
+                        };
                         let method = self.method_of(setting);
                         let result: RunResult =
                             run_scene(&scene, &self.workcell, method, SimConfig::default());
@@ -219,6 +252,7 @@ impl Campaign {
                             seed: scene.seed,
                             method: result.method.clone(),
                             method_hash: result.method_hash.clone(),
+                            sensors: self.sensors.clone(),
                             result: serde_json::to_value(&result).unwrap_or_default(),
                         };
                         let mut line = serde_json::to_string(&record).unwrap_or_default();
@@ -332,6 +366,7 @@ mod tests {
             experiments: vec![Experiment::Table1, Experiment::Shape],
             method: Method::named("tuned").unwrap(),
             baseline: Method::named("baseline").unwrap(),
+            sensors: "lab".into(),
             repetitions: Some(1),
             quick: true,
             shard,
@@ -365,6 +400,7 @@ mod tests {
             experiments: vec![Experiment::Table1],
             method: Method::named("tuned").unwrap(),
             baseline: Method::named("baseline").unwrap(),
+            sensors: "lab".into(),
             repetitions: Some(1),
             quick: false,
             shard: None,

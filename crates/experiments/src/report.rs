@@ -124,6 +124,7 @@ mod tests {
             seed: 0,
             method: "tuned".into(),
             method_hash: String::new(),
+            sensors: "lab".into(),
             result: serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time, "objects": [{"found": true, "grasp_attempts": 1}],

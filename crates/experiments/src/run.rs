@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use blindgrasp_hardware::Robot;
 use blindgrasp_method::{Event, Method, Observer, RunEnd, TimedEvent};
-use blindgrasp_model::scene::Scene;
+use blindgrasp_model::scene::{Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::{SimConfig, SimRobot};
@@ -50,6 +50,8 @@ pub struct RunResult {
     pub method_hash: String,
     /// The commit the binary was built from (`-dirty`: with uncommitted changes).
     pub commit: String,
+    /// The scene's sensor noise and faults.
+    pub sensors: SensorSettings,
     pub seed: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
@@ -205,6 +207,7 @@ pub fn run_scene(
         method: method.name.clone(),
         method_hash: method.parameters_hash(),
         commit: COMMIT.to_string(),
+        sensors: scene.sensors,
         seed: scene.seed,
         sim_time_s,
         wall_time_s: started.elapsed().as_secs_f64(),

@@ -171,6 +171,7 @@ mod tests {
             seed: 1,
             method: "tuned".into(),
             method_hash: String::new(),
+            sensors: "lab".into(),
             result: serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time,

@@ -244,6 +244,24 @@ impl FakeRobot {
         }
     }
 
+    /// Logs `motion`, puts the arm at `end` and lets its time pass.
+    fn finish(
+        &mut self,
+        motion: FakeMotion,
+        end: Joints,
+        duration_s: f64,
+        detection: Option<Detection>,
+    ) -> Result<MotionOutcome, HardwareError> {
+        self.log.push(motion);
+        self.joints = end;
+        self.advance(duration_s)?;
+        Ok(MotionOutcome {
+            detection,
+            end_time_s: self.time_s,
+            end_joints: end,
+        })
+    }
+
     /// Queues a pad to report touched on the next motion that watches the skin, whatever the
     /// geometry says (a false positive).
     pub fn queue_skin_touch(&mut self, pad: usize) {
@@ -298,18 +316,12 @@ impl Robot for FakeRobot {
             _ => (path.duration(), path.end_joints(), None),
         };
         self.set_skin(found.map(|(_, _, pad)| pad));
-        self.log.push(FakeMotion::Joints {
+        let motion = FakeMotion::Joints {
             to: target,
             watched_skin: stop.skin_touch,
             touched_pad: found.map(|(_, _, pad)| pad),
-        });
-        self.joints = end;
-        self.advance(duration_s)?;
-        Ok(MotionOutcome {
-            detection,
-            end_time_s: self.time_s,
-            end_joints: end,
-        })
+        };
+        self.finish(motion, end, duration_s, detection)
     }
 
     fn move_linear(
@@ -357,19 +369,13 @@ impl Robot for FakeRobot {
             }
             None => (path.duration(), path.end_joints(), None),
         };
-        self.log.push(FakeMotion::Linear {
+        let motion = FakeMotion::Linear {
             from,
             to: target,
             contact: detection.as_ref().map(|d| d.tcp),
             watched_force,
-        });
-        self.joints = end;
-        self.advance(duration_s)?;
-        Ok(MotionOutcome {
-            detection,
-            end_time_s: self.time_s,
-            end_joints: end,
-        })
+        };
+        self.finish(motion, end, duration_s, detection)
     }
 
     fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {

@@ -257,47 +257,50 @@ impl Algorithm1 {
                     spanned,
                 )
             }
-            (
-                State::Refining {
-                    index,
-                    p1,
-                    p2,
-                    along,
-                    across,
-                    step,
-                },
-                found,
-            ) => {
-                let (along, across) = match (found, step % 2) {
-                    (Some(c), 0) => (c, across),
-                    (Some(c), _) => (along, c),
-                    (None, _) => (along, across),
-                };
-                let (depth, _) = self.refinement_depths();
-                let refinements = match self.estimate {
-                    CentreEstimate::SurfacesPlusRadius { refinements, .. } => refinements,
-                    CentreEstimate::RayIntersection => 0,
-                };
-                if found.is_none() || step + 1 >= refinements {
-                    let centre =
-                        surfaces_plus_radius(along, p1.direction, across, p2.direction, depth);
-                    State::Found {
-                        index,
-                        localization: Localization { p1, p2, centre },
-                    }
-                } else {
-                    State::Refining {
-                        index,
-                        p1,
-                        p2,
-                        along,
-                        across,
-                        step: step + 1,
-                    }
-                }
-            }
+            (state @ State::Refining { .. }, found) => self.refined(state, found),
             (state @ (State::Found { .. } | State::Exhausted), _) => state,
         };
+    }
+
+    /// After refinement sweep `step`: the contact replaces the coordinate its direction fixes;
+    /// without one, or after the last, the centre.
+    fn refined(&self, state: State, found: Option<Point2<f64>>) -> State {
+        let State::Refining {
+            index,
+            p1,
+            p2,
+            mut along,
+            mut across,
+            step,
+        } = state
+        else {
+            return state;
+        };
+        match (found, step % 2) {
+            (Some(c), 0) => along = c,
+            (Some(c), _) => across = c,
+            (None, _) => {}
+        }
+        let refinements = match self.estimate {
+            CentreEstimate::SurfacesPlusRadius { refinements, .. } => refinements,
+            CentreEstimate::RayIntersection => 0,
+        };
+        if found.is_some() && step + 1 < refinements {
+            return State::Refining {
+                index,
+                p1,
+                p2,
+                along,
+                across,
+                step: step + 1,
+            };
+        }
+        let (depth, _) = self.refinement_depths();
+        let centre = surfaces_plus_radius(along, p1.direction, across, p2.direction, depth);
+        State::Found {
+            index,
+            localization: Localization { p1, p2, centre },
+        }
     }
 
     /// The direction of the sweep `next` currently asks for.

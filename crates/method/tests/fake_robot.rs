@@ -263,3 +263,37 @@ fn a_line_that_cannot_start_clear_is_given_up_and_said_so() {
         "{events:?}"
     );
 }
+
+#[test]
+fn a_pad_firing_over_nothing_is_searched_and_the_scan_goes_on() {
+    let method = Method::named("paper").unwrap();
+    let mut robot = FakeRobot::new(Workcell::default(), vec![], 3600.0);
+    // The first watched motion (the way to the first scan pose) reads a spurious touch.
+    robot.queue_skin_touch(6);
+    let mut events = Events::default();
+    let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+    assert_eq!(log.end, RunEnd::Completed);
+    let events: Vec<Event> = events.0.into_iter().map(|e| e.event).collect();
+    let touch = events
+        .iter()
+        .position(|e| matches!(e, Event::SkinTouch { pad: 6, .. }))
+        .expect("the touch is searched");
+    let nothing = events
+        .iter()
+        .position(|e| matches!(e, Event::NothingFound))
+        .expect("and nothing is found");
+    assert!(touch < nothing);
+    assert!(
+        !events
+            .iter()
+            .any(|e| matches!(e, Event::GraspAttempt { .. }))
+    );
+    // Every descent of the scan still runs.
+    let scan = &method.config.scan;
+    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize + 1;
+    let descents = events
+        .iter()
+        .filter(|e| matches!(e, Event::Descent { .. }))
+        .count();
+    assert_eq!(descents, steps);
+}
