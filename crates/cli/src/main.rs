@@ -9,11 +9,12 @@ use std::sync::Arc;
 
 use clap::{Parser, Subcommand};
 
-use blindgrasp_experiments::campaign::{Campaign, merge};
+use blindgrasp_experiments::campaign::Campaign;
 use blindgrasp_experiments::figures::draw_figures;
 use blindgrasp_experiments::protocol::Experiment;
+use blindgrasp_experiments::records::{BadLine, Runs, merge};
 use blindgrasp_experiments::report::render;
-use blindgrasp_experiments::summary::{read_records, summarize};
+use blindgrasp_experiments::summary::summarize;
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{Method, RunEnd, Search};
 use blindgrasp_model::scene::Scene;
@@ -152,6 +153,25 @@ enum SceneCommand {
     Check { scene: PathBuf },
 }
 
+/// `println!` that ends the program quietly when stdout is gone (`run --json | head -1`)
+/// instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(error) = writeln!(std::io::stdout(), $($arg)*) {
+            stdout_failed(error);
+        }
+    }};
+}
+
+fn stdout_failed(error: std::io::Error) -> ! {
+    if error.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("error: stdout: {error}");
+    std::process::exit(1);
+}
+
 /// A failure and the exit status it deserves.
 enum Failure {
     Input(String),
@@ -239,7 +259,7 @@ fn load_method(args: &MethodArgs) -> Result<Method, Failure> {
 
 fn show_method(args: &MethodArgs) -> Result<(), Failure> {
     let method = load_method(args)?;
-    println!(
+    say!(
         "# method {}, parameters hash {}\n{}",
         method.name,
         method.parameters_hash(),
@@ -289,7 +309,7 @@ fn run(
     }
     if json {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
-        println!("{text}");
+        say!("{text}");
     } else {
         print_summary(&result);
     }
@@ -361,7 +381,8 @@ fn experiment(
         })
         .map_err(|e| Failure::Run(e.into()))?;
     bar.finish_and_clear();
-    println!(
+    warn_bad_lines(&campaign.runs_path(), &progress.bad_lines);
+    say!(
         "{} runs planned: {} already in {}, {} run now",
         progress.planned,
         progress.already_done,
@@ -374,8 +395,13 @@ fn experiment(
 /// Summarizes DIR/runs.jsonl into DIR/summary.json and prints a line per experiment.
 fn report(dir: &Path) -> Result<(), Failure> {
     let runs = dir.join("runs.jsonl");
-    let records =
-        read_records(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
+    if !runs.is_file() {
+        return Err(Failure::Input(format!("{}: no such file", runs.display())));
+    }
+    let stored =
+        Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
+    warn_bad_lines(&runs, &stored.bad_lines);
+    let records = stored.sorted_records();
     let summary = summarize(&records);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Run(e.into()))?;
     let path = dir.join("summary.json");
@@ -397,7 +423,7 @@ fn report(dir: &Path) -> Result<(), Failure> {
         .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", report_path.display())))?;
     for (name, experiment) in &summary {
         let overall = &experiment.overall;
-        println!(
+        say!(
             "{name}: {} runs, success {:.1} % (95 %: {:.1}–{:.1} %), {} failed runs",
             overall.runs,
             100.0 * overall.success.rate,
@@ -406,7 +432,7 @@ fn report(dir: &Path) -> Result<(), Failure> {
             overall.failed_runs
         );
     }
-    println!("wrote {} and {}", path.display(), report_path.display());
+    say!("wrote {} and {}", path.display(), report_path.display());
     Ok(())
 }
 
@@ -421,12 +447,22 @@ fn merge_runs(paths: &[PathBuf]) -> Result<(), Failure> {
             "usage: blindgrasp experiment merge OUT DIR...".into(),
         ));
     }
-    let runs = merge(out, dirs).map_err(|e| Failure::Input(e.to_string()))?;
-    println!(
+    let (runs, bad) = merge(out, dirs).map_err(|e| Failure::Input(e.to_string()))?;
+    for (path, line) in &bad {
+        warn_bad_lines(path, std::slice::from_ref(line));
+    }
+    say!(
         "{runs} runs merged into {}",
         out.join("runs.jsonl").display()
     );
     report(out)
+}
+
+/// Lines of a runs file that are not records: said, one line each, and left alone.
+fn warn_bad_lines(path: &Path, bad: &[BadLine]) {
+    for line in bad {
+        eprintln!("warning: {}: {line}", path.display());
+    }
 }
 
 /// `I/N`, 1 ≤ I ≤ N, as a 0-based slice index and a count.
@@ -444,7 +480,7 @@ fn parse_shard(text: &str) -> Result<(usize, usize), Failure> {
 }
 
 fn print_summary(result: &RunResult) {
-    println!(
+    say!(
         "{} method, seed {}: {} of {} object(s) in the basket after {:.1} simulated s ({:.1} s wall), {}",
         result.method,
         result.seed,
@@ -477,16 +513,20 @@ fn print_summary(result: &RunResult) {
                 object.final_x, object.final_y, object.final_z
             ),
         };
-        println!(
+        say!(
             "  {:<16} at ({:+.3}, {:+.3}) yaw {:+.0}°: {found}, {} grasp attempt(s), {fate}",
-            object.kind, object.x, object.y, object.yaw_deg, object.grasp_attempts
+            object.kind,
+            object.x,
+            object.y,
+            object.yaw_deg,
+            object.grasp_attempts
         );
     }
 }
 
 fn check_scene(workcell: &Workcell, path: &Path) -> Result<(), Failure> {
     let scene = load_scene(workcell, path)?;
-    println!(
+    say!(
         "{}: valid; seed {}, time limit {} s, {} object(s)",
         path.display(),
         scene.seed,
@@ -494,7 +534,7 @@ fn check_scene(workcell: &Workcell, path: &Path) -> Result<(), Failure> {
         scene.objects.len()
     );
     for (i, object) in scene.objects.iter().enumerate() {
-        println!(
+        say!(
             "  object[{i}] {:<16} at ({:+.3}, {:+.3}) m, yaw {:+.1}°, {:.3} kg, {:.2} m tall, friction {:.2}",
             object.model.kind.name(),
             object.x_m,
@@ -506,7 +546,7 @@ fn check_scene(workcell: &Workcell, path: &Path) -> Result<(), Failure> {
         );
     }
     let s = scene.sensors;
-    println!(
+    say!(
         "  sensors: skin noise ±{}, dropout {}, false positives {}; F/T noise σ {} N, drift {} N/√s, saturates: {}",
         s.skin_noise,
         s.skin_dropout,
@@ -522,9 +562,9 @@ fn bench(workcell: &Arc<Workcell>, json: bool) -> Result<(), Failure> {
     let report = run_bench(workcell, SimConfig::default()).map_err(|e| Failure::Run(e.into()))?;
     if json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.into()))?;
-        println!("{text}");
+        say!("{text}");
     } else {
-        println!(
+        say!(
             "{:.1} simulated s in {:.2} wall s: {:.0}× real time; {} solver steps ({:.0}/s), {:.0} % of the time in free space",
             report.sim_time_s,
             report.wall_time_s,
@@ -533,7 +573,7 @@ fn bench(workcell: &Arc<Workcell>, json: bool) -> Result<(), Failure> {
             report.steps_per_s,
             100.0 * report.free_space_fraction
         );
-        println!(
+        say!(
             "the same script over an empty table: {:.0}× real time",
             report.empty_table_real_time_factor
         );

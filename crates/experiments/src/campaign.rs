@@ -2,14 +2,10 @@
 //! finishes, and resumable. Rerunning the same campaign in the same folder skips the runs
 //! already there, so a killed campaign loses at most the runs in flight.
 
-use std::collections::HashSet;
-use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-
-use serde::{Deserialize, Serialize};
 
 use blindgrasp_method::{Method, Search};
 use blindgrasp_model::scene::{Scene, SensorSettings};
@@ -17,7 +13,8 @@ use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
 use crate::protocol::{Experiment, MethodRole, Setting, scene_of, settings, shard};
-use crate::run::{RunResult, run_scene};
+use crate::records::{Appender, BadLine, RECORD_VERSION, RecordsError, RunKey, RunRecord};
+use crate::run::{RunResult, failed_run, run_scene};
 
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,46 +41,6 @@ pub struct Campaign {
     pub workcell: Arc<Workcell>,
 }
 
-/// One run as stored: one line of `runs.jsonl`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRecord {
-    pub experiment: String,
-    pub setting: String,
-    pub repetition: usize,
-    pub seed: u64,
-    /// The method's name and parameters hash (as in `result`); empty in records written
-    /// before methods were named.
-    #[serde(default)]
-    pub method: String,
-    #[serde(default)]
-    pub method_hash: String,
-    /// The sensor preset the scene ran with.
-    #[serde(default = "lab_sensors")]
-    pub sensors: String,
-    pub result: serde_json::Value,
-}
-
-fn lab_sensors() -> String {
-    "lab".to_string()
-}
-
-/// What identifies a run: the same setting and repetition by the same method and parameters
-/// with the same sensors.
-type RunKey = (String, String, usize, String, String, String);
-
-impl RunRecord {
-    fn key(&self) -> RunKey {
-        (
-            self.experiment.clone(),
-            self.setting.clone(),
-            self.repetition,
-            self.method.clone(),
-            self.method_hash.clone(),
-            self.sensors.clone(),
-        )
-    }
-}
-
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
     #[error("unknown sensor preset `{name}`, expected lab or paper")]
@@ -93,14 +50,18 @@ pub enum CampaignError {
         path: String,
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Records(#[from] RecordsError),
 }
 
 /// How much a campaign did this time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Progress {
     pub planned: usize,
     pub already_done: usize,
     pub ran: usize,
+    /// Lines of `runs.jsonl` that are not records: left in place, their runs run again.
+    pub bad_lines: Vec<BadLine>,
 }
 
 /// Settings `--quick` keeps of each experiment, spread evenly over its list.
@@ -199,21 +160,34 @@ impl Campaign {
 
     /// Runs what is not in `runs.jsonl` yet; `on_run` sees each finished run.
     pub fn run(&self, on_run: &(dyn Fn(&RunRecord) + Sync)) -> Result<Progress, CampaignError> {
-        let io = |path: &Path| {
-            let path = path.display().to_string();
-            move |source| CampaignError::Io {
-                path: path.clone(),
-                source,
-            }
-        };
-        std::fs::create_dir_all(&self.out).map_err(io(&self.out))?;
-        let path = self.runs_path();
-        let done = read_done(&path).map_err(io(&path))?;
+        self.run_with(
+            &|scene, method| run_scene(scene, &self.workcell, method, SimConfig::default()),
+            on_run,
+        )
+    }
+
+    /// `run` with `runner` making each run's result: a panic inside it becomes a failed run,
+    /// recorded, and the campaign goes on.
+    pub fn run_with(
+        &self,
+        runner: &(dyn Fn(&Scene, &Method) -> RunResult + Sync),
+        on_run: &(dyn Fn(&RunRecord) + Sync),
+    ) -> Result<Progress, CampaignError> {
+        std::fs::create_dir_all(&self.out).map_err(|source| CampaignError::Io {
+            path: self.out.display().to_string(),
+            source,
+        })?;
+        let (appender, existing) = Appender::open(&self.runs_path())?;
+        let done = existing.keys();
         let plan = self.plan();
         if let Some((setting, repetition)) = plan.first() {
             self.scene_of(setting, *repetition)?;
         }
-        self.write_methods(&plan).map_err(io(&self.out))?;
+        self.write_methods(&plan)
+            .map_err(|source| CampaignError::Io {
+                path: self.out.join("methods").display().to_string(),
+                source,
+            })?;
         let mut pending: Vec<(Setting, usize)> = plan
             .iter()
             .filter(|(s, r)| !done.contains(&self.key_of(s, *r)))
@@ -223,52 +197,31 @@ impl Campaign {
         if let Some(max) = self.max_runs {
             pending.truncate(max);
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .map_err(io(&path))?;
-        let writer = Mutex::new(file);
+        let writer = Mutex::new(appender);
         let next = AtomicUsize::new(0);
         let failure: Mutex<Option<CampaignError>> = Mutex::new(None);
         std::thread::scope(|scope| {
             for _ in 0..self.jobs.max(1) {
                 scope.spawn(|| {
-                    loop {
-                        let i = next.fetch_add(1, Ordering::SeqCst);
-                        let Some((setting, repetition)) = pending.get(i) else {
-                            break;
-                        };
+                    while let Some((setting, repetition)) =
+                        pending.get(next.fetch_add(1, Ordering::SeqCst))
+                    {
                         let Ok(scene) = self.scene_of(setting, *repetition) else {
                             break;
                         };
-                        let method = self.method_of(setting);
-                        let result: RunResult =
-                            run_scene(&scene, &self.workcell, method, SimConfig::default());
-                        let record = RunRecord {
-                            experiment: setting.experiment.name().to_string(),
-                            setting: setting.id.clone(),
-                            repetition: *repetition,
-                            seed: scene.seed,
-                            method: result.method.clone(),
-                            method_hash: result.method_hash.clone(),
-                            sensors: self.sensors.clone(),
-                            result: serde_json::to_value(&result).unwrap_or_default(),
+                        let record = self.record_of(setting, *repetition, &scene, runner);
+                        let written = match writer.lock() {
+                            Ok(mut appender) => {
+                                appender.append(&record).map_err(CampaignError::from)
+                            }
+                            Err(_) => Err(CampaignError::Io {
+                                path: self.runs_path().display().to_string(),
+                                source: std::io::Error::other("a writer panicked"),
+                            }),
                         };
-                        let mut line = serde_json::to_string(&record).unwrap_or_default();
-                        line.push('\n');
-                        // One whole line per write, flushed: a kill leaves whole lines only,
-                        // or one torn last line, which the next start drops.
-                        let written = writer
-                            .lock()
-                            .map_err(|_| std::io::Error::other("writer poisoned"))
-                            .and_then(|mut f| {
-                                f.write_all(line.as_bytes())?;
-                                f.flush()
-                            });
                         if let Err(e) = written {
                             if let Ok(mut slot) = failure.lock() {
-                                slot.get_or_insert(io(&path)(e));
+                                slot.get_or_insert(e);
                             }
                             break;
                         }
@@ -284,125 +237,58 @@ impl Campaign {
             planned: plan.len(),
             already_done,
             ran: pending.len(),
+            bad_lines: existing.bad_lines,
         })
     }
-}
 
-/// Combines the `runs.jsonl` of `dirs` into `out/runs.jsonl`: every run once (the first copy
-/// met wins), in a stable order. Returns how many runs it holds.
-pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<usize, CampaignError> {
-    let mut seen = HashSet::new();
-    let mut merged: Vec<RunRecord> = Vec::new();
-    for dir in dirs {
-        let path = dir.join("runs.jsonl");
-        let records = crate::summary::read_records(&path).map_err(|source| CampaignError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        for record in records {
-            if seen.insert(record.key()) {
-                merged.push(record);
-            }
+    /// One run, isolated: a panic in `runner` is a failed run with the panic's message.
+    fn record_of(
+        &self,
+        setting: &Setting,
+        repetition: usize,
+        scene: &Scene,
+        runner: &(dyn Fn(&Scene, &Method) -> RunResult + Sync),
+    ) -> RunRecord {
+        let method = self.method_of(setting);
+        let result =
+            catch_unwind(AssertUnwindSafe(|| runner(scene, method))).unwrap_or_else(|panic| {
+                let message = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown".to_string());
+                failed_run(scene, method, format!("the run panicked: {message}"))
+            });
+        RunRecord {
+            version: RECORD_VERSION,
+            experiment: setting.experiment.name().to_string(),
+            setting: setting.id.clone(),
+            repetition,
+            seed: scene.seed,
+            method: result.method.clone(),
+            method_hash: result.method_hash.clone(),
+            sensors: self.sensors.clone(),
+            result: serde_json::to_value(&result).unwrap_or_default(),
         }
     }
-    merged.sort_by_key(RunRecord::key);
-    std::fs::create_dir_all(out).map_err(|source| CampaignError::Io {
-        path: out.display().to_string(),
-        source,
-    })?;
-    let mut text = String::new();
-    for record in &merged {
-        text.push_str(&serde_json::to_string(record).unwrap_or_default());
-        text.push('\n');
-    }
-    let path = out.join("runs.jsonl");
-    std::fs::write(&path, text).map_err(|source| CampaignError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
-    Ok(merged.len())
-}
-
-/// The keys of the runs already in `runs.jsonl`. A torn last line (a kill mid-write) is cut
-/// off the file so that new lines append cleanly.
-fn read_done(path: &Path) -> std::io::Result<HashSet<RunKey>> {
-    let mut done = HashSet::new();
-    let Ok(file) = File::open(path) else {
-        return Ok(done);
-    };
-    let mut good_bytes = 0u64;
-    let mut torn = false;
-    for line in BufReader::new(file).split(b'\n') {
-        let line = line?;
-        match serde_json::from_slice::<RunRecord>(&line) {
-            Ok(record) => {
-                done.insert(record.key());
-                good_bytes += line.len() as u64 + 1;
-            }
-            Err(_) => {
-                torn = true;
-                break;
-            }
-        }
-    }
-    if torn {
-        OpenOptions::new()
-            .write(true)
-            .open(path)?
-            .set_len(good_bytes)?;
-    }
-    Ok(done)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::records::{Runs, merge};
+    use std::collections::HashSet;
+    use std::io::Write;
+    use std::path::Path;
 
-    #[test]
-    fn shards_merged_equal_one_unsharded_campaign() {
-        let base = std::env::temp_dir().join(format!("blindgrasp-shards-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&base);
-        let quick = |out: PathBuf, shard| Campaign {
-            experiments: vec![Experiment::Table1, Experiment::Shape],
+    fn campaign(dir: &Path, experiments: Vec<Experiment>, max_runs: Option<usize>) -> Campaign {
+        Campaign {
+            experiments,
             method: Method::named("tuned").unwrap(),
             baseline: Method::named("baseline").unwrap(),
             sensors: "lab".into(),
             repetitions: Some(1),
             quick: true,
-            shard,
-            jobs: 2,
-            out,
-            max_runs: None,
-            workcell: Arc::new(Workcell::default()),
-        };
-        quick(base.join("whole"), None).run(&|_| {}).unwrap();
-        quick(base.join("a"), Some((0, 2))).run(&|_| {}).unwrap();
-        quick(base.join("b"), Some((1, 2))).run(&|_| {}).unwrap();
-        let n = merge(&base.join("merged"), &[base.join("a"), base.join("b")]).unwrap();
-        let comparable = |dir: &str| {
-            let mut runs: Vec<(String, String, usize, String)> = records(&base.join(dir))
-                .into_iter()
-                .map(|mut r| {
-                    r.result["wall_time_s"] = serde_json::Value::Null;
-                    (r.experiment, r.setting, r.repetition, r.result.to_string())
-                })
-                .collect();
-            runs.sort();
-            runs
-        };
-        assert_eq!(n, comparable("whole").len());
-        assert_eq!(comparable("merged"), comparable("whole"));
-        let _ = std::fs::remove_dir_all(&base);
-    }
-
-    fn campaign(dir: &Path, max_runs: Option<usize>) -> Campaign {
-        Campaign {
-            experiments: vec![Experiment::Table1],
-            method: Method::named("tuned").unwrap(),
-            baseline: Method::named("baseline").unwrap(),
-            sensors: "lab".into(),
-            repetitions: Some(1),
-            quick: false,
             shard: None,
             jobs: 2,
             out: dir.to_path_buf(),
@@ -411,22 +297,67 @@ mod tests {
         }
     }
 
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("blindgrasp-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
     fn records(dir: &Path) -> Vec<RunRecord> {
-        std::fs::read_to_string(dir.join("runs.jsonl"))
+        Runs::read(&dir.join("runs.jsonl"))
             .unwrap()
+            .sorted_records()
+    }
+
+    /// The lines of `dir`'s runs.jsonl, sorted, with the wall time (which no two runs share)
+    /// blanked in place.
+    fn lines_but_wall_time(dir: &Path) -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
+        let mut lines: Vec<String> = text
             .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect()
+            .map(|line| {
+                let at = line.find("\"wall_time_s\":").unwrap() + "\"wall_time_s\":".len();
+                let end = at + line[at..].find([',', '}']).unwrap();
+                format!("{}{}", &line[..at], &line[end..])
+            })
+            .collect();
+        lines.sort();
+        lines
+    }
+
+    #[test]
+    fn shards_merged_equal_one_unsharded_campaign_byte_for_byte() {
+        let base = temp("shards");
+        let sharded = |out: PathBuf, shard| Campaign {
+            shard,
+            ..campaign(&out, vec![Experiment::Table1, Experiment::Shape], None)
+        };
+        sharded(base.join("whole"), None).run(&|_| {}).unwrap();
+        sharded(base.join("a"), Some((0, 2))).run(&|_| {}).unwrap();
+        sharded(base.join("b"), Some((1, 2))).run(&|_| {}).unwrap();
+        let (n, bad) = merge(&base.join("merged"), &[base.join("a"), base.join("b")]).unwrap();
+        assert!(bad.is_empty());
+        assert_eq!(n, records(&base.join("whole")).len());
+        assert_eq!(
+            lines_but_wall_time(&base.join("merged")),
+            lines_but_wall_time(&base.join("whole"))
+        );
+        let _ = std::fs::remove_dir_all(&base);
     }
 
     #[test]
     fn a_stopped_campaign_resumes_to_every_run_exactly_once() {
-        let dir = std::env::temp_dir().join(format!("blindgrasp-campaign-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let dir = temp("campaign");
+        let table1 = || campaign(&dir, vec![Experiment::Table1], None);
         // Two runs, then a kill that tears the last line mid-write.
-        let first = campaign(&dir, Some(2)).run(&|_| {}).unwrap();
+        let first = Campaign {
+            max_runs: Some(2),
+            ..table1()
+        }
+        .run(&|_| {})
+        .unwrap();
         assert_eq!((first.planned, first.already_done, first.ran), (4, 0, 2));
-        let mut file = OpenOptions::new()
+        let mut file = std::fs::OpenOptions::new()
             .append(true)
             .open(dir.join("runs.jsonl"))
             .unwrap();
@@ -434,19 +365,53 @@ mod tests {
             .unwrap();
         drop(file);
         // The rerun drops the torn line and runs only what is missing.
-        let second = campaign(&dir, None).run(&|_| {}).unwrap();
+        let second = table1().run(&|_| {}).unwrap();
         assert_eq!((second.already_done, second.ran), (2, 2));
         let all = records(&dir);
         let keys: HashSet<_> = all.iter().map(RunRecord::key).collect();
         assert_eq!(all.len(), 4);
         assert_eq!(keys.len(), 4, "a run was stored twice");
-        // Nothing left to do.
-        let third = campaign(&dir, None).run(&|_| {}).unwrap();
+        let third = table1().run(&|_| {}).unwrap();
         assert_eq!((third.already_done, third.ran), (4, 0));
         // The results are real runs: the skin method's empty table was scanned to the end.
         let empty = all.iter().find(|r| r.setting == "skin/empty").unwrap();
         assert_eq!(empty.result["objects_total"], 0);
         assert!(empty.result["sim_time_s"].as_f64().unwrap() > 60.0);
+        // Another method's runs are not this one's: the skin rows run again under `paper`.
+        let paper = Campaign {
+            method: Method::named("paper").unwrap(),
+            ..table1()
+        }
+        .run(&|_| {})
+        .unwrap();
+        assert_eq!((paper.already_done, paper.ran), (2, 2));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_panicking_run_is_recorded_as_failed_and_the_campaign_goes_on() {
+        let dir = temp("panic");
+        let shape = campaign(&dir, vec![Experiment::Shape], None);
+        let progress = shape
+            .run_with(
+                &|scene, method| {
+                    if scene.objects[0].model.kind.name() == "wood_block" {
+                        panic!("a solver blew up");
+                    }
+                    failed_run(scene, method, "not simulated in this test".into())
+                },
+                &|_| {},
+            )
+            .unwrap();
+        assert_eq!(progress.ran, 4);
+        let all = records(&dir);
+        assert_eq!(all.len(), 4);
+        let failures: Vec<&str> = all
+            .iter()
+            .filter_map(|r| r.result["failure"].as_str())
+            .filter(|f| f.contains("panicked: a solver blew up"))
+            .collect();
+        assert_eq!(failures.len(), 1, "{all:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -5,10 +5,11 @@ pub mod campaign;
 pub mod figures;
 mod font;
 pub mod protocol;
+pub mod records;
 pub mod report;
 pub mod run;
 pub mod summary;
 pub mod trace;
 
-pub use run::{ObjectResult, RunResult, run_scene};
+pub use run::{ObjectResult, RunResult, failed_run, run_scene};
 pub use trace::draw_trace;

@@ -112,12 +112,13 @@ pub fn render(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::RunRecord;
+    use crate::records::RunRecord;
     use crate::summary::summarize;
 
     #[test]
     fn the_tables_carry_our_numbers_beside_the_papers() {
         let run = |experiment: &str, setting: &str, time: f64, in_basket: u64| RunRecord {
+            version: 1,
             experiment: experiment.into(),
             setting: setting.into(),
             repetition: 0,

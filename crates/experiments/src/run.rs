@@ -136,6 +136,56 @@ impl Observer<SimRobot> for Judge {
     }
 }
 
+/// Every object of `scene` where it was placed, nothing yet known about it.
+fn as_placed(scene: &Scene) -> Vec<ObjectResult> {
+    scene
+        .objects
+        .iter()
+        .map(|o| ObjectResult {
+            kind: o.model.kind.name().to_string(),
+            x: o.x_m,
+            y: o.y_m,
+            yaw_deg: o.yaw_rad.to_degrees(),
+            found: false,
+            in_basket: false,
+            grasp_attempts: 0,
+            localization_error_m: None,
+            true_centre_at_estimate: None,
+            time_in_basket_s: None,
+            pushed_in: false,
+            off_table: false,
+            final_x: o.x_m,
+            final_y: o.y_m,
+            final_z: 0.0,
+        })
+        .collect()
+}
+
+/// The result of a run that could not be run (`reason`): every object where it was placed.
+pub fn failed_run(scene: &Scene, method: &Method, reason: String) -> RunResult {
+    let objects = as_placed(scene);
+    RunResult {
+        method: method.name.clone(),
+        method_hash: method.parameters_hash(),
+        commit: COMMIT.to_string(),
+        sensors: scene.sensors,
+        seed: scene.seed,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+        objects_total: objects.len(),
+        objects_in_basket: 0,
+        success_rate: if objects.is_empty() { 1.0 } else { 0.0 },
+        failure: Some(reason.clone()),
+        end: RunEnd::Failed { reason },
+        lowest_arm_point_m: f64::NAN,
+        ticks_outside_joint_limits: 0,
+        collision_stops: 0,
+        force_limit_stops: 0,
+        objects,
+        timeline: Vec::new(),
+    }
+}
+
 /// The commit this binary was built from.
 pub const COMMIT: &str = env!("BLINDGRASP_COMMIT");
 
@@ -148,27 +198,7 @@ pub fn run_scene(
 ) -> RunResult {
     let started = Instant::now();
     let mut judge = Judge {
-        objects: scene
-            .objects
-            .iter()
-            .map(|o| ObjectResult {
-                kind: o.model.kind.name().to_string(),
-                x: o.x_m,
-                y: o.y_m,
-                yaw_deg: o.yaw_rad.to_degrees(),
-                found: false,
-                in_basket: false,
-                grasp_attempts: 0,
-                localization_error_m: None,
-                true_centre_at_estimate: None,
-                time_in_basket_s: None,
-                pushed_in: false,
-                off_table: false,
-                final_x: o.x_m,
-                final_y: o.y_m,
-                final_z: 0.0,
-            })
-            .collect(),
+        objects: as_placed(scene),
         target: None,
         last_release_s: None,
     };

@@ -2,11 +2,10 @@
 //! with a 95 % interval and the mean ± sd of the time and of the grasp attempts.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use serde::Serialize;
 
-use crate::campaign::RunRecord;
+use crate::records::RunRecord;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeanSd {
@@ -108,7 +107,8 @@ fn group(records: &[&RunRecord]) -> Group {
     }
 }
 
-/// Summarizes the records by experiment and setting.
+/// Summarizes the records by experiment and setting (in the order given: pass them sorted,
+/// as `Runs::sorted_records` does, for sums that do not depend on the order runs finished).
 pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
     let mut by_experiment: BTreeMap<String, Vec<&RunRecord>> = BTreeMap::new();
     for record in records {
@@ -136,15 +136,6 @@ pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
         .collect()
 }
 
-/// Reads every whole line of a `runs.jsonl`.
-pub fn read_records(path: &Path) -> std::io::Result<Vec<RunRecord>> {
-    let text = std::fs::read_to_string(path)?;
-    Ok(text
-        .lines()
-        .filter_map(|line| serde_json::from_str(line).ok())
-        .collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,6 +156,7 @@ mod tests {
     #[test]
     fn runs_group_by_experiment_and_setting() {
         let record = |setting: &str, in_basket: u64, time: f64| RunRecord {
+            version: 1,
             experiment: "shape".into(),
             setting: setting.into(),
             repetition: 0,
@@ -192,5 +184,49 @@ mod tests {
         let time = a.time_s.as_ref().unwrap();
         assert!((time.mean - 150.0).abs() < 1e-12 && (time.sd - 70.710678).abs() < 1e-5);
         assert_eq!(shape.overall.grasp_attempts.as_ref().unwrap().mean, 2.0);
+    }
+
+    #[test]
+    fn a_summary_does_not_depend_on_the_order_runs_finished_in() {
+        use crate::records::Runs;
+        // Times whose sum changes in the last digit with the order of addition.
+        let line = |repetition: usize, time: f64| {
+            serde_json::to_string(&RunRecord {
+                version: 1,
+                experiment: "shape".into(),
+                setting: "a".into(),
+                repetition,
+                seed: 1,
+                method: "tuned".into(),
+                method_hash: String::new(),
+                sensors: "lab".into(),
+                result: serde_json::json!({"objects_total": 1, "sim_time_s": time, "objects": []}),
+            })
+            .unwrap()
+                + "\n"
+        };
+        let times = [0.1, 1e16, -1e16, 0.2, 0.3];
+        let forwards: String = times.iter().enumerate().map(|(i, t)| line(i, *t)).collect();
+        let backwards: String = times
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, t)| line(i, *t))
+            .collect();
+        let summary = |text: &str| {
+            let summary = summarize(&Runs::parse(text.as_bytes()).sorted_records());
+            serde_json::to_string(&summary).unwrap()
+        };
+        assert_eq!(summary(&forwards), summary(&backwards));
+        // Unsorted, the order shows.
+        let unsorted = |text: &str| {
+            let records: Vec<RunRecord> = Runs::parse(text.as_bytes())
+                .records
+                .into_iter()
+                .map(|(r, _)| r)
+                .collect();
+            serde_json::to_string(&summarize(&records)).unwrap()
+        };
+        assert_ne!(unsorted(&forwards), unsorted(&backwards));
     }
 }

@@ -1,0 +1,401 @@
+//! `runs.jsonl`: one run record per line, and the only code that appends, reads and merges
+//! it. Nothing here ever deletes a record: only a torn final line (a kill mid-write) is cut,
+//! any other line that is not a record is reported with its number and left where it is.
+
+use std::collections::HashSet;
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Written into every record; records without one are from before versions (0).
+pub const RECORD_VERSION: u32 = 1;
+
+/// One run as stored: one line of `runs.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    #[serde(default)]
+    pub version: u32,
+    pub experiment: String,
+    pub setting: String,
+    pub repetition: usize,
+    pub seed: u64,
+    /// The method's name and parameters hash (as in `result`); empty in records written
+    /// before methods were named.
+    #[serde(default)]
+    pub method: String,
+    #[serde(default)]
+    pub method_hash: String,
+    /// The sensor preset the scene ran with.
+    #[serde(default = "lab_sensors")]
+    pub sensors: String,
+    /// The `RunResult`, as written.
+    pub result: serde_json::Value,
+}
+
+fn lab_sensors() -> String {
+    "lab".to_string()
+}
+
+/// What identifies a run: the same setting and repetition by the same method and parameters
+/// with the same sensors.
+pub type RunKey = (String, String, usize, String, String, String);
+
+impl RunRecord {
+    pub fn key(&self) -> RunKey {
+        (
+            self.experiment.clone(),
+            self.setting.clone(),
+            self.repetition,
+            self.method.clone(),
+            self.method_hash.clone(),
+            self.sensors.clone(),
+        )
+    }
+}
+
+/// A line that is not a run record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadLine {
+    /// 1-based.
+    pub line: usize,
+    pub problem: String,
+}
+
+impl std::fmt::Display for BadLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "line {}: {} (left in place, not counted)",
+            self.line, self.problem
+        )
+    }
+}
+
+/// A whole `runs.jsonl`, read.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Runs {
+    /// Every record once, in file order, with its line as written (a later copy of a key is
+    /// a duplicate and is left out).
+    pub records: Vec<(RunRecord, String)>,
+    pub bad_lines: Vec<BadLine>,
+    pub duplicates: usize,
+    /// The last line has no newline and is not a record: a write cut short.
+    pub torn_tail: bool,
+}
+
+impl Runs {
+    /// Parses `bytes`; never fails (a file of garbage is all bad lines).
+    pub fn parse(bytes: &[u8]) -> Runs {
+        let mut runs = Runs::default();
+        let mut seen = HashSet::new();
+        let ends_in_newline = bytes.last() == Some(&b'\n');
+        let lines: Vec<&[u8]> = bytes.split(|b| *b == b'\n').collect();
+        // After the final newline split gives one empty piece that is not a line.
+        let count = if ends_in_newline {
+            lines.len() - 1
+        } else {
+            lines.len()
+        };
+        for (i, line) in lines.iter().take(count).enumerate() {
+            let parsed = std::str::from_utf8(line)
+                .map_err(|e| format!("not UTF-8 ({e})"))
+                .and_then(|text| {
+                    serde_json::from_str::<RunRecord>(text)
+                        .map(|record| (record, text.to_string()))
+                        .map_err(|e| format!("not a run record ({e})"))
+                });
+            match parsed {
+                Ok((record, text)) => {
+                    if seen.insert(record.key()) {
+                        runs.records.push((record, text));
+                    } else {
+                        runs.duplicates += 1;
+                    }
+                }
+                Err(_) if i + 1 == count && !ends_in_newline => runs.torn_tail = true,
+                Err(problem) if line.is_empty() => runs.bad_lines.push(BadLine {
+                    line: i + 1,
+                    problem: format!("blank; {problem}"),
+                }),
+                Err(problem) => runs.bad_lines.push(BadLine {
+                    line: i + 1,
+                    problem,
+                }),
+            }
+        }
+        runs
+    }
+
+    /// Reads `path`; a missing file holds no runs.
+    pub fn read(path: &Path) -> std::io::Result<Runs> {
+        match std::fs::read(path) {
+            Ok(bytes) => Ok(Runs::parse(&bytes)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Runs::default()),
+            Err(e) => Err(e),
+        }
+    }
+
+    pub fn keys(&self) -> HashSet<RunKey> {
+        self.records.iter().map(|(r, _)| r.key()).collect()
+    }
+
+    /// The records alone, sorted by key: what summaries are computed over, so that they do
+    /// not depend on the order runs finished in.
+    pub fn sorted_records(&self) -> Vec<RunRecord> {
+        let mut records: Vec<RunRecord> = self.records.iter().map(|(r, _)| r.clone()).collect();
+        records.sort_by_key(RunRecord::key);
+        records
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordsError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error(
+        "{path} is in use by another campaign (its lock {lock} is held); wait for it or use another --out"
+    )]
+    Busy { path: String, lock: String },
+}
+
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> RecordsError + '_ {
+    move |source| RecordsError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The one writer of a `runs.jsonl`: holds the folder's lock for as long as it lives (the
+/// operating system releases it if the process dies), and appends whole lines.
+pub struct Appender {
+    file: File,
+    path: PathBuf,
+    _lock: File,
+}
+
+impl Appender {
+    /// Locks `path`'s folder, cuts a torn final line, ends a last line that lacks its newline,
+    /// and returns the runs already there.
+    pub fn open(path: &Path) -> Result<(Appender, Runs), RecordsError> {
+        let lock_path = path.with_extension("lock");
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(io_error(&lock_path))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                return Err(RecordsError::Busy {
+                    path: path.display().to_string(),
+                    lock: lock_path.display().to_string(),
+                });
+            }
+            Err(TryLockError::Error(e)) => return Err(io_error(&lock_path)(e)),
+        }
+        let mut file = OpenOptions::new()
+            .create(true)
+            .read(true)
+            .append(true)
+            .open(path)
+            .map_err(io_error(path))?;
+        let mut bytes = Vec::new();
+        file.read_to_end(&mut bytes).map_err(io_error(path))?;
+        let runs = Runs::parse(&bytes);
+        if runs.torn_tail {
+            let keep = bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+            file.set_len(keep as u64).map_err(io_error(path))?;
+        } else if !bytes.is_empty() && bytes.last() != Some(&b'\n') {
+            file.write_all(b"\n").map_err(io_error(path))?;
+        }
+        file.seek(SeekFrom::End(0)).map_err(io_error(path))?;
+        Ok((
+            Appender {
+                file,
+                path: path.to_path_buf(),
+                _lock: lock,
+            },
+            runs,
+        ))
+    }
+
+    /// One whole line per write, flushed: a kill leaves whole lines, or one torn last line.
+    pub fn append(&mut self, record: &RunRecord) -> Result<(), RecordsError> {
+        let mut line = serde_json::to_string(record).map_err(|e| RecordsError::Io {
+            path: self.path.display().to_string(),
+            source: std::io::Error::other(e),
+        })?;
+        line.push('\n');
+        self.file
+            .write_all(line.as_bytes())
+            .and_then(|()| self.file.flush())
+            .map_err(io_error(&self.path))
+    }
+}
+
+/// Combines the `runs.jsonl` of `dirs` into `out/runs.jsonl`: every run once (the first copy
+/// met wins), sorted by key, each line exactly as it was written. Returns the merged runs
+/// and every bad line met, by file.
+pub fn merge(
+    out: &Path,
+    dirs: &[PathBuf],
+) -> Result<(usize, Vec<(PathBuf, BadLine)>), RecordsError> {
+    let mut seen = HashSet::new();
+    let mut merged: Vec<(RunKey, String)> = Vec::new();
+    let mut bad = Vec::new();
+    for dir in dirs {
+        let path = dir.join("runs.jsonl");
+        if !path.exists() {
+            return Err(io_error(&path)(std::io::ErrorKind::NotFound.into()));
+        }
+        let runs = Runs::read(&path).map_err(io_error(&path))?;
+        bad.extend(runs.bad_lines.into_iter().map(|b| (path.clone(), b)));
+        for (record, text) in runs.records {
+            if seen.insert(record.key()) {
+                merged.push((record.key(), text));
+            }
+        }
+    }
+    merged.sort();
+    std::fs::create_dir_all(out).map_err(io_error(out))?;
+    let path = out.join("runs.jsonl");
+    let (mut appender, existing) = Appender::open(&path)?;
+    if !existing.records.is_empty() || !existing.bad_lines.is_empty() {
+        return Err(io_error(&path)(std::io::Error::other(
+            "already holds runs; merge into an empty folder",
+        )));
+    }
+    let text: String = merged.iter().map(|(_, line)| format!("{line}\n")).collect();
+    appender
+        .file
+        .write_all(text.as_bytes())
+        .map_err(io_error(&path))?;
+    Ok((merged.len(), bad))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(setting: &str) -> RunRecord {
+        RunRecord {
+            version: RECORD_VERSION,
+            experiment: "shape".into(),
+            setting: setting.into(),
+            repetition: 0,
+            seed: 1,
+            method: "tuned".into(),
+            method_hash: "00".into(),
+            sensors: "lab".into(),
+            result: serde_json::json!({"objects_total": 1, "sim_time_s": 0.1 + 0.2}),
+        }
+    }
+
+    fn line(setting: &str) -> String {
+        serde_json::to_string(&record(setting)).unwrap() + "\n"
+    }
+
+    fn dir(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("blindgrasp-records-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_bad_line_in_the_middle_is_reported_and_kept() {
+        let dir = dir("middle");
+        let path = dir.join("runs.jsonl");
+        let mut text = line("a") + "{\"experiment\":\"sh\n" + "\n" + &line("b");
+        text.push('\u{1}');
+        let mut bytes = text.into_bytes();
+        bytes.extend_from_slice(&[0xff, b'\n']);
+        bytes.extend_from_slice(line("c").as_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let (mut appender, runs) = Appender::open(&path).unwrap();
+        let settings: Vec<&str> = runs
+            .records
+            .iter()
+            .map(|(r, _)| r.setting.as_str())
+            .collect();
+        assert_eq!(settings, ["a", "b", "c"]);
+        let lines: Vec<usize> = runs.bad_lines.iter().map(|b| b.line).collect();
+        assert_eq!(lines, [2, 3, 5]);
+        assert!(
+            runs.bad_lines[2].problem.contains("UTF-8"),
+            "{:?}",
+            runs.bad_lines
+        );
+        appender.append(&record("d")).unwrap();
+        drop(appender);
+        // Nothing was deleted; the new record follows on its own line.
+        let after = std::fs::read(&path).unwrap();
+        assert_eq!(after[..bytes.len()], bytes[..]);
+        assert_eq!(Runs::read(&path).unwrap().records.len(), 4);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_torn_last_line_is_cut_and_a_missing_newline_added() {
+        let dir = dir("tail");
+        let path = dir.join("runs.jsonl");
+        std::fs::write(&path, line("a") + "{\"experiment\":\"sha").unwrap();
+        let (mut appender, runs) = Appender::open(&path).unwrap();
+        assert!(runs.torn_tail && runs.bad_lines.is_empty());
+        appender.append(&record("b")).unwrap();
+        drop(appender);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            line("a") + &line("b")
+        );
+        // A whole last record without its newline is kept and ended.
+        let whole = line("a");
+        std::fs::write(&path, whole.trim_end()).unwrap();
+        let (mut appender, runs) = Appender::open(&path).unwrap();
+        assert_eq!(runs.records.len(), 1);
+        appender.append(&record("b")).unwrap();
+        drop(appender);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            line("a") + &line("b")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_while_the_first_holds_the_folder() {
+        let dir = dir("lock");
+        let path = dir.join("runs.jsonl");
+        let first = Appender::open(&path).unwrap();
+        let second = Appender::open(&path);
+        assert!(matches!(second, Err(RecordsError::Busy { .. })));
+        drop(first);
+        assert!(Appender::open(&path).is_ok());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn merging_keeps_every_line_byte_for_byte_and_each_run_once() {
+        let base = dir("merge");
+        let (a, b) = (base.join("a"), base.join("b"));
+        std::fs::create_dir_all(&a).unwrap();
+        std::fs::create_dir_all(&b).unwrap();
+        // A float whose shortest form is long: 0.30000000000000004.
+        std::fs::write(a.join("runs.jsonl"), line("y") + &line("x")).unwrap();
+        std::fs::write(b.join("runs.jsonl"), line("x") + "garbage\n" + &line("z")).unwrap();
+        let (count, bad) = merge(&base.join("out"), &[a, b.clone()]).unwrap();
+        assert_eq!(count, 3);
+        assert_eq!(bad.len(), 1);
+        assert_eq!(bad[0].0, b.join("runs.jsonl"));
+        let merged = std::fs::read_to_string(base.join("out/runs.jsonl")).unwrap();
+        assert_eq!(merged, line("x") + &line("y") + &line("z"));
+        let _ = std::fs::remove_dir_all(&base);
+    }
+}
