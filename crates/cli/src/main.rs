@@ -172,6 +172,17 @@ fn stdout_failed(error: std::io::Error) -> ! {
     std::process::exit(1);
 }
 
+/// `text` on one line: newlines and other control characters (from a user's own strings)
+/// escaped.
+fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().collect(),
+            c => c.to_string(),
+        })
+        .collect()
+}
+
 /// A failure and the exit status it deserves.
 enum Failure {
     Input(String),
@@ -209,6 +220,12 @@ fn main() -> ExitCode {
         }),
         Command::Report { dir } => report(&dir),
         Command::Experiment { name, paths, .. } if name == "merge" => merge_runs(&paths),
+        Command::Experiment { name, paths, .. } if !paths.is_empty() => {
+            Err(Failure::Input(format!(
+                "unexpected argument `{}` after `experiment {name}` (only merge takes folders; the output folder is --out)",
+                paths[0].display()
+            )))
+        }
         Command::Experiment {
             name,
             paths: _,
@@ -234,11 +251,12 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
-            eprintln!("error: {message}");
+            eprintln!("error: {}", one_line(&message));
             ExitCode::from(2)
         }
+        // The errors carry their cause in their own message; `{:#}` would print it twice.
         Err(Failure::Run(error)) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", one_line(&error.to_string()));
             ExitCode::from(1)
         }
     }
@@ -307,11 +325,23 @@ fn run(
         draw_trace(&result, &workcell.cell, &dir.join("trace.png"))
             .map_err(|e| Failure::Run(e.into()))?;
     }
+    let wrote = out.map(|dir| {
+        format!(
+            "wrote {} (result.json, method.toml, trace.png)",
+            dir.display()
+        )
+    });
     if json {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
         say!("{text}");
     } else {
         print_summary(&result);
+    }
+    // Beside JSON on stdout, the note goes to stderr.
+    match wrote {
+        Some(note) if json => eprintln!("{note}"),
+        Some(note) => say!("{note}"),
+        None => {}
     }
     match &result.failure {
         Some(reason) => Err(Failure::Run(anyhow::anyhow!("the run failed: {reason}"))),
@@ -345,6 +375,19 @@ fn experiment(
             "--reps and --jobs must be at least 1".into(),
         ));
     }
+    if let Some(reps) = reps.filter(|&r| r > MAX_REPETITIONS) {
+        return Err(Failure::Input(format!(
+            "--reps {reps}: at most {MAX_REPETITIONS} (the paper's are 5 and 10)"
+        )));
+    }
+    if out.exists() && !out.is_dir() {
+        return Err(Failure::Input(format!(
+            "--out {}: not a folder",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(&out)
+        .map_err(|e| Failure::Input(format!("--out {}: {e}", out.display())))?;
     let method = load_method(method)?;
     // A customized baseline is Table I's baseline too.
     let baseline = match method.config.search {
@@ -391,6 +434,10 @@ fn experiment(
     );
     report(&campaign.out)
 }
+
+/// Repetitions per setting a campaign may ask for: more is a typo that would plan billions of
+/// runs.
+const MAX_REPETITIONS: usize = 1000;
 
 /// Summarizes DIR/runs.jsonl into DIR/summary.json and prints a line per experiment.
 fn report(dir: &Path) -> Result<(), Failure> {

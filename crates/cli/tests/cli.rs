@@ -106,6 +106,10 @@ fn run_writes_its_result_and_a_picture() {
         summary.contains("chips_can") && summary.contains("in the basket"),
         "{summary}"
     );
+    assert!(
+        summary.contains(&format!("wrote {}", dir.display())),
+        "{summary}"
+    );
     let result: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap();
     assert_eq!(result["objects_in_basket"], 1);
@@ -324,4 +328,39 @@ fn a_closed_stdout_ends_the_run_quietly() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn rough_input_gets_one_escaped_line_and_exit_2() {
+    let file = scene_file("not-a-folder.toml", "");
+    let kind = scene_file(
+        "kind.toml",
+        "[[object]]\nkind = \"a\\nb\\u0007\"\nx = 0.0\ny = 0.6\n",
+    );
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["experiment", "table1", "results/x"],
+            "unexpected argument `results/x`",
+        ),
+        (
+            vec!["experiment", "table1", "--reps", "1000000000000"],
+            "--reps 1000000000000: at most",
+        ),
+        (
+            vec!["experiment", "table1", "--out", file.to_str().unwrap()],
+            "not a folder",
+        ),
+        (vec!["run", "--out", file.to_str().unwrap()], "--out"),
+        (
+            vec!["scene", "check", kind.to_str().unwrap()],
+            "unknown kind `a\\nb\\u{7}`",
+        ),
+    ];
+    for (args, expected) in cases {
+        let out = blindgrasp(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let message = String::from_utf8(out.stderr).unwrap();
+        assert!(message.contains(expected), "{args:?}: {message}");
+        assert_eq!(message.lines().count(), 1, "{args:?}: {message}");
+    }
 }
