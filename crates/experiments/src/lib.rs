@@ -4,6 +4,7 @@
 pub mod campaign;
 pub mod figures;
 mod font;
+pub mod judge;
 pub mod protocol;
 pub mod records;
 pub mod report;

@@ -56,10 +56,13 @@ pub fn render(
             ours.map_or(0, |g| g.runs)
         );
     }
-    let _ = writeln!(md, "\n## Table II: success rates (objects in the basket)\n");
     let _ = writeln!(
         md,
-        "| | ours (95 % interval) | runs | failed runs | paper, simulation | paper, real |\n|---|---|---|---|---|---|"
+        "\n## Table II: success rates (objects placed in the basket by the gripper)\n"
+    );
+    let _ = writeln!(
+        md,
+        "| | ours (95 % interval) | pushed in | runs | failed runs | paper, simulation | paper, real |\n|---|---|---|---|---|---|---|"
     );
     for (label, experiment, paper_sim, paper_real) in PAPER_TABLE2 {
         let ours = summary.get(experiment).map(|e| &e.overall);
@@ -73,12 +76,14 @@ pub fn render(
         });
         let _ = writeln!(
             md,
-            "| {label} | {rate} | {} | {} | {paper_sim:.1} % | {} |",
+            "| {label} | {rate} | {} | {} | {} | {paper_sim:.1} % | {} |",
+            ours.map_or(0, |g| g.pushed_in),
             ours.map_or(0, |g| g.runs),
             ours.map_or(0, |g| g.failed_runs),
             paper_real.map_or("–".into(), |r| format!("{r:.1} %"))
         );
     }
+    lost_objects(&mut md, summary);
     let _ = writeln!(md, "\n## Grasp attempts per found object (mean ± sd)\n");
     let _ = writeln!(
         md,
@@ -107,6 +112,21 @@ pub fn render(
         "\nPer-setting numbers are in `summary.json` (also as SVG beside each PNG)."
     );
     md
+}
+
+/// Every object not placed, by the first thing that went wrong with it, per experiment.
+fn lost_objects(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>) {
+    let _ = writeln!(
+        md,
+        "\n## Objects not placed, by the first thing that went wrong\n\n| experiment | cause | objects |\n|---|---|---|"
+    );
+    for (name, experiment) in summary {
+        let mut causes: Vec<(&String, &usize)> = experiment.overall.lost_by_cause.iter().collect();
+        causes.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+        for (cause, count) in causes {
+            let _ = writeln!(md, "| {name} | {} | {count} |", cause.replace('_', " "));
+        }
+    }
 }
 
 #[cfg(test)]

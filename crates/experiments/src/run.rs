@@ -2,11 +2,12 @@
 
 use std::time::Instant;
 
-use nalgebra::Point2;
 use serde::Serialize;
 
 use blindgrasp_hardware::Robot;
-use blindgrasp_method::{Event, Method, Observer, RunEnd, TimedEvent};
+
+use crate::judge::{Judge, Outcome, Problem, Sample, Story, Watched, attribute};
+use blindgrasp_method::{Method, RunEnd, TimedEvent};
 use blindgrasp_model::scene::{Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
@@ -23,6 +24,9 @@ pub struct ObjectResult {
     pub yaw_deg: f64,
     /// A centre estimate was made for it.
     pub found: bool,
+    /// When the method first met it: a touched pad's footprint held it, or (without the skin)
+    /// an estimate went to it. The order objects were met in, as measured.
+    pub met_s: Option<f64>,
     pub in_basket: bool,
     pub grasp_attempts: usize,
     /// First estimated centre against the true centre at that moment, m.
@@ -36,6 +40,10 @@ pub struct ObjectResult {
     pub pushed_in: bool,
     /// It ended on the floor: pushed or dropped off the table, not into the basket.
     pub off_table: bool,
+    /// How it ended, and the first thing that went wrong with it (`judge::Cause`), with the
+    /// phase, the motion and the object the method was handling then.
+    pub outcome: Outcome,
+    pub problem: Option<Problem>,
     /// Where it ended.
     pub final_x: f64,
     pub final_y: f64,
@@ -57,6 +65,8 @@ pub struct RunResult {
     pub wall_time_s: f64,
     pub objects_total: usize,
     pub objects_in_basket: usize,
+    /// In the basket because the gripper let them go there (not pushed in): the success.
+    pub objects_placed: usize,
     pub success_rate: f64,
     /// `None` when the run ended normally (scan completed or time limit reached).
     pub failure: Option<String>,
@@ -73,69 +83,6 @@ pub struct RunResult {
     pub timeline: Vec<TimedEvent>,
 }
 
-/// Follows the run with the truth at hand: which object each estimate and grasp was about,
-/// and when each object reached the basket.
-struct Judge {
-    objects: Vec<ObjectResult>,
-    /// The object the current grasps are aimed at.
-    target: Option<usize>,
-    /// When the gripper last let go over the basket.
-    last_release_s: Option<f64>,
-}
-
-/// An object that reaches the basket this soon after a release was placed there.
-const PLACED_WITHIN_S: f64 = 3.0;
-
-impl Judge {
-    fn note_basket(&mut self, robot: &SimRobot, time_s: f64) {
-        let placed = self
-            .last_release_s
-            .is_some_and(|released| time_s - released <= PLACED_WITHIN_S);
-        for (result, truth) in self.objects.iter_mut().zip(robot.objects()) {
-            if truth.in_basket && result.time_in_basket_s.is_none() {
-                result.time_in_basket_s = Some(time_s);
-                result.pushed_in = !placed;
-            }
-        }
-    }
-}
-
-impl Observer<SimRobot> for Judge {
-    fn on_event(&mut self, robot: &SimRobot, event: &TimedEvent) {
-        match &event.event {
-            Event::CentreEstimate { centre, .. } => {
-                let nearest = robot
-                    .objects()
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, o)| !o.in_basket)
-                    .map(|(i, o)| {
-                        let p = o.pose.translation.vector;
-                        (i, Point2::new(p.x, p.y))
-                    })
-                    .min_by(|a, b| (a.1 - centre).norm().total_cmp(&(b.1 - centre).norm()));
-                self.target = nearest.map(|(i, _)| i);
-                if let Some((i, truth)) = nearest {
-                    let result = &mut self.objects[i];
-                    result.found = true;
-                    if result.localization_error_m.is_none() {
-                        result.localization_error_m = Some((truth - centre).norm());
-                        result.true_centre_at_estimate = Some([truth.x, truth.y]);
-                    }
-                }
-            }
-            Event::GraspAttempt { .. } => {
-                if let Some(i) = self.target {
-                    self.objects[i].grasp_attempts += 1;
-                }
-            }
-            Event::Released => self.last_release_s = Some(event.time_s),
-            _ => {}
-        }
-        self.note_basket(robot, event.time_s);
-    }
-}
-
 /// Every object of `scene` where it was placed, nothing yet known about it.
 fn as_placed(scene: &Scene) -> Vec<ObjectResult> {
     scene
@@ -147,6 +94,7 @@ fn as_placed(scene: &Scene) -> Vec<ObjectResult> {
             y: o.y_m,
             yaw_deg: o.yaw_rad.to_degrees(),
             found: false,
+            met_s: None,
             in_basket: false,
             grasp_attempts: 0,
             localization_error_m: None,
@@ -154,11 +102,34 @@ fn as_placed(scene: &Scene) -> Vec<ObjectResult> {
             time_in_basket_s: None,
             pushed_in: false,
             off_table: false,
+            outcome: Outcome::StandingOnTable,
+            problem: None,
             final_x: o.x_m,
             final_y: o.y_m,
             final_z: 0.0,
         })
         .collect()
+}
+
+/// Object `i`'s result from the run's samples and story.
+fn judged(result: &mut ObjectResult, i: usize, samples: &[Sample], story: &Story, timed_out: bool) {
+    let (outcome, problem) = attribute(i, samples, story, timed_out);
+    let last = samples.last().expect("a first sample").objects[i];
+    result.found = story.first_error_m[i].is_some();
+    result.met_s = story.met_s[i];
+    result.localization_error_m = story.first_error_m[i];
+    result.true_centre_at_estimate = story.truth_at_first_estimate[i];
+    result.grasp_attempts = story.attempts[i];
+    result.time_in_basket_s = samples
+        .iter()
+        .find(|s| s.objects[i].in_basket)
+        .map(|s| s.time_s);
+    result.in_basket = last.in_basket;
+    result.pushed_in = outcome == Outcome::PushedIntoBasket;
+    result.off_table = last.off_table;
+    (result.final_x, result.final_y, result.final_z) = (last.xy.x, last.xy.y, last.z_m);
+    result.outcome = outcome;
+    result.problem = problem;
 }
 
 /// The result of a run that could not be run (`reason`): every object where it was placed.
@@ -174,6 +145,7 @@ pub fn failed_run(scene: &Scene, method: &Method, reason: String) -> RunResult {
         wall_time_s: 0.0,
         objects_total: objects.len(),
         objects_in_basket: 0,
+        objects_placed: 0,
         success_rate: if objects.is_empty() { 1.0 } else { 0.0 },
         failure: Some(reason.clone()),
         end: RunEnd::Failed { reason },
@@ -197,16 +169,18 @@ pub fn run_scene(
     sim: SimConfig,
 ) -> RunResult {
     let started = Instant::now();
-    let mut judge = Judge {
-        objects: as_placed(scene),
-        target: None,
-        last_release_s: None,
-    };
-    let (log, sim_time_s, truth, stats) = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
-        Ok(mut robot) => {
-            let log = blindgrasp_method::run(&mut robot, &method.config, &mut judge);
-            judge.note_basket(&robot, robot.time_s());
-            (log, robot.time_s(), robot.objects(), Some(robot.stats()))
+    let mut objects = as_placed(scene);
+    let (log, sim_time_s, stats) = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
+        Ok(robot) => {
+            let mut watched = Watched::new(robot);
+            let mut judge = Judge::new(objects.len());
+            let log = blindgrasp_method::run(&mut watched, &method.config, &mut judge);
+            let timed_out = log.end == RunEnd::TimeLimit;
+            for (i, result) in objects.iter_mut().enumerate() {
+                judged(result, i, &watched.samples, &judge.story, timed_out);
+            }
+            let robot = &watched.robot;
+            (log, robot.time_s(), Some(robot.stats()))
         }
         Err(e) => (
             blindgrasp_method::RunLog {
@@ -216,18 +190,14 @@ pub fn run_scene(
                 timeline: Vec::new(),
             },
             0.0,
-            Vec::new(),
             None,
         ),
     };
-    let mut objects = judge.objects;
-    for (result, truth) in objects.iter_mut().zip(&truth) {
-        let p = truth.pose.translation.vector;
-        result.in_basket = truth.in_basket;
-        result.off_table = truth.off_table;
-        (result.final_x, result.final_y, result.final_z) = (p.x, p.y, p.z);
-    }
     let objects_in_basket = objects.iter().filter(|o| o.in_basket).count();
+    let objects_placed = objects
+        .iter()
+        .filter(|o| o.outcome == Outcome::Placed)
+        .count();
     let objects_total = objects.len();
     let failure = match &log.end {
         RunEnd::Failed { reason } => Some(reason.clone()),
@@ -243,10 +213,11 @@ pub fn run_scene(
         wall_time_s: started.elapsed().as_secs_f64(),
         objects_total,
         objects_in_basket,
+        objects_placed,
         success_rate: if objects_total == 0 {
             1.0
         } else {
-            objects_in_basket as f64 / objects_total as f64
+            objects_placed as f64 / objects_total as f64
         },
         failure,
         end: log.end,

@@ -28,43 +28,86 @@ impl MeanSd {
     }
 }
 
-/// Success rate (objects in the basket over objects) with its Wilson score interval.
+/// Success rate (objects placed over objects) with a 95 % Wilson score interval whose sample
+/// size is the effective one for objects clustered in runs: the objects of one run share its
+/// seed, its arm and each other's fate, so they are not independent trials.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Rate {
     pub rate: f64,
     pub low_95: f64,
     pub high_95: f64,
     pub objects: usize,
+    /// Trials the interval counts: the objects divided by the design effect of their runs
+    /// (the cluster-robust variance over the binomial one), between the runs and the objects.
+    pub effective_trials: f64,
 }
 
 impl Rate {
-    fn of(successes: usize, trials: usize) -> Rate {
-        if trials == 0 {
+    /// From each run's (placed, objects).
+    fn clustered(runs: &[(usize, usize)]) -> Rate {
+        let (k, n): (usize, usize) = runs
+            .iter()
+            .fold((0, 0), |(k, n), (placed, total)| (k + placed, n + total));
+        let clusters = runs.iter().filter(|(_, total)| *total > 0).count();
+        if n == 0 {
             return Rate {
                 rate: f64::NAN,
                 low_95: f64::NAN,
                 high_95: f64::NAN,
                 objects: 0,
+                effective_trials: 0.0,
             };
         }
-        let (k, n, z) = (successes as f64, trials as f64, 1.96);
-        let p = k / n;
-        let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
-        let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+        let p = k as f64 / n as f64;
+        let binomial = p * (1.0 - p) / n as f64;
+        // The ratio estimator's variance over runs (clusters).
+        let m = clusters as f64;
+        let spread: f64 = runs
+            .iter()
+            .map(|(placed, total)| (*placed as f64 - p * *total as f64).powi(2))
+            .sum();
+        let robust = if m > 1.0 {
+            m / (m - 1.0) * spread / (n as f64).powi(2)
+        } else {
+            binomial
+        };
+        // Without any spread (all or nothing placed) nothing measures the clustering: count
+        // runs, the cautious end.
+        let effective = if binomial > 0.0 && robust > 0.0 {
+            (n as f64 * binomial / robust).clamp(m, n as f64)
+        } else {
+            m
+        };
+        let (low_95, high_95) = wilson(p, effective);
         Rate {
             rate: p,
-            low_95: (centre - half).max(0.0),
-            high_95: (centre + half).min(1.0),
-            objects: trials,
+            low_95,
+            high_95,
+            objects: n,
+            effective_trials: effective,
         }
     }
+}
+
+/// The Wilson score interval (95 %) of rate `p` over `n` trials.
+fn wilson(p: f64, n: f64) -> (f64, f64) {
+    let z = 1.96;
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Group {
     pub runs: usize,
     pub failed_runs: usize,
+    /// Objects placed in the basket by the gripper, over objects.
     pub success: Rate,
+    /// Objects that reached the basket pushed off the table, not placed (not in `success`).
+    pub pushed_in: usize,
+    /// Objects not placed, by the first thing that went wrong with them (`judge::Cause`;
+    /// `unexplained` in records from before the judge explained them).
+    pub lost_by_cause: BTreeMap<String, usize>,
     /// Simulated seconds of the whole run.
     pub time_s: Option<MeanSd>,
     /// Per object that was found.
@@ -78,17 +121,36 @@ pub struct ExperimentSummary {
 }
 
 fn group(records: &[&RunRecord]) -> Group {
-    let (mut successes, mut trials) = (0, 0);
+    let mut per_run = Vec::new();
     let mut times = Vec::new();
     let mut attempts = Vec::new();
     let mut failed_runs = 0;
+    let mut pushed_in = 0;
+    let mut lost_by_cause = BTreeMap::new();
     for record in records {
         let r = &record.result;
         if !r["failure"].is_null() {
             failed_runs += 1;
         }
-        successes += r["objects_in_basket"].as_u64().unwrap_or(0) as usize;
-        trials += r["objects_total"].as_u64().unwrap_or(0) as usize;
+        // Records from before `objects_placed` count the basket.
+        let placed = r.get("objects_placed").unwrap_or(&r["objects_in_basket"]);
+        per_run.push((
+            placed.as_u64().unwrap_or(0) as usize,
+            r["objects_total"].as_u64().unwrap_or(0) as usize,
+        ));
+        for object in r["objects"].as_array().into_iter().flatten() {
+            if object["pushed_in"].as_bool() == Some(true) {
+                pushed_in += 1;
+            }
+            let placed = match object.get("outcome") {
+                Some(outcome) => outcome == "placed",
+                None => object["in_basket"].as_bool() == Some(true),
+            };
+            if !placed {
+                let cause = object["problem"]["cause"].as_str().unwrap_or("unexplained");
+                *lost_by_cause.entry(cause.to_string()).or_default() += 1;
+            }
+        }
         if let Some(t) = r["sim_time_s"].as_f64() {
             times.push(t);
         }
@@ -101,7 +163,9 @@ fn group(records: &[&RunRecord]) -> Group {
     Group {
         runs: records.len(),
         failed_runs,
-        success: Rate::of(successes, trials),
+        success: Rate::clustered(&per_run),
+        pushed_in,
+        lost_by_cause,
         time_s: MeanSd::of(&times),
         grasp_attempts: MeanSd::of(&attempts),
     }
@@ -141,16 +205,50 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_wilson_interval_brackets_the_rate() {
-        let r = Rate::of(8, 10);
+    fn single_object_runs_give_the_wilson_interval() {
+        let runs: Vec<(usize, usize)> = (0..10).map(|i| (usize::from(i < 8), 1)).collect();
+        let r = Rate::clustered(&runs);
         assert_eq!(r.rate, 0.8);
+        assert!((r.effective_trials - 10.0).abs() < 1e-9, "{r:?}");
         assert!(
             (r.low_95 - 0.490).abs() < 0.005 && (r.high_95 - 0.943).abs() < 0.005,
             "{r:?}"
         );
-        let all = Rate::of(10, 10);
+        let all = Rate::clustered(&[(1, 1); 10]);
         assert_eq!(all.high_95, 1.0);
         assert!(all.low_95 > 0.69 && all.low_95 < 0.73);
+    }
+
+    #[test]
+    fn objects_that_share_their_runs_fate_count_as_fewer_trials() {
+        // Triples cleared all or nothing: 10 runs of 3 are 10 trials, not 30.
+        let together: Vec<(usize, usize)> =
+            (0..10).map(|i| (if i < 7 { 3 } else { 0 }, 3)).collect();
+        let clustered = Rate::clustered(&together);
+        assert!(
+            (clustered.effective_trials - 10.0).abs() < 1e-9,
+            "{clustered:?}"
+        );
+        // Objects whose fates are independent of their run's keep (about) their count.
+        let mixed = [
+            (2, 3),
+            (2, 3),
+            (3, 3),
+            (1, 3),
+            (2, 3),
+            (2, 3),
+            (3, 3),
+            (1, 3),
+            (2, 3),
+            (3, 3),
+        ];
+        let independent = Rate::clustered(&mixed);
+        assert!(independent.effective_trials > 20.0, "{independent:?}");
+        let (low, high) = wilson(0.7, 30.0);
+        assert!(
+            clustered.high_95 - clustered.low_95 > 1.5 * (high - low),
+            "{clustered:?}: wider than 30 independent trials would give"
+        );
     }
 
     #[test]

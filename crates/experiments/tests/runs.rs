@@ -1,5 +1,6 @@
 //! Whole runs of the named methods in the simulated workcell, judged on their results.
 
+use blindgrasp_experiments::judge::Outcome;
 use blindgrasp_experiments::{RunResult, run_scene};
 use blindgrasp_method::{Event, Method, RunEnd};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
@@ -50,6 +51,11 @@ fn the_default_scene_ends_with_the_can_in_the_basket() {
     assert!(error < 0.03, "estimate {error:.3} m off");
     let in_basket = can.time_in_basket_s.expect("a time it reached the basket");
     assert!(in_basket < result.sim_time_s);
+    // The judge saw the gripper place it, and nothing go wrong.
+    assert_eq!(can.outcome, Outcome::Placed);
+    assert_eq!(can.problem, None);
+    assert_eq!(result.objects_placed, 1);
+    assert!(can.met_s.expect("the skin met it") < in_basket);
     // The timeline tells the story in order: touch, localize, grasp, release.
     let order: Vec<&str> = result
         .timeline
@@ -203,4 +209,20 @@ fn a_can_near_the_base_never_drives_the_arm_into_the_table() {
     assert_eq!(result.collision_stops, 0);
     assert!(result.lowest_arm_point_m >= 0.0);
     assert_eq!(result.failure, None);
+}
+
+/// The paper's method as published, in our world: its probe, as high as the touched pad's
+/// lowest point, tips the can over before the wrist feels it (docs/fidelity.md), and the judge
+/// says so.
+#[test]
+fn the_papers_high_probe_tips_the_can_over_and_the_judge_says_so() {
+    use blindgrasp_experiments::judge::Cause;
+    use blindgrasp_method::Phase;
+    let result = run(&Scene::default(), "paper");
+    let can = &result.objects[0];
+    assert_eq!(can.outcome, Outcome::LyingOnTable);
+    let problem = can.problem.expect("a cause");
+    assert_eq!(problem.cause, Cause::KnockedOverByItsOwnHandling);
+    assert_eq!(problem.phase, Phase::Localization);
+    assert_eq!(result.objects_placed, 0);
 }

@@ -1,0 +1,630 @@
+//! How each object ended, and the first thing that went wrong with it, from the truth.
+//!
+//! The method drives a [`Watched`] simulator: every motion passes through to the `SimRobot`
+//! and ends with a sample of every object's true state. The [`Judge`] follows the method's
+//! events (which object is being handled, in which phase). [`attribute`] then reads the
+//! samples against that context: a pure function, tested on hand-made histories.
+
+use nalgebra::{Point2, Point3};
+use serde::Serialize;
+
+use blindgrasp_hardware::{
+    GripperState, HardwareError, JointMoveSettings, Joints, LinearMoveSettings, MotionOutcome,
+    Robot, SkinReading, StopWhen, Workcell, Wrench,
+};
+use blindgrasp_method::{Event, Observer, Phase, TimedEvent};
+use blindgrasp_sim::SimRobot;
+
+/// An object tilted more than this from upright is lying.
+const LYING_TILT_RAD: f64 = std::f64::consts::FRAC_PI_4;
+/// An object this far above where it stood is off the table top: held, or falling.
+const LIFTED_M: f64 = 0.02;
+/// An estimate further than this from the object's true centre is off.
+pub const LOCALIZED_OFF_M: f64 = 0.03;
+/// An object that reaches the basket this soon after a release was placed there.
+pub const PLACED_WITHIN_S: f64 = 3.0;
+
+/// What kind of motion a sample closes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    JointMove,
+    LinearMove,
+    Gripper,
+    Wait,
+}
+
+/// One object's true state at a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectState {
+    pub xy: Point2<f64>,
+    pub z_m: f64,
+    pub lying: bool,
+    pub in_basket: bool,
+    pub off_table: bool,
+}
+
+/// Every object's state at the end of one motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub time_s: f64,
+    pub motion: Motion,
+    pub objects: Vec<ObjectState>,
+}
+
+fn states(robot: &SimRobot) -> Vec<ObjectState> {
+    robot
+        .objects()
+        .iter()
+        .map(|o| {
+            let p = o.pose.translation.vector;
+            ObjectState {
+                xy: Point2::new(p.x, p.y),
+                z_m: p.z,
+                lying: o.tilt_rad > LYING_TILT_RAD,
+                in_basket: o.in_basket,
+                off_table: o.off_table,
+            }
+        })
+        .collect()
+}
+
+/// The simulator with the truth sampled at the end of every motion.
+pub struct Watched {
+    pub robot: SimRobot,
+    pub samples: Vec<Sample>,
+}
+
+impl Watched {
+    pub fn new(robot: SimRobot) -> Self {
+        let first = Sample {
+            time_s: robot.time_s(),
+            motion: Motion::Wait,
+            objects: states(&robot),
+        };
+        Watched {
+            robot,
+            samples: vec![first],
+        }
+    }
+
+    fn sampled<T>(&mut self, motion: Motion, result: T) -> T {
+        self.samples.push(Sample {
+            time_s: self.robot.time_s(),
+            motion,
+            objects: states(&self.robot),
+        });
+        result
+    }
+}
+
+impl Robot for Watched {
+    fn workcell(&self) -> &Workcell {
+        self.robot.workcell()
+    }
+    fn time_s(&self) -> f64 {
+        self.robot.time_s()
+    }
+    fn joints(&self) -> Joints {
+        self.robot.joints()
+    }
+    fn move_joints(
+        &mut self,
+        target: Joints,
+        settings: JointMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let result = self.robot.move_joints(target, settings, stop);
+        self.sampled(Motion::JointMove, result)
+    }
+    fn move_linear(
+        &mut self,
+        target: Point3<f64>,
+        settings: LinearMoveSettings,
+        stop: StopWhen,
+    ) -> Result<MotionOutcome, HardwareError> {
+        let result = self.robot.move_linear(target, settings, stop);
+        self.sampled(Motion::LinearMove, result)
+    }
+    fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {
+        let result = self.robot.wait(duration_s);
+        self.sampled(Motion::Wait, result)
+    }
+    fn skin(&self) -> SkinReading {
+        self.robot.skin()
+    }
+    fn wrench(&self) -> Wrench {
+        self.robot.wrench()
+    }
+    fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
+        let result = self.robot.open_gripper(width_m);
+        self.sampled(Motion::Gripper, result)
+    }
+    fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError> {
+        let result = self.robot.close_gripper(force_n);
+        self.sampled(Motion::Gripper, result)
+    }
+    fn gripper(&self) -> GripperState {
+        self.robot.gripper()
+    }
+}
+
+/// What the method was doing from `time_s` on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Context {
+    pub time_s: f64,
+    pub phase: Phase,
+    /// The object the current estimate and grasps are about.
+    pub target: Option<usize>,
+    /// Before an estimate: the objects in the touched pad's footprint, as bits.
+    pub searching: u64,
+}
+
+impl Context {
+    fn searching(&self, i: usize) -> bool {
+        i < 64 && self.searching >> i & 1 == 1
+    }
+}
+
+/// The method's story as it bears on the objects, gathered from its events.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Story {
+    pub contexts: Vec<Context>,
+    /// Per object: a pad's footprint held it when the pad fired.
+    pub touched: Vec<bool>,
+    /// Per object: when the method first met it (a pad's footprint held it, or, without the
+    /// skin, an estimate went to it).
+    pub met_s: Vec<Option<f64>>,
+    /// Per object: the first estimate's distance from its true centre then, and that centre.
+    pub first_error_m: Vec<Option<f64>>,
+    pub truth_at_first_estimate: Vec<Option<[f64; 2]>>,
+    /// Per object: grasps closed on it (reachable attempts).
+    pub attempts: Vec<usize>,
+    /// Per object: estimates that went to another object while its pad's footprint held it.
+    pub localized_onto_another: Vec<Option<f64>>,
+    /// Per object: a grasp held it, at this time.
+    pub held_s: Vec<Option<f64>>,
+    /// Per object: every grasp pose tried on it was out of reach / it was given up on.
+    pub unreachable_s: Vec<Option<f64>>,
+    pub gave_up_s: Vec<Option<f64>>,
+    pub releases_s: Vec<f64>,
+    attempts_reached: Vec<bool>,
+}
+
+/// Follows the run's events with the truth at hand.
+pub struct Judge {
+    pub story: Story,
+}
+
+impl Judge {
+    pub fn new(objects: usize) -> Self {
+        Judge {
+            story: Story {
+                contexts: vec![Context {
+                    time_s: 0.0,
+                    phase: Phase::RoughScan,
+                    target: None,
+                    searching: 0,
+                }],
+                touched: vec![false; objects],
+                met_s: vec![None; objects],
+                first_error_m: vec![None; objects],
+                truth_at_first_estimate: vec![None; objects],
+                attempts: vec![0; objects],
+                localized_onto_another: vec![None; objects],
+                held_s: vec![None; objects],
+                unreachable_s: vec![None; objects],
+                gave_up_s: vec![None; objects],
+                attempts_reached: vec![false; objects],
+                ..Story::default()
+            },
+        }
+    }
+
+    /// From `time_s` on, the last context changed by `change`.
+    fn update(&mut self, time_s: f64, change: impl FnOnce(&mut Context)) {
+        let mut context = *self.story.contexts.last().expect("a first context");
+        context.time_s = time_s;
+        change(&mut context);
+        self.story.contexts.push(context);
+    }
+
+    fn current(&self) -> Context {
+        *self.story.contexts.last().expect("a first context")
+    }
+}
+
+impl Observer<Watched> for Judge {
+    fn on_event(&mut self, robot: &Watched, event: &TimedEvent) {
+        let t = event.time_s;
+        let now = states(&robot.robot);
+        match &event.event {
+            // Localizing a touch keeps the touch; the scan moving on drops it and the target;
+            // grasping and placing keep both.
+            Event::Phase { phase } => self.update(t, |c| {
+                c.phase = *phase;
+                match phase {
+                    Phase::Grasping | Phase::Placing => {}
+                    Phase::Localization => c.target = None,
+                    Phase::RoughScan | Phase::BaselineSweeps | Phase::Done => {
+                        c.target = None;
+                        c.searching = 0;
+                    }
+                }
+            }),
+            Event::SkinTouch { area, .. } => {
+                let held: Vec<usize> = (0..now.len())
+                    .filter(|&i| !now[i].in_basket && area.contains(now[i].xy))
+                    .collect();
+                for &i in &held {
+                    self.story.touched[i] = true;
+                    self.story.met_s[i].get_or_insert(t);
+                }
+                let bits = held
+                    .iter()
+                    .filter(|&&i| i < 64)
+                    .fold(0u64, |b, &i| b | 1 << i);
+                self.update(t, |c| c.searching = bits);
+            }
+            Event::CentreEstimate { centre, .. } => {
+                let nearest = (0..now.len())
+                    .filter(|&i| !now[i].in_basket)
+                    .min_by(|&a, &b| {
+                        (now[a].xy - centre)
+                            .norm()
+                            .total_cmp(&(now[b].xy - centre).norm())
+                    });
+                let searched = self.current();
+                if let Some(i) = nearest {
+                    let story = &mut self.story;
+                    story.met_s[i].get_or_insert(t);
+                    if story.first_error_m[i].is_none() {
+                        story.first_error_m[i] = Some((now[i].xy - centre).norm());
+                        story.truth_at_first_estimate[i] = Some([now[i].xy.x, now[i].xy.y]);
+                    }
+                    for j in (0..now.len()).filter(|&j| j != i && searched.searching(j)) {
+                        story.localized_onto_another[j].get_or_insert(t);
+                    }
+                }
+                self.update(t, |c| {
+                    c.target = nearest;
+                    c.searching = 0;
+                });
+            }
+            Event::GraspAttempt { success, .. } => {
+                if let Some(i) = self.current().target {
+                    self.story.attempts_reached[i] = true;
+                    self.story.attempts[i] += 1;
+                    if *success {
+                        self.story.held_s[i].get_or_insert(t);
+                    }
+                }
+            }
+            Event::GaveUp => {
+                if let Some(i) = self.current().target {
+                    let reached = self.story.attempts_reached[i];
+                    let slot = if reached {
+                        &mut self.story.gave_up_s[i]
+                    } else {
+                        &mut self.story.unreachable_s[i]
+                    };
+                    slot.get_or_insert(t);
+                }
+            }
+            Event::Released => self.story.releases_s.push(t),
+            _ => {}
+        }
+    }
+}
+
+/// How an object ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Let go over the basket by the gripper.
+    Placed,
+    /// In the basket without being let go there: pushed off the table's +x edge.
+    PushedIntoBasket,
+    /// On the floor.
+    OffTable,
+    StandingOnTable,
+    LyingOnTable,
+}
+
+/// The first thing that went wrong with an object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cause {
+    /// No pad's footprint ever held it when the pad fired.
+    NeverTouched,
+    /// A pad's footprint held it, but no estimate came of it.
+    TouchedNotLocalized,
+    /// The estimate from its touch went to another object.
+    LocalizedOntoAnother,
+    /// Its first estimate was more than 3 cm off.
+    LocalizedOff,
+    /// Every grasp pose was out of reach.
+    Unreachable,
+    /// Every grasp reached it and none held.
+    GraspsFailed,
+    /// Tipped over by the arm while it handled this object (localizing or grasping it).
+    KnockedOverByItsOwnHandling,
+    /// Tipped over while the arm handled another object.
+    KnockedOverHandlingAnother,
+    /// Tipped over by the rough scan or a search sweep before any estimate.
+    KnockedOverBySearch,
+    /// Tipped over by a carried object or the carrying arm.
+    KnockedOverDuringCarry,
+    /// Held, and lost before the basket.
+    LostFromGripper,
+    /// Pushed off the table.
+    PushedOffTable,
+    /// Still on the table when the time ran out.
+    TimeLimit,
+}
+
+/// An object's first problem: what, when, in which phase, during which motion, and which
+/// object the method was handling then.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Problem {
+    pub cause: Cause,
+    pub time_s: f64,
+    pub phase: Phase,
+    pub motion: Option<Motion>,
+    pub handling: Option<usize>,
+}
+
+/// Object `i`'s outcome and first problem, from the samples and the story.
+pub fn attribute(
+    i: usize,
+    samples: &[Sample],
+    story: &Story,
+    timed_out: bool,
+) -> (Outcome, Option<Problem>) {
+    let context_at = |t: f64| {
+        story
+            .contexts
+            .iter()
+            .rev()
+            .find(|c| c.time_s <= t)
+            .copied()
+            .unwrap_or(story.contexts[0])
+    };
+    let last = samples.last().expect("a first sample").objects[i];
+    let start = samples[0].objects[i];
+    let basket_s = samples
+        .iter()
+        .find(|s| s.objects[i].in_basket)
+        .map(|s| s.time_s);
+    // The release event follows the wait over the basket, so the object may be in first.
+    let placed = basket_s.is_some_and(|t| {
+        story
+            .releases_s
+            .iter()
+            .any(|r| (t - r).abs() <= PLACED_WITHIN_S)
+    }) && story.held_s[i].is_some();
+    let outcome = match (last.in_basket, placed, last.off_table, last.lying) {
+        (true, true, _, _) => Outcome::Placed,
+        (true, false, _, _) => Outcome::PushedIntoBasket,
+        (false, _, true, _) => Outcome::OffTable,
+        (false, _, false, true) => Outcome::LyingOnTable,
+        (false, _, false, false) => Outcome::StandingOnTable,
+    };
+    let problem = |cause, time_s: f64, motion| {
+        let context = context_at(time_s);
+        Problem {
+            cause,
+            time_s,
+            phase: context.phase,
+            motion,
+            handling: context.target,
+        }
+    };
+    let mut problems: Vec<Problem> = Vec::new();
+    // From the truth, motion by motion.
+    for pair in samples.windows(2) {
+        let (before, after) = (pair[0].objects[i], pair[1].objects[i]);
+        let (t, motion) = (pair[1].time_s, Some(pair[1].motion));
+        let context = context_at(pair[0].time_s);
+        if !before.lying && after.lying && !after.in_basket {
+            let cause = match (context.phase, context.target) {
+                (Phase::Placing, Some(j)) if j == i => Cause::LostFromGripper,
+                (Phase::Placing, _) => Cause::KnockedOverDuringCarry,
+                (_, Some(j)) if j == i => Cause::KnockedOverByItsOwnHandling,
+                (_, Some(_)) => Cause::KnockedOverHandlingAnother,
+                (_, None) if context.searching(i) => Cause::KnockedOverByItsOwnHandling,
+                (_, None) if context.searching != 0 => Cause::KnockedOverHandlingAnother,
+                (_, None) => Cause::KnockedOverBySearch,
+            };
+            problems.push(problem(cause, t, motion));
+        }
+        let lifted = |s: &ObjectState| s.z_m > start.z_m + LIFTED_M && !s.in_basket;
+        if lifted(&before) && !lifted(&after) && !after.in_basket && !after.off_table {
+            problems.push(problem(Cause::LostFromGripper, t, motion));
+        }
+        if !before.off_table && after.off_table {
+            let held = story.held_s[i].is_some_and(|h| h <= t);
+            let cause = if held && context.target == Some(i) {
+                Cause::LostFromGripper
+            } else {
+                Cause::PushedOffTable
+            };
+            problems.push(problem(cause, t, motion));
+        }
+    }
+    // From the story.
+    let end_s = samples.last().map_or(0.0, |s| s.time_s);
+    let estimated = story.contexts.iter().find(|c| c.target == Some(i));
+    if let Some(context) =
+        estimated.filter(|_| story.first_error_m[i].is_some_and(|e| e > LOCALIZED_OFF_M))
+    {
+        problems.push(Problem {
+            cause: Cause::LocalizedOff,
+            time_s: context.time_s,
+            phase: context.phase,
+            motion: None,
+            handling: Some(i),
+        });
+    }
+    // At the estimate's own context: it is the one the estimate event opened.
+    if let Some(t) = story.localized_onto_another[i] {
+        let at = story.contexts.iter().find(|c| c.time_s >= t - 1e-9);
+        if let Some(context) = at {
+            problems.push(Problem {
+                cause: Cause::LocalizedOntoAnother,
+                time_s: t,
+                phase: context.phase,
+                motion: None,
+                handling: context.target,
+            });
+        }
+    }
+    if let Some(t) = story.unreachable_s[i] {
+        problems.push(problem(Cause::Unreachable, t, None));
+    }
+    if let Some(t) = story.gave_up_s[i] {
+        problems.push(problem(Cause::GraspsFailed, t, None));
+    }
+    problems.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    let mut first = problems.first().copied();
+    if first.is_none() && outcome != Outcome::Placed {
+        let cause = if story.first_error_m[i].is_some() {
+            if timed_out {
+                Cause::TimeLimit
+            } else {
+                Cause::GraspsFailed
+            }
+        } else if story.touched[i] {
+            Cause::TouchedNotLocalized
+        } else if timed_out {
+            Cause::TimeLimit
+        } else {
+            Cause::NeverTouched
+        };
+        first = Some(problem(cause, end_s, None));
+    }
+    (outcome, first)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn standing(x: f64) -> ObjectState {
+        ObjectState {
+            xy: Point2::new(x, 0.6),
+            z_m: 0.1,
+            lying: false,
+            in_basket: false,
+            off_table: false,
+        }
+    }
+
+    fn sample(time_s: f64, motion: Motion, objects: Vec<ObjectState>) -> Sample {
+        Sample {
+            time_s,
+            motion,
+            objects,
+        }
+    }
+
+    fn context(time_s: f64, phase: Phase, target: Option<usize>) -> Context {
+        Context {
+            time_s,
+            phase,
+            target,
+            searching: 0,
+        }
+    }
+
+    fn story(contexts: Vec<Context>) -> Story {
+        let mut judge = Judge::new(2);
+        judge.story.contexts = contexts;
+        judge.story
+    }
+
+    #[test]
+    fn a_neighbour_knocked_over_while_another_is_grasped_is_collateral() {
+        let (a, b) = (standing(0.0), standing(0.2));
+        let lying = ObjectState {
+            lying: true,
+            z_m: 0.04,
+            ..b
+        };
+        let samples = vec![
+            sample(0.0, Motion::Wait, vec![a, b]),
+            sample(10.0, Motion::LinearMove, vec![a, b]),
+            sample(12.0, Motion::LinearMove, vec![a, lying]),
+        ];
+        let mut story = story(vec![
+            context(0.0, Phase::RoughScan, None),
+            context(5.0, Phase::Grasping, Some(0)),
+        ]);
+        story.first_error_m = vec![Some(0.01), None];
+        let (outcome, problem) = attribute(1, &samples, &story, false);
+        assert_eq!(outcome, Outcome::LyingOnTable);
+        let problem = problem.unwrap();
+        assert_eq!(problem.cause, Cause::KnockedOverHandlingAnother);
+        assert_eq!((problem.time_s, problem.handling), (12.0, Some(0)));
+        assert_eq!(problem.motion, Some(Motion::LinearMove));
+    }
+
+    #[test]
+    fn a_held_object_that_falls_on_the_carry_is_lost_from_the_gripper() {
+        let a = standing(0.0);
+        let up = ObjectState { z_m: 0.3, ..a };
+        let fallen = ObjectState {
+            lying: true,
+            z_m: 0.04,
+            ..a
+        };
+        let samples = vec![
+            sample(0.0, Motion::Wait, vec![a]),
+            sample(20.0, Motion::LinearMove, vec![up]),
+            sample(24.0, Motion::LinearMove, vec![fallen]),
+        ];
+        let mut story = story(vec![
+            context(0.0, Phase::RoughScan, None),
+            context(15.0, Phase::Grasping, Some(0)),
+            context(19.0, Phase::Placing, Some(0)),
+        ]);
+        story.held_s[0] = Some(19.0);
+        let (outcome, problem) = attribute(0, &samples, &story, false);
+        assert_eq!(outcome, Outcome::LyingOnTable);
+        assert_eq!(problem.unwrap().cause, Cause::LostFromGripper);
+    }
+
+    #[test]
+    fn only_an_object_let_go_over_the_basket_counts_as_placed() {
+        let a = standing(0.0);
+        let in_basket = ObjectState {
+            in_basket: true,
+            ..a
+        };
+        let samples = vec![
+            sample(0.0, Motion::Wait, vec![a]),
+            sample(30.0, Motion::Wait, vec![in_basket]),
+        ];
+        let mut story = story(vec![context(0.0, Phase::RoughScan, None)]);
+        // Pushed in: nobody let it go.
+        assert_eq!(
+            attribute(0, &samples, &story, false).0,
+            Outcome::PushedIntoBasket
+        );
+        story.held_s[0] = Some(25.0);
+        story.releases_s = vec![30.4];
+        assert_eq!(
+            attribute(0, &samples, &story, false),
+            (Outcome::Placed, None)
+        );
+    }
+
+    #[test]
+    fn an_object_no_pad_touched_was_never_touched_or_ran_out_of_time() {
+        let samples = vec![sample(0.0, Motion::Wait, vec![standing(0.0)])];
+        let story = story(vec![context(0.0, Phase::RoughScan, None)]);
+        let cause = |timed_out| attribute(0, &samples, &story, timed_out).1.unwrap().cause;
+        assert_eq!(cause(false), Cause::NeverTouched);
+        assert_eq!(cause(true), Cause::TimeLimit);
+    }
+}
