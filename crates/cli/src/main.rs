@@ -442,8 +442,11 @@ const MAX_REPETITIONS: usize = 1000;
 /// Summarizes DIR/runs.jsonl into DIR/summary.json and prints a line per experiment.
 fn report(dir: &Path) -> Result<(), Failure> {
     let runs = dir.join("runs.jsonl");
-    if !runs.is_file() {
-        return Err(Failure::Input(format!("{}: no such file", runs.display())));
+    if !Runs::exist(&runs) {
+        return Err(Failure::Input(format!(
+            "{}: no such file (nor a .gz copy)",
+            runs.display()
+        )));
     }
     let stored =
         Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
@@ -454,11 +457,19 @@ fn report(dir: &Path) -> Result<(), Failure> {
     let path = dir.join("summary.json");
     std::fs::write(&path, text)
         .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
+    // Nothing about where or when it ran: the report rebuilds byte for byte from the runs.
+    let commits: std::collections::BTreeSet<&str> = records
+        .iter()
+        .filter_map(|r| r.result["commit"].as_str())
+        .collect();
     let provenance = format!(
-        "From `{}` ({} runs), by blindgrasp {}.",
-        runs.display(),
+        "From `runs.jsonl` ({} runs; commits {}).",
         records.len(),
-        env!("CARGO_PKG_VERSION")
+        if commits.is_empty() {
+            "not recorded".to_string()
+        } else {
+            commits.into_iter().collect::<Vec<_>>().join(", ")
+        }
     );
     let figures: Vec<String> = draw_figures(&summary, dir)
         .map_err(|e| Failure::Run(e.into()))?

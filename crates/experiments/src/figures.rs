@@ -267,7 +267,7 @@ where
 {
     root.fill(&WHITE)?;
     let caption = format!(
-        "Fig. 8: triples (bottom: met first), success {:.1} %",
+        "Fig. 8: triples, each object's own success (bottom: met first, as measured), {:.1} %",
         100.0 * data.overall.success.rate
     );
     let groups = with_groups(Experiment::Triples, data);
@@ -284,14 +284,23 @@ where
         .label_style((FONT_FAMILY, 12))
         .disable_mesh()
         .draw()?;
+    // Each object's own success is its segment's height (a third of the bar at most); the
+    // segments stack in the order the method met the objects, as measured.
     for (i, (setting, group)) in groups.iter().enumerate() {
-        let segment = group.success.rate / 3.0;
-        for (k, object) in setting.objects.iter().enumerate() {
-            let (lo, hi) = (k as f64 * segment, (k + 1) as f64 * segment);
+        let mut order: Vec<usize> = (0..setting.objects.len().min(group.slots.len())).collect();
+        order.sort_by(|&a, &b| {
+            group.slots[a]
+                .mean_met_rank
+                .total_cmp(&group.slots[b].mean_met_rank)
+        });
+        let mut lo = 0.0;
+        for k in order {
+            let hi = lo + group.slots[k].placed / setting.objects.len() as f64;
             chart.draw_series([Rectangle::new(
                 [(i as f64 + 0.1, lo), (i as f64 + 0.9, hi)],
-                object_colour(object.kind).filled(),
+                object_colour(setting.objects[k].kind).filled(),
             )])?;
+            lo = hi;
         }
     }
     for (k, kind) in ObjectKind::YCB.iter().enumerate() {

@@ -128,13 +128,30 @@ impl Runs {
         runs
     }
 
-    /// Reads `path`; a missing file holds no runs.
+    /// Reads `path`, or, where it is missing, its gzipped copy `path.gz` (a committed
+    /// campaign); neither holds no runs.
     pub fn read(path: &Path) -> std::io::Result<Runs> {
         match std::fs::read(path) {
             Ok(bytes) => Ok(Runs::parse(&bytes)),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Runs::default()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let gzipped = gzipped_path(path);
+                match std::fs::File::open(&gzipped) {
+                    Ok(file) => {
+                        let mut bytes = Vec::new();
+                        flate2::read::GzDecoder::new(file).read_to_end(&mut bytes)?;
+                        Ok(Runs::parse(&bytes))
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Runs::default()),
+                    Err(e) => Err(e),
+                }
+            }
             Err(e) => Err(e),
         }
+    }
+
+    /// `path` or its gzipped copy exists.
+    pub fn exist(path: &Path) -> bool {
+        path.is_file() || gzipped_path(path).is_file()
     }
 
     pub fn keys(&self) -> HashSet<RunKey> {
@@ -148,6 +165,13 @@ impl Runs {
         records.sort_by_key(RunRecord::key);
         records
     }
+}
+
+/// `runs.jsonl` → `runs.jsonl.gz`.
+pub fn gzipped_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".gz");
+    PathBuf::from(name)
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -198,6 +222,14 @@ impl Appender {
                 });
             }
             Err(TryLockError::Error(e)) => return Err(io_error(&lock_path)(e)),
+        }
+        // A committed campaign resumes from its gzipped copy.
+        if !path.exists() && gzipped_path(path).is_file() {
+            let mut bytes = Vec::new();
+            File::open(gzipped_path(path))
+                .and_then(|f| flate2::read::GzDecoder::new(f).read_to_end(&mut bytes))
+                .and_then(|_| std::fs::write(path, &bytes))
+                .map_err(io_error(path))?;
         }
         let mut file = OpenOptions::new()
             .create(true)
@@ -366,6 +398,24 @@ mod tests {
             std::fs::read_to_string(&path).unwrap(),
             line("a") + &line("b")
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_committed_gzipped_copy_reads_like_the_file() {
+        use std::io::Write as _;
+        let dir = dir("gzip");
+        let path = dir.join("runs.jsonl");
+        let text = line("a") + &line("b");
+        let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        encoder.write_all(text.as_bytes()).unwrap();
+        std::fs::write(gzipped_path(&path), encoder.finish().unwrap()).unwrap();
+        assert!(Runs::exist(&path));
+        assert_eq!(Runs::read(&path).unwrap(), Runs::parse(text.as_bytes()));
+        // Resuming there starts from the copy.
+        let (_, runs) = Appender::open(&path).unwrap();
+        assert_eq!(runs.records.len(), 2);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

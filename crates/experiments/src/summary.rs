@@ -112,6 +112,58 @@ pub struct Group {
     pub time_s: Option<MeanSd>,
     /// Per object that was found.
     pub grasp_attempts: Option<MeanSd>,
+    /// Per object slot (the setting's order of objects): its own success, and how the
+    /// method met it, as measured.
+    pub slots: Vec<Slot>,
+}
+
+/// One object position of a setting, over its runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Slot {
+    /// Fraction of runs it was placed in.
+    pub placed: f64,
+    /// Fraction of runs it was the first object met.
+    pub met_first: f64,
+    /// Its mean place in the order objects were met (0 = first; never met counts last).
+    pub mean_met_rank: f64,
+}
+
+/// Each object slot's success and meeting order over `records`.
+fn slots(records: &[&RunRecord]) -> Vec<Slot> {
+    let count = records
+        .iter()
+        .map(|r| r.result["objects"].as_array().map_or(0, Vec::len))
+        .max()
+        .unwrap_or(0);
+    let mut sums = vec![(0.0, 0.0, 0.0); count];
+    for record in records {
+        let objects = record.result["objects"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        let met = |o: &serde_json::Value| o["met_s"].as_f64().unwrap_or(f64::INFINITY);
+        for (i, object) in objects.iter().enumerate() {
+            let placed = match object.get("outcome") {
+                Some(outcome) => outcome == "placed",
+                None => object["in_basket"].as_bool() == Some(true),
+            };
+            let rank = objects
+                .iter()
+                .filter(|other| met(other) < met(object))
+                .count();
+            sums[i].0 += f64::from(u8::from(placed));
+            sums[i].1 += f64::from(u8::from(rank == 0 && met(object).is_finite()));
+            sums[i].2 += rank as f64;
+        }
+    }
+    let n = records.len().max(1) as f64;
+    sums.into_iter()
+        .map(|(placed, first, rank)| Slot {
+            placed: placed / n,
+            met_first: first / n,
+            mean_met_rank: rank / n,
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -168,6 +220,7 @@ fn group(records: &[&RunRecord]) -> Group {
         lost_by_cause,
         time_s: MeanSd::of(&times),
         grasp_attempts: MeanSd::of(&attempts),
+        slots: slots(records),
     }
 }
 
@@ -326,5 +379,47 @@ mod tests {
             serde_json::to_string(&summarize(&records)).unwrap()
         };
         assert_ne!(unsorted(&forwards), unsorted(&backwards));
+    }
+
+    #[test]
+    fn each_slot_has_its_own_success_and_the_order_it_was_met_in() {
+        let run = |repetition: usize, objects: serde_json::Value| RunRecord {
+            version: 1,
+            experiment: "triples".into(),
+            setting: "a+b+c".into(),
+            repetition,
+            seed: 1,
+            method: "tuned".into(),
+            method_hash: String::new(),
+            sensors: "lab".into(),
+            result: serde_json::json!({"objects_total": 3, "objects_placed": 2, "objects": objects}),
+        };
+        let records = vec![
+            run(
+                0,
+                serde_json::json!([
+                    {"outcome": "placed", "met_s": 90.0},
+                    {"outcome": "placed", "met_s": 30.0},
+                    {"outcome": "lying_on_table", "met_s": null},
+                ]),
+            ),
+            run(
+                1,
+                serde_json::json!([
+                    {"outcome": "lying_on_table", "met_s": 95.0},
+                    {"outcome": "placed", "met_s": 35.0},
+                    {"outcome": "placed", "met_s": 200.0},
+                ]),
+            ),
+        ];
+        let slots = &summarize(&records)["triples"].settings["a+b+c"].slots;
+        let placed: Vec<f64> = slots.iter().map(|s| s.placed).collect();
+        assert_eq!(placed, [0.5, 1.0, 0.5]);
+        let first: Vec<f64> = slots.iter().map(|s| s.met_first).collect();
+        assert_eq!(first, [0.0, 1.0, 0.0]);
+        // The middle object was met first both times; the never-met one counts last.
+        assert_eq!(slots[1].mean_met_rank, 0.0);
+        assert_eq!(slots[0].mean_met_rank, 1.0);
+        assert_eq!(slots[2].mean_met_rank, 2.0);
     }
 }
