@@ -262,6 +262,21 @@ fn an_experiment_resumes_and_its_report_is_rebuilt_from_the_runs() {
         summary["table1"]["settings"]["skin/object"]["success"]["rate"],
         1.0
     );
+    // Committed gzipped, the runs rebuild the same summary and report, byte for byte.
+    let files = |dir: &std::path::Path| {
+        ["summary.json", "report.md"].map(|f| std::fs::read(dir.join(f)).unwrap())
+    };
+    let before = files(&dir);
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    std::io::Write::write_all(&mut gz, lines.as_bytes()).unwrap();
+    std::fs::write(dir.join("runs.jsonl.gz"), gz.finish().unwrap()).unwrap();
+    std::fs::remove_file(dir.join("runs.jsonl")).unwrap();
+    let report = blindgrasp(&["report", dir.to_str().unwrap()]);
+    assert!(report.status.success(), "{report:?}");
+    assert!(
+        files(&dir) == before,
+        "the report changed when rebuilt from runs.jsonl.gz"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     // Bad names and shards are input errors.
     assert_eq!(blindgrasp(&["experiment", "fig9"]).status.code(), Some(2));
