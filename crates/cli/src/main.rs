@@ -13,7 +13,7 @@ use blindgrasp_experiments::campaign::Campaign;
 use blindgrasp_experiments::figures::draw_figures;
 use blindgrasp_experiments::protocol::Experiment;
 use blindgrasp_experiments::records::{BadLine, Runs, merge};
-use blindgrasp_experiments::report::render;
+use blindgrasp_experiments::report::{render, render_comparison};
 use blindgrasp_experiments::summary::summarize;
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
 use blindgrasp_method::{Method, RunEnd, Search};
@@ -82,6 +82,13 @@ enum Command {
     },
     /// Rebuild DIR/summary.json and DIR/report.md from DIR/runs.jsonl alone.
     Report { dir: PathBuf },
+    /// Campaigns side by side (Table I, Table II, lost objects by cause) into OUT.md, each
+    /// column named by its folder.
+    Compare {
+        out: PathBuf,
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
     /// Scene files.
     Scene {
         #[command(subcommand)]
@@ -219,6 +226,7 @@ fn main() -> ExitCode {
             config,
         }),
         Command::Report { dir } => report(&dir),
+        Command::Compare { out, dirs } => compare(&out, &dirs),
         Command::Experiment { name, paths, .. } if name == "merge" => merge_runs(&paths),
         Command::Experiment { name, paths, .. } if !paths.is_empty() => {
             Err(Failure::Input(format!(
@@ -514,6 +522,31 @@ fn merge_runs(paths: &[PathBuf]) -> Result<(), Failure> {
         out.join("runs.jsonl").display()
     );
     report(out)
+}
+
+fn compare(out: &Path, dirs: &[PathBuf]) -> Result<(), Failure> {
+    let mut names = Vec::new();
+    let mut summaries = Vec::new();
+    for dir in dirs {
+        let runs = dir.join("runs.jsonl");
+        if !Runs::exist(&runs) {
+            return Err(Failure::Input(format!(
+                "{}: no such file (nor a .gz copy)",
+                runs.display()
+            )));
+        }
+        let stored =
+            Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
+        warn_bad_lines(&runs, &stored.bad_lines);
+        summaries.push(summarize(&stored.sorted_records()));
+        names.push(dir.file_name().map_or(dir.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        }));
+    }
+    std::fs::write(out, render_comparison(&names, &summaries))
+        .map_err(|e| Failure::Input(format!("{}: {e}", out.display())))?;
+    say!("wrote {}", out.display());
+    Ok(())
 }
 
 /// Lines of a runs file that are not records: said, one line each, and left alone.

@@ -357,7 +357,7 @@ pub enum Cause {
     KnockedOverDuringCarry,
     /// Held, and lost before the basket.
     LostFromGripper,
-    /// Pushed off the table.
+    /// Pushed off the table: onto the floor, or over the +x edge into the basket.
     PushedOffTable,
     /// Still on the table when the time ran out.
     TimeLimit,
@@ -441,6 +441,11 @@ pub fn attribute(
         let lifted = |s: &ObjectState| s.z_m > start.z_m + LIFTED_M && !s.in_basket;
         if lifted(&before) && !lifted(&after) && !after.in_basket && !after.off_table {
             problems.push(problem(Cause::LostFromGripper, t, motion));
+        }
+        // Into the basket without a release near: pushed off the table's +x edge.
+        let released = story.releases_s.iter().any(|r| (t - r).abs() <= PLACED_WITHIN_S);
+        if !before.in_basket && after.in_basket && !released {
+            problems.push(problem(Cause::PushedOffTable, t, motion));
         }
         if !before.off_table && after.off_table {
             let held = story.held_s[i].is_some_and(|h| h <= t);
@@ -611,6 +616,8 @@ mod tests {
             attribute(0, &samples, &story, false).0,
             Outcome::PushedIntoBasket
         );
+        let (_, problem) = attribute(0, &samples, &story, false);
+        assert_eq!(problem.unwrap().cause, Cause::PushedOffTable);
         story.held_s[0] = Some(25.0);
         story.releases_s = vec![30.4];
         assert_eq!(

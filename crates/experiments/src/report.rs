@@ -114,6 +114,102 @@ pub fn render(
     md
 }
 
+/// Several campaigns side by side (`names[i]` made `summaries[i]`): Table I, Table II and the
+/// lost objects by cause, each with the paper's numbers.
+pub fn render_comparison(
+    names: &[String],
+    summaries: &[BTreeMap<String, ExperimentSummary>],
+) -> String {
+    let mut md = String::new();
+    let header = |md: &mut String, paper: &str| {
+        let _ = writeln!(
+            md,
+            "| | {} | {paper} |\n|---|{}---|",
+            names.join(" | "),
+            "---|".repeat(names.len())
+        );
+    };
+    let _ = writeln!(md, "# blindgrasp: methods side by side\n");
+    let _ = writeln!(md, "## Table I: runtimes (simulated s, mean ± sd)\n");
+    header(&mut md, "paper");
+    for (label, setting, paper) in PAPER_TABLE1 {
+        let cells: Vec<String> = summaries
+            .iter()
+            .map(|s| {
+                s.get("table1")
+                    .and_then(|t| t.settings.get(setting))
+                    .map_or("–".into(), mean_time)
+            })
+            .collect();
+        let _ = writeln!(md, "| {label} | {} | {paper:.0} |", cells.join(" | "));
+    }
+    let _ = writeln!(
+        md,
+        "\n## Table II: objects placed by the gripper (95 % interval)\n"
+    );
+    let _ = writeln!(
+        md,
+        "| | {} | paper, simulation | paper, real |\n|---|{}---|---|",
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    for (label, experiment, paper_sim, paper_real) in PAPER_TABLE2 {
+        let cells: Vec<String> = summaries
+            .iter()
+            .map(|s| {
+                s.get(experiment).map_or("–".into(), |e| {
+                    let r = &e.overall.success;
+                    format!(
+                        "{:.1} % ({:.1}–{:.1})",
+                        100.0 * r.rate,
+                        100.0 * r.low_95,
+                        100.0 * r.high_95
+                    )
+                })
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {paper_sim:.1} % | {} |",
+            cells.join(" | "),
+            paper_real.map_or("–".into(), |r| format!("{r:.1} %"))
+        );
+    }
+    let _ = writeln!(md, "\n## Objects not placed, by the first cause\n");
+    let _ = writeln!(
+        md,
+        "| experiment, cause | {} |\n|---|{}",
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    let mut rows: std::collections::BTreeSet<(String, String)> = Default::default();
+    for summary in summaries {
+        for (experiment, e) in summary {
+            for cause in e.overall.lost_by_cause.keys() {
+                rows.insert((experiment.clone(), cause.clone()));
+            }
+        }
+    }
+    for (experiment, cause) in rows {
+        let cells: Vec<String> = summaries
+            .iter()
+            .map(|s| {
+                let count = s
+                    .get(&experiment)
+                    .and_then(|e| e.overall.lost_by_cause.get(&cause));
+                count.map_or("–".into(), |c| c.to_string())
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {experiment}, {} | {} |",
+            cause.replace('_', " "),
+            cells.join(" | ")
+        );
+    }
+    md
+}
+
 /// Every object not placed, by the first thing that went wrong with it, per experiment.
 fn lost_objects(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>) {
     let _ = writeln!(
@@ -134,6 +230,36 @@ mod tests {
     use super::*;
     use crate::records::RunRecord;
     use crate::summary::summarize;
+
+    #[test]
+    fn campaigns_side_by_side_share_the_papers_columns() {
+        let record = |setting: &str, placed: u64, cause: &str| RunRecord {
+            version: 1,
+            experiment: "shape".into(),
+            setting: setting.into(),
+            repetition: 0,
+            seed: 0,
+            method: "m".into(),
+            method_hash: String::new(),
+            sensors: "lab".into(),
+            result: serde_json::json!({
+                "objects_placed": placed, "objects_total": 1, "sim_time_s": 100.0,
+                "objects": [{"outcome": if placed == 1 { "placed" } else { "lying_on_table" },
+                             "problem": {"cause": cause}}],
+            }),
+        };
+        let a = summarize(&[record("x", 1, ""), record("y", 0, "grasps_failed")]);
+        let b = summarize(&[record("x", 0, "localized_off")]);
+        let md = render_comparison(&["a".into(), "b".into()], &[a, b]);
+        assert!(
+            md.contains("| Shape variability (Fig. 6) | 50.0 % ("),
+            "{md}"
+        );
+        assert!(md.contains(" | 0.0 % (0.0–"), "{md}");
+        assert!(md.contains("| shape, grasps failed | 1 | – |"), "{md}");
+        assert!(md.contains("| shape, localized off | – | 1 |"), "{md}");
+        assert!(md.contains("75.7 %"), "{md}");
+    }
 
     #[test]
     fn the_tables_carry_our_numbers_beside_the_papers() {
