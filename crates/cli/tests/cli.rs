@@ -314,6 +314,15 @@ fn experiment_all_quick_produces_every_file() {
         report.contains("Table II") && report.contains("![fig8_triples.png]"),
         "{report}"
     );
+    // Table I's baseline loses its can: the lost objects are explained, in a table and a
+    // figure.
+    let png = std::fs::read(dir.join("lost_by_cause.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        report.contains("## Objects not placed, by the first thing that went wrong")
+            && report.contains("| table1 | "),
+        "{report}"
+    );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     for experiment in ["table1", "position", "shape", "pairs", "triples"] {

@@ -117,7 +117,114 @@ pub fn draw_figures(
         }
         written.push(png_path);
     }
+    if summary
+        .values()
+        .any(|e| !e.overall.lost_by_cause.is_empty())
+    {
+        let png_path = dir.join("lost_by_cause.png");
+        let failed = |e: &dyn std::fmt::Display| FigureError {
+            path: png_path.display().to_string(),
+            message: e.to_string(),
+        };
+        {
+            let root = BitMapBackend::new(&png_path, (900, 420)).into_drawing_area();
+            lost_by_cause(summary, &root).map_err(|e| failed(&e))?;
+            root.present().map_err(|e| failed(&e))?;
+        }
+        written.push(png_path.clone());
+    }
     Ok(written)
+}
+
+/// One colour per cause, in `judge::Cause`'s order of the pipeline.
+const CAUSE_COLOURS: [(&str, RGBColor); 13] = [
+    ("never_touched", RGBColor(120, 120, 120)),
+    ("touched_not_localized", RGBColor(170, 170, 170)),
+    ("localized_onto_another", RGBColor(31, 119, 180)),
+    ("localized_off", RGBColor(114, 170, 230)),
+    ("unreachable", RGBColor(148, 103, 189)),
+    ("grasps_failed", RGBColor(197, 176, 213)),
+    ("knocked_over_by_its_own_handling", RGBColor(214, 39, 40)),
+    ("knocked_over_handling_another", RGBColor(255, 127, 14)),
+    ("knocked_over_by_search", RGBColor(255, 187, 120)),
+    ("knocked_over_during_carry", RGBColor(140, 86, 75)),
+    ("lost_from_gripper", RGBColor(44, 160, 44)),
+    ("pushed_off_table", RGBColor(188, 189, 34)),
+    ("time_limit", RGBColor(23, 190, 207)),
+];
+
+/// Per experiment, the objects not placed as a share of all its objects, split by cause.
+fn lost_by_cause<DB: DrawingBackend>(
+    summary: &BTreeMap<String, ExperimentSummary>,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    // Table I's rows are about time, and mix the baseline in.
+    let rows: Vec<(&String, &ExperimentSummary)> = summary
+        .iter()
+        .filter(|(name, e)| e.overall.success.objects > 0 && name.as_str() != "table1")
+        .collect();
+    let worst = rows
+        .iter()
+        .map(|(_, e)| 1.0 - e.overall.success.rate)
+        .fold(0.05, f64::max);
+    let names: Vec<String> = rows.iter().map(|(name, _)| (*name).clone()).collect();
+    let label = |y: &f64| {
+        let row = y.round();
+        match names.get(row as usize) {
+            Some(name) if (y - row).abs() < 1e-6 && row >= 0.0 => name.clone(),
+            _ => String::new(),
+        }
+    };
+    let (chart_area, legend_area) = root.split_horizontally(560);
+    let mut chart = ChartBuilder::on(&chart_area)
+        .caption("Objects not placed, by first cause", (FONT_FAMILY, 18))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..100.0 * worst, -0.5..rows.len() as f64 - 0.5)?;
+    chart
+        .configure_mesh()
+        .x_desc("% of the experiment's objects")
+        .y_labels(rows.len().max(1))
+        .y_label_formatter(&label)
+        .label_style((FONT_FAMILY, 13))
+        .disable_y_mesh()
+        .draw()?;
+    for (row, (_, experiment)) in rows.iter().enumerate() {
+        let objects = experiment.overall.success.objects as f64;
+        let y = row as f64;
+        let mut from = 0.0;
+        for (cause, colour) in CAUSE_COLOURS {
+            let count = experiment
+                .overall
+                .lost_by_cause
+                .get(cause)
+                .copied()
+                .unwrap_or(0);
+            let to = from + 100.0 * count as f64 / objects;
+            if count > 0 {
+                chart.draw_series([Rectangle::new(
+                    [(from, y - 0.2), (to, y + 0.2)],
+                    colour.filled(),
+                )])?;
+            }
+            from = to;
+        }
+    }
+    for (k, (cause, colour)) in CAUSE_COLOURS.iter().enumerate() {
+        let y = 30 + 26 * k as i32;
+        legend_area.draw(&Rectangle::new([(10, y), (24, y + 12)], colour.filled()))?;
+        legend_area.draw(&Text::new(
+            cause.replace('_', " "),
+            (30, y - 1),
+            (FONT_FAMILY, 13),
+        ))?;
+    }
+    Ok(())
 }
 
 fn draw_one<DB: DrawingBackend>(

@@ -443,7 +443,10 @@ pub fn attribute(
             problems.push(problem(Cause::LostFromGripper, t, motion));
         }
         // Into the basket without a release near: pushed off the table's +x edge.
-        let released = story.releases_s.iter().any(|r| (t - r).abs() <= PLACED_WITHIN_S);
+        let released = story
+            .releases_s
+            .iter()
+            .any(|r| (t - r).abs() <= PLACED_WITHIN_S);
         if !before.in_basket && after.in_basket && !released {
             problems.push(problem(Cause::PushedOffTable, t, motion));
         }
