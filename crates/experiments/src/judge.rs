@@ -442,12 +442,14 @@ pub fn attribute(
         if lifted(&before) && !lifted(&after) && !after.in_basket && !after.off_table {
             problems.push(problem(Cause::LostFromGripper, t, motion));
         }
-        // Into the basket without a release near: pushed off the table's +x edge.
+        // Into the basket, but not let go there by the gripper holding it: pushed off the
+        // table's +x edge, or carried along beside the held object.
         let released = story
             .releases_s
             .iter()
             .any(|r| (t - r).abs() <= PLACED_WITHIN_S);
-        if !before.in_basket && after.in_basket && !released {
+        let placed_here = released && story.held_s[i].is_some_and(|h| h <= t);
+        if !before.in_basket && after.in_basket && !placed_here {
             problems.push(problem(Cause::PushedOffTable, t, motion));
         }
         if !before.off_table && after.off_table {
@@ -621,8 +623,12 @@ mod tests {
         );
         let (_, problem) = attribute(0, &samples, &story, false);
         assert_eq!(problem.unwrap().cause, Cause::PushedOffTable);
-        story.held_s[0] = Some(25.0);
+        // Carried along while the gripper let go of another object: still not placed.
         story.releases_s = vec![30.4];
+        let (outcome, problem) = attribute(0, &samples, &story, false);
+        assert_eq!(outcome, Outcome::PushedIntoBasket);
+        assert_eq!(problem.unwrap().cause, Cause::PushedOffTable);
+        story.held_s[0] = Some(25.0);
         assert_eq!(
             attribute(0, &samples, &story, false),
             (Outcome::Placed, None)
