@@ -131,7 +131,7 @@ pub fn render_comparison(
     };
     let _ = writeln!(md, "# blindgrasp: methods side by side\n");
     let _ = writeln!(md, "## Table I: runtimes (simulated s, mean ± sd)\n");
-    header(&mut md, "paper");
+    header(&mut md, "the paper");
     for (label, setting, paper) in PAPER_TABLE1 {
         let cells: Vec<String> = summaries
             .iter()
@@ -149,7 +149,7 @@ pub fn render_comparison(
     );
     let _ = writeln!(
         md,
-        "| | {} | paper, simulation | paper, real |\n|---|{}---|---|",
+        "| | {} | the paper, simulation | the paper, real |\n|---|{}---|---|",
         names.join(" | "),
         "---|".repeat(names.len())
     );
