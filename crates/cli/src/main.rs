@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 use blindgrasp_experiments::campaign::Campaign;
 use blindgrasp_experiments::figures::draw_figures;
 use blindgrasp_experiments::protocol::Experiment;
-use blindgrasp_experiments::records::{BadLine, Runs, merge};
+use blindgrasp_experiments::records::{BadLine, RunRecord, Runs, merge};
 use blindgrasp_experiments::report::{render, render_comparison};
 use blindgrasp_experiments::summary::summarize;
 use blindgrasp_experiments::{RunResult, draw_trace, run_scene};
@@ -449,17 +449,7 @@ const MAX_REPETITIONS: usize = 1000;
 
 /// Summarizes DIR/runs.jsonl into DIR/summary.json and prints a line per experiment.
 fn report(dir: &Path) -> Result<(), Failure> {
-    let runs = dir.join("runs.jsonl");
-    if !Runs::exist(&runs) {
-        return Err(Failure::Input(format!(
-            "{}: no such file (nor a .gz copy)",
-            runs.display()
-        )));
-    }
-    let stored =
-        Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
-    warn_bad_lines(&runs, &stored.bad_lines);
-    let records = stored.sorted_records();
+    let records = stored_records(dir)?;
     let summary = summarize(&records);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Run(e.into()))?;
     let path = dir.join("summary.json");
@@ -524,21 +514,26 @@ fn merge_runs(paths: &[PathBuf]) -> Result<(), Failure> {
     report(out)
 }
 
+/// DIR's run records (from runs.jsonl or its .gz copy), sorted by key; bad lines said.
+fn stored_records(dir: &Path) -> Result<Vec<RunRecord>, Failure> {
+    let runs = dir.join("runs.jsonl");
+    if !Runs::exist(&runs) {
+        return Err(Failure::Input(format!(
+            "{}: no such file (nor a .gz copy)",
+            runs.display()
+        )));
+    }
+    let stored =
+        Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
+    warn_bad_lines(&runs, &stored.bad_lines);
+    Ok(stored.sorted_records())
+}
+
 fn compare(out: &Path, dirs: &[PathBuf]) -> Result<(), Failure> {
     let mut names = Vec::new();
     let mut summaries = Vec::new();
     for dir in dirs {
-        let runs = dir.join("runs.jsonl");
-        if !Runs::exist(&runs) {
-            return Err(Failure::Input(format!(
-                "{}: no such file (nor a .gz copy)",
-                runs.display()
-            )));
-        }
-        let stored =
-            Runs::read(&runs).map_err(|e| Failure::Input(format!("{}: {e}", runs.display())))?;
-        warn_bad_lines(&runs, &stored.bad_lines);
-        summaries.push(summarize(&stored.sorted_records()));
+        summaries.push(summarize(&stored_records(dir)?));
         names.push(dir.file_name().map_or(dir.display().to_string(), |n| {
             n.to_string_lossy().into_owned()
         }));

@@ -10,6 +10,7 @@ use plotters::prelude::*;
 
 use blindgrasp_model::objects::ObjectKind;
 
+use crate::judge::Cause;
 use crate::protocol::{Experiment, Setting, settings};
 use crate::summary::{ExperimentSummary, Group};
 
@@ -136,22 +137,24 @@ pub fn draw_figures(
     Ok(written)
 }
 
-/// One colour per cause, in `judge::Cause`'s order of the pipeline.
-const CAUSE_COLOURS: [(&str, RGBColor); 13] = [
-    ("never_touched", RGBColor(120, 120, 120)),
-    ("touched_not_localized", RGBColor(170, 170, 170)),
-    ("localized_onto_another", RGBColor(31, 119, 180)),
-    ("localized_off", RGBColor(114, 170, 230)),
-    ("unreachable", RGBColor(148, 103, 189)),
-    ("grasps_failed", RGBColor(197, 176, 213)),
-    ("knocked_over_by_its_own_handling", RGBColor(214, 39, 40)),
-    ("knocked_over_handling_another", RGBColor(255, 127, 14)),
-    ("knocked_over_by_search", RGBColor(255, 187, 120)),
-    ("knocked_over_during_carry", RGBColor(140, 86, 75)),
-    ("lost_from_gripper", RGBColor(44, 160, 44)),
-    ("pushed_off_table", RGBColor(188, 189, 34)),
-    ("time_limit", RGBColor(23, 190, 207)),
-];
+/// One colour per cause (a new cause does not compile without one).
+fn cause_colour(cause: Cause) -> RGBColor {
+    match cause {
+        Cause::NeverTouched => RGBColor(120, 120, 120),
+        Cause::TouchedNotLocalized => RGBColor(170, 170, 170),
+        Cause::LocalizedOntoAnother => RGBColor(31, 119, 180),
+        Cause::LocalizedOff => RGBColor(114, 170, 230),
+        Cause::Unreachable => RGBColor(148, 103, 189),
+        Cause::GraspsFailed => RGBColor(197, 176, 213),
+        Cause::KnockedOverByItsOwnHandling => RGBColor(214, 39, 40),
+        Cause::KnockedOverHandlingAnother => RGBColor(255, 127, 14),
+        Cause::KnockedOverBySearch => RGBColor(255, 187, 120),
+        Cause::KnockedOverDuringCarry => RGBColor(140, 86, 75),
+        Cause::LostFromGripper => RGBColor(44, 160, 44),
+        Cause::PushedOffTable => RGBColor(188, 189, 34),
+        Cause::TimeLimit => RGBColor(23, 190, 207),
+    }
+}
 
 /// Per experiment, the objects not placed as a share of all its objects, split by cause.
 fn lost_by_cause<DB: DrawingBackend>(
@@ -198,28 +201,31 @@ where
         let objects = experiment.overall.success.objects as f64;
         let y = row as f64;
         let mut from = 0.0;
-        for (cause, colour) in CAUSE_COLOURS {
+        for cause in Cause::ALL {
             let count = experiment
                 .overall
                 .lost_by_cause
-                .get(cause)
+                .get(&cause.name())
                 .copied()
                 .unwrap_or(0);
             let to = from + 100.0 * count as f64 / objects;
             if count > 0 {
                 chart.draw_series([Rectangle::new(
                     [(from, y - 0.2), (to, y + 0.2)],
-                    colour.filled(),
+                    cause_colour(cause).filled(),
                 )])?;
             }
             from = to;
         }
     }
-    for (k, (cause, colour)) in CAUSE_COLOURS.iter().enumerate() {
+    for (k, cause) in Cause::ALL.into_iter().enumerate() {
         let y = 30 + 26 * k as i32;
-        legend_area.draw(&Rectangle::new([(10, y), (24, y + 12)], colour.filled()))?;
+        legend_area.draw(&Rectangle::new(
+            [(10, y), (24, y + 12)],
+            cause_colour(cause).filled(),
+        ))?;
         legend_area.draw(&Text::new(
-            cause.replace('_', " "),
+            cause.name().replace('_', " "),
             (30, y - 1),
             (FONT_FAMILY, 13),
         ))?;

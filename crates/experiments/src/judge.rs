@@ -363,6 +363,33 @@ pub enum Cause {
     TimeLimit,
 }
 
+impl Cause {
+    /// Every cause, in the order of the pipeline (the figures' order).
+    pub const ALL: [Cause; 13] = [
+        Cause::NeverTouched,
+        Cause::TouchedNotLocalized,
+        Cause::LocalizedOntoAnother,
+        Cause::LocalizedOff,
+        Cause::Unreachable,
+        Cause::GraspsFailed,
+        Cause::KnockedOverByItsOwnHandling,
+        Cause::KnockedOverHandlingAnother,
+        Cause::KnockedOverBySearch,
+        Cause::KnockedOverDuringCarry,
+        Cause::LostFromGripper,
+        Cause::PushedOffTable,
+        Cause::TimeLimit,
+    ];
+
+    /// Its name in the run records.
+    pub fn name(self) -> String {
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+}
+
 /// An object's first problem: what, when, in which phase, during which motion, and which
 /// object the method was handling then.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -633,6 +660,14 @@ mod tests {
             attribute(0, &samples, &story, false),
             (Outcome::Placed, None)
         );
+    }
+
+    #[test]
+    fn every_cause_has_its_own_record_name() {
+        let names: std::collections::HashSet<String> =
+            Cause::ALL.iter().map(|c| c.name()).collect();
+        assert_eq!(names.len(), Cause::ALL.len());
+        assert!(names.contains("knocked_over_handling_another"));
     }
 
     #[test]

@@ -240,14 +240,8 @@ pub fn shard(settings: Vec<Setting>, index: usize, count: usize) -> Vec<Setting>
 /// The seed of one repetition: a hash of the experiment, the setting and the repetition, so
 /// that adding settings or changing the order never changes another run's seed.
 pub fn seed_of(setting: &Setting, repetition: usize) -> u64 {
-    // FNV-1a: stable across platforms and releases, unlike std's hasher.
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
     let key = format!("{}/{}/{repetition}", setting.experiment.name(), setting.id);
-    for byte in key.bytes() {
-        hash ^= byte as u64;
-        hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
-    hash
+    blindgrasp_model::fnv1a_64(key.bytes())
 }
 
 /// The scene of one repetition, with its placement jitter.

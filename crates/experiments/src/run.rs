@@ -170,29 +170,18 @@ pub fn run_scene(
 ) -> RunResult {
     let started = Instant::now();
     let mut objects = as_placed(scene);
-    let (log, sim_time_s, stats) = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
-        Ok(robot) => {
-            let mut watched = Watched::new(robot);
-            let mut judge = Judge::new(objects.len());
-            let log = blindgrasp_method::run(&mut watched, &method.config, &mut judge);
-            let timed_out = log.end == RunEnd::TimeLimit;
-            for (i, result) in objects.iter_mut().enumerate() {
-                judged(result, i, &watched.samples, &judge.story, timed_out);
-            }
-            let robot = &watched.robot;
-            (log, robot.time_s(), Some(robot.stats()))
-        }
-        Err(e) => (
-            blindgrasp_method::RunLog {
-                end: RunEnd::Failed {
-                    reason: e.to_string(),
-                },
-                timeline: Vec::new(),
-            },
-            0.0,
-            None,
-        ),
+    let robot = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
+        Ok(robot) => robot,
+        Err(e) => return failed_run(scene, method, e.to_string()),
     };
+    let mut watched = Watched::new(robot);
+    let mut judge = Judge::new(objects.len());
+    let log = blindgrasp_method::run(&mut watched, &method.config, &mut judge);
+    let timed_out = log.end == RunEnd::TimeLimit;
+    for (i, result) in objects.iter_mut().enumerate() {
+        judged(result, i, &watched.samples, &judge.story, timed_out);
+    }
+    let (sim_time_s, stats) = (watched.robot.time_s(), watched.robot.stats());
     let objects_in_basket = objects.iter().filter(|o| o.in_basket).count();
     let objects_placed = objects
         .iter()
@@ -221,10 +210,10 @@ pub fn run_scene(
         },
         failure,
         end: log.end,
-        lowest_arm_point_m: stats.map_or(f64::NAN, |s| s.lowest_arm_point_m),
-        ticks_outside_joint_limits: stats.map_or(0, |s| s.ticks_outside_joint_limits),
-        collision_stops: stats.map_or(0, |s| s.collision_stops),
-        force_limit_stops: stats.map_or(0, |s| s.force_limit_stops),
+        lowest_arm_point_m: stats.lowest_arm_point_m,
+        ticks_outside_joint_limits: stats.ticks_outside_joint_limits,
+        collision_stops: stats.collision_stops,
+        force_limit_stops: stats.force_limit_stops,
         objects,
         timeline: log.timeline,
     }

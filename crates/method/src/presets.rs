@@ -88,13 +88,10 @@ impl Method {
     /// A short stable fingerprint of the parameters (64-bit FNV-1a of `to_toml`, in hex): runs
     /// with the same hash ran the same parameters.
     pub fn parameters_hash(&self) -> String {
-        let hash = self
-            .to_toml()
-            .bytes()
-            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
-                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-            });
-        format!("{hash:016x}")
+        format!(
+            "{:016x}",
+            blindgrasp_model::fnv1a_64(self.to_toml().bytes())
+        )
     }
 }
 

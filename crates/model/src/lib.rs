@@ -15,6 +15,14 @@ pub mod workcell;
 
 use std::ops::{Index, IndexMut};
 
+/// 64-bit FNV-1a of `bytes`: stable across platforms and releases, unlike std's hasher (run
+/// seeds and parameter fingerprints are stored and compared across builds).
+pub fn fnv1a_64(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 /// A rigid transform in metres (world frame = robot base frame, z up).
 pub type Pose = nalgebra::Isometry3<f64>;
 
