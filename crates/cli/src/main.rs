@@ -51,6 +51,9 @@ enum Command {
         /// Print the run result as JSON instead of the summary.
         #[arg(long)]
         json: bool,
+        /// Record the whole run as MCAP (open it in Foxglove, Lichtblick or Rerun).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
     },
     /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl; or
     /// `experiment merge OUT DIR...` to combine the runs of shards.
@@ -79,6 +82,10 @@ enum Command {
         /// simulator: a noise-free wrist sensor).
         #[arg(long, value_enum, default_value_t = SensorsArg::Lab)]
         sensors: SensorsArg,
+        /// Keep MCAP recordings of the runs that lost an object (failures) or of all, in DIR,
+        /// named EXPERIMENT-SETTING-repN-METHOD.mcap.
+        #[arg(long, num_args = 2, value_names = ["failures|all", "DIR"])]
+        record: Option<Vec<String>>,
     },
     /// Rebuild DIR/summary.json and DIR/report.md from DIR/runs.jsonl alone.
     Report { dir: PathBuf },
@@ -160,6 +167,8 @@ enum SceneCommand {
     Check { scene: PathBuf },
 }
 
+mod recording;
+
 /// `println!` that ends the program quietly when stdout is gone (`run --json | head -1`)
 /// instead of panicking.
 macro_rules! say {
@@ -207,6 +216,7 @@ fn main() -> ExitCode {
             seed,
             out,
             json,
+            record,
         } => run(
             &workcell,
             scene.as_deref(),
@@ -214,6 +224,7 @@ fn main() -> ExitCode {
             seed,
             out.as_deref(),
             json,
+            record.as_deref(),
         ),
         Command::Scene {
             command: SceneCommand::Check { scene },
@@ -244,17 +255,21 @@ fn main() -> ExitCode {
             quick,
             shard,
             sensors,
-        } => experiment(
-            &workcell,
-            &name,
-            &method,
-            reps,
-            jobs,
-            out,
-            quick,
-            shard.as_deref(),
-            sensors,
-        ),
+            record,
+        } => recording::parse_campaign_request(record.as_deref()).and_then(|record| {
+            experiment(
+                &workcell,
+                &name,
+                &method,
+                reps,
+                jobs,
+                out,
+                quick,
+                shard.as_deref(),
+                sensors,
+                record,
+            )
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -308,6 +323,7 @@ fn run(
     seed: Option<u64>,
     out: Option<&Path>,
     json: bool,
+    record: Option<&Path>,
 ) -> Result<(), Failure> {
     let mut scene = match scene {
         Some(path) => load_scene(workcell, path)?,
@@ -321,7 +337,13 @@ fn run(
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Input(format!("--out {}: {e}", dir.display())))?;
     }
-    let result = run_scene(&scene, workcell, &method, SimConfig::default());
+    let (result, recorded) = match record {
+        Some(path) => recording::run_recorded(workcell, &scene, &method, path)?,
+        None => (
+            run_scene(&scene, workcell, &method, SimConfig::default()),
+            Ok(None),
+        ),
+    };
     if let Some(dir) = out {
         let text = serde_json::to_string_pretty(&result).map_err(|e| Failure::Run(e.into()))?;
         let path = dir.join("result.json");
@@ -345,11 +367,14 @@ fn run(
     } else {
         print_summary(&result);
     }
-    // Beside JSON on stdout, the note goes to stderr.
-    match wrote {
-        Some(note) if json => eprintln!("{note}"),
-        Some(note) => say!("{note}"),
-        None => {}
+    let recorded = recorded.map_err(Failure::Run)?;
+    // Beside JSON on stdout, the notes go to stderr.
+    for note in wrote.into_iter().chain(recorded) {
+        if json {
+            eprintln!("{note}");
+        } else {
+            say!("{note}");
+        }
     }
     match &result.failure {
         Some(reason) => Err(Failure::Run(anyhow::anyhow!("the run failed: {reason}"))),
@@ -368,6 +393,7 @@ fn experiment(
     quick: bool,
     shard: Option<&str>,
     sensors: SensorsArg,
+    record: Option<recording::CampaignRequest>,
 ) -> Result<(), Failure> {
     let experiments = match name {
         "all" => Experiment::ALL.to_vec(),
@@ -425,13 +451,21 @@ fn experiment(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, ETA {eta} ({msg})")
             .map_err(|e| Failure::Run(e.into()))?,
     );
-    let progress = campaign
-        .run(&|record| {
-            bar.inc(1);
-            bar.set_message(format!("{} {}", record.experiment, record.setting));
-        })
-        .map_err(|e| Failure::Run(e.into()))?;
+    let on_run = |record: &RunRecord| {
+        bar.inc(1);
+        bar.set_message(format!("{} {}", record.experiment, record.setting));
+    };
+    let (progress, recordings) = match record {
+        Some(request) => recording::run_campaign(&campaign, request, &on_run)?,
+        None => (
+            campaign.run(&on_run).map_err(|e| Failure::Run(e.into()))?,
+            None,
+        ),
+    };
     bar.finish_and_clear();
+    if let Some(note) = recordings {
+        say!("{note}");
+    }
     warn_bad_lines(&campaign.runs_path(), &progress.bad_lines);
     say!(
         "{} runs planned: {} already in {}, {} run now",

@@ -78,6 +78,30 @@ fn every_bad_scene_gets_one_line_naming_the_field_and_status_2() {
 }
 
 #[test]
+fn a_recording_that_cannot_be_written_or_asked_wrongly_is_an_input_error() {
+    let nowhere = std::env::temp_dir().join("blindgrasp-no-such-folder/run.mcap");
+    let out = blindgrasp(&["run", "--record", nowhere.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let error = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        error.starts_with("error: --record recording ") && error.lines().count() == 1,
+        "{error}"
+    );
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-rec-{}", std::process::id()));
+    let out = blindgrasp(&[
+        "experiment",
+        "shape",
+        "--quick",
+        "--record",
+        "sometimes",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let error = String::from_utf8(out.stderr).unwrap();
+    assert!(error.contains("expected failures or all"), "{error}");
+}
+
+#[test]
 fn a_missing_file_and_bad_arguments_are_input_errors() {
     let out = blindgrasp(&["scene", "check", "/nonexistent/scene.toml"]);
     assert_eq!(out.status.code(), Some(2));
@@ -99,9 +123,25 @@ fn bench_reports_json() {
 #[test]
 fn run_writes_its_result_and_a_picture() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-run-{}", std::process::id()));
-    let out = blindgrasp(&["run", "--seed", "1", "--out", dir.to_str().unwrap()]);
+    std::fs::create_dir_all(&dir).unwrap();
+    let recording = dir.join("run.mcap");
+    let out = blindgrasp(&[
+        "run",
+        "--seed",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+        "--record",
+        recording.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{out:?}");
     let summary = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        summary.contains(&format!("recorded {}", recording.display())),
+        "{summary}"
+    );
+    let mcap = std::fs::read(&recording).unwrap();
+    assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
     assert!(
         summary.contains("chips_can") && summary.contains("in the basket"),
         "{summary}"

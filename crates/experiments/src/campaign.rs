@@ -54,6 +54,32 @@ pub enum CampaignError {
     Records(#[from] RecordsError),
 }
 
+/// One run of a campaign, as its runner gets it.
+pub struct PlannedRun<'a> {
+    pub scene: &'a Scene,
+    pub method: &'a Method,
+    /// `EXPERIMENT-SETTING-repN-METHOD`, safe as a file name (a recording is named by it).
+    pub name: String,
+}
+
+/// Makes one run's result.
+pub type Runner<'r> = dyn Fn(&PlannedRun) -> RunResult + Sync + 'r;
+
+fn run_name(setting: &Setting, repetition: usize, method: &Method) -> String {
+    format!(
+        "{}-{}-rep{repetition}-{}",
+        setting.experiment.name(),
+        setting.id,
+        method.name
+    )
+    .chars()
+    .map(|c| match c {
+        'a'..='z' | 'A'..='Z' | '0'..='9' | '.' | '_' | '-' | '+' | '@' => c,
+        _ => '_',
+    })
+    .collect()
+}
+
 /// How much a campaign did this time.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Progress {
@@ -161,7 +187,7 @@ impl Campaign {
     /// Runs what is not in `runs.jsonl` yet; `on_run` sees each finished run.
     pub fn run(&self, on_run: &(dyn Fn(&RunRecord) + Sync)) -> Result<Progress, CampaignError> {
         self.run_with(
-            &|scene, method| run_scene(scene, &self.workcell, method, SimConfig::default()),
+            &|run| run_scene(run.scene, &self.workcell, run.method, SimConfig::default()),
             on_run,
         )
     }
@@ -170,7 +196,7 @@ impl Campaign {
     /// recorded, and the campaign goes on.
     pub fn run_with(
         &self,
-        runner: &(dyn Fn(&Scene, &Method) -> RunResult + Sync),
+        runner: &Runner<'_>,
         on_run: &(dyn Fn(&RunRecord) + Sync),
     ) -> Result<Progress, CampaignError> {
         std::fs::create_dir_all(&self.out).map_err(|source| CampaignError::Io {
@@ -247,18 +273,22 @@ impl Campaign {
         setting: &Setting,
         repetition: usize,
         scene: &Scene,
-        runner: &(dyn Fn(&Scene, &Method) -> RunResult + Sync),
+        runner: &Runner<'_>,
     ) -> RunRecord {
         let method = self.method_of(setting);
-        let result =
-            catch_unwind(AssertUnwindSafe(|| runner(scene, method))).unwrap_or_else(|panic| {
-                let message = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown".to_string());
-                failed_run(scene, method, format!("the run panicked: {message}"))
-            });
+        let run = PlannedRun {
+            scene,
+            method,
+            name: run_name(setting, repetition, method),
+        };
+        let result = catch_unwind(AssertUnwindSafe(|| runner(&run))).unwrap_or_else(|panic| {
+            let message = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".to_string());
+            failed_run(scene, method, format!("the run panicked: {message}"))
+        });
         RunRecord {
             version: RECORD_VERSION,
             experiment: setting.experiment.name().to_string(),
@@ -394,11 +424,11 @@ mod tests {
         let shape = campaign(&dir, vec![Experiment::Shape], None);
         let progress = shape
             .run_with(
-                &|scene, method| {
-                    if scene.objects[0].model.kind.name() == "wood_block" {
+                &|run| {
+                    if run.scene.objects[0].model.kind.name() == "wood_block" {
                         panic!("a solver blew up");
                     }
-                    failed_run(scene, method, "not simulated in this test".into())
+                    failed_run(run.scene, run.method, "not simulated in this test".into())
                 },
                 &|_| {},
             )

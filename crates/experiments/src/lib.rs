@@ -6,6 +6,8 @@ pub mod figures;
 mod font;
 pub mod judge;
 pub mod protocol;
+#[cfg(feature = "record")]
+pub mod record;
 pub mod records;
 pub mod report;
 pub mod run;

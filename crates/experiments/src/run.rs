@@ -7,10 +7,11 @@ use serde::Serialize;
 use blindgrasp_hardware::Robot;
 
 use crate::judge::{Judge, Outcome, Problem, Sample, Story, Watched, attribute};
-use blindgrasp_method::{Method, RunEnd, TimedEvent};
+use blindgrasp_method::{Method, Observer, RunEnd, TimedEvent};
 use blindgrasp_model::scene::{Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
+use blindgrasp_sim::tap::Tap;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use std::sync::Arc;
 
@@ -168,15 +169,29 @@ pub fn run_scene(
     method: &Method,
     sim: SimConfig,
 ) -> RunResult {
+    run_observed(scene, workcell, method, sim, None, &mut ())
+}
+
+/// As [`run_scene`], the simulator's samples also handed to `tap` and the method's events to
+/// `observer` (a recording): they watch, they do not change the run.
+pub(crate) fn run_observed<O: Observer<Watched>>(
+    scene: &Scene,
+    workcell: &Arc<Workcell>,
+    method: &Method,
+    sim: SimConfig,
+    tap: Option<Box<dyn Tap>>,
+    observer: &mut O,
+) -> RunResult {
     let started = Instant::now();
     let mut objects = as_placed(scene);
-    let robot = match SimRobot::new(scene, workcell, sim, Ur10e::HOME) {
+    let robot = match SimRobot::tapped(scene, workcell, sim, Ur10e::HOME, tap) {
         Ok(robot) => robot,
         Err(e) => return failed_run(scene, method, e.to_string()),
     };
     let mut watched = Watched::new(robot);
-    let mut judge = Judge::new(objects.len());
-    let log = blindgrasp_method::run(&mut watched, &method.config, &mut judge);
+    let mut observers = (Judge::new(objects.len()), observer);
+    let log = blindgrasp_method::run(&mut watched, &method.config, &mut observers);
+    let judge = observers.0;
     let timed_out = log.end == RunEnd::TimeLimit;
     for (i, result) in objects.iter_mut().enumerate() {
         judged(result, i, &watched.samples, &judge.story, timed_out);

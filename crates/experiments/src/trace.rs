@@ -4,12 +4,13 @@
 
 use std::path::Path;
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::Point2;
 use plotters::prelude::*;
 
 use blindgrasp_method::Event;
 use blindgrasp_model::geometry::Cell;
 
+use crate::judge::Outcome;
 use crate::run::RunResult;
 
 use crate::font::FAMILY as FONT_FAMILY;
@@ -44,12 +45,8 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std::error::Error>> {
     root.fill(&WHITE)?;
     let title = format!(
-        "{:?} method, seed {}: {} of {} in the basket, {:.0} s simulated",
-        result.method,
-        result.seed,
-        result.objects_in_basket,
-        result.objects_total,
-        result.sim_time_s
+        "{:?} method, seed {}: {} of {} placed in the basket, {:.0} s simulated",
+        result.method, result.seed, result.objects_placed, result.objects_total, result.sim_time_s
     );
     let mut chart = ChartBuilder::on(root)
         .caption(title, (FONT_FAMILY, 20))
@@ -76,36 +73,32 @@ fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std:
     )])?;
     chart.draw_series([Circle::new((0.0, 0.0), 12, BLACK.filled())])?;
 
-    let grey = RGBColor(150, 150, 150);
-    let blue = RGBColor(40, 90, 200);
-    let orange = RGBColor(230, 130, 20);
-    let red = RGBColor(200, 30, 30);
-    let green = RGBColor(20, 150, 60);
+    // Drawn first, so the estimate's cross stays visible over them.
+    for object in &result.objects {
+        Mark::AsPlaced.draw(&mut chart, &[Point2::new(object.x, object.y)])?;
+        if let Some([x, y]) = object.true_centre_at_estimate {
+            Mark::TrueCentre.draw(&mut chart, &[Point2::new(x, y)])?;
+        }
+    }
     for event in &result.timeline {
         match &event.event {
             Event::Descent { pan_rad, touched } => {
                 let reach = 1.2;
-                let end = (pan_rad.cos() * reach, pan_rad.sin() * reach);
-                let colour = if *touched {
-                    blue.mix(0.6)
+                let end = Point2::new(pan_rad.cos() * reach, pan_rad.sin() * reach);
+                let mark = if *touched {
+                    Mark::DescentTouched
                 } else {
-                    grey.mix(0.25)
+                    Mark::Descent
                 };
-                chart.draw_series([PathElement::new(vec![(0.0, 0.0), end], colour)])?;
+                mark.draw(&mut chart, &[Point2::origin(), end])?;
             }
             Event::SkinTouch { area, .. } => {
-                let mut corners: Vec<(f64, f64)> =
-                    area.corners().iter().map(|c| (c.x, c.y)).collect();
-                corners.push(corners[0]);
-                chart.draw_series([PathElement::new(corners, blue.stroke_width(2))])?;
+                Mark::SearchArea.draw(&mut chart, &area.corners())?;
             }
             Event::Sweep { sweep, contact, .. } => {
-                chart.draw_series([PathElement::new(
-                    vec![(sweep.start.x, sweep.start.y), (sweep.end.x, sweep.end.y)],
-                    grey.mix(0.8),
-                )])?;
+                Mark::Sweep.draw(&mut chart, &[sweep.start, sweep.end])?;
                 if let Some(p) = contact {
-                    chart.draw_series([Circle::new((p.x, p.y), 4, orange.filled())])?;
+                    Mark::Contact.draw(&mut chart, &[*p])?;
                 }
             }
             Event::CentreEstimate {
@@ -117,82 +110,216 @@ fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std:
                 ..
             } => {
                 for (p, v) in [(p1, v1), (p2, v2)] {
-                    let far = p + v * 0.35;
-                    chart.draw_series([PathElement::new(
-                        vec![(p.x, p.y), (far.x, far.y)],
-                        orange.stroke_width(2),
-                    )])?;
+                    Mark::Ray.draw(&mut chart, &[*p, p + v * 0.35])?;
                 }
-                chart.draw_series([Cross::new((centre.x, centre.y), 7, red.stroke_width(3))])?;
+                Mark::Estimate.draw(&mut chart, &[*centre])?;
             }
             Event::GraspAttempt { pose, success, .. } => {
-                let colour = if *success { green } else { red };
-                arrow(&mut chart, pose.centre, pose.approach, colour)?;
+                let mark = if *success {
+                    Mark::GraspHeld
+                } else {
+                    Mark::GraspFailed
+                };
+                mark.draw(
+                    &mut chart,
+                    &[pose.centre - pose.approach * 0.08, pose.centre],
+                )?;
             }
             _ => {}
         }
     }
+    // Drawn after the method's marks: where each object ended, and its name.
     for object in &result.objects {
-        chart.draw_series([Circle::new((object.x, object.y), 6, BLACK.stroke_width(2))])?;
-        if let Some([x, y]) = object.true_centre_at_estimate {
-            chart.draw_series([Circle::new((x, y), 5, green.stroke_width(2))])?;
-        }
-        let end = (object.final_x, object.final_y);
-        let fate = if object.in_basket { green } else { red };
-        chart.draw_series([TriangleMarker::new(end, 8, fate.filled())])?;
+        let end = Point2::new(object.final_x, object.final_y);
+        let fate = if object.outcome == Outcome::Placed {
+            Mark::EndedPlaced
+        } else {
+            Mark::EndedNotPlaced
+        };
+        fate.draw(&mut chart, &[end])?;
         chart.draw_series([Text::new(
             object.kind.clone(),
             (object.x + 0.03, object.y + 0.03),
             (FONT_FAMILY, 13),
         )])?;
     }
-    legend(
-        root,
-        &[
-            ("descents (touched: blue)", grey),
-            ("pad rectangle that fired", blue),
-            ("sweep, contact (dot), rays", orange),
-            ("estimated centre (x)", red),
-            ("true centre at the estimate (o)", green),
-            ("grasp attempt: held / failed", green),
-            ("where each object ended (triangle)", BLACK),
+    legend(&mut chart)?;
+    Ok(())
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+const GREY: RGBColor = RGBColor(150, 150, 150);
+const DARK_GREY: RGBColor = RGBColor(90, 90, 90);
+const BLUE: RGBColor = RGBColor(40, 90, 200);
+const ORANGE: RGBColor = RGBColor(230, 130, 20);
+const RED: RGBColor = RGBColor(200, 30, 30);
+const GREEN: RGBColor = RGBColor(20, 150, 60);
+const VIOLET: RGBColor = RGBColor(120, 40, 170);
+
+/// Every kind of mark the trace draws, drawn the same way on the table and in the legend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mark {
+    Descent,
+    DescentTouched,
+    SearchArea,
+    Sweep,
+    Contact,
+    Ray,
+    Estimate,
+    TrueCentre,
+    AsPlaced,
+    GraspHeld,
+    GraspFailed,
+    EndedPlaced,
+    EndedNotPlaced,
+}
+
+impl Mark {
+    const ALL: [Mark; 13] = [
+        Mark::Descent,
+        Mark::DescentTouched,
+        Mark::SearchArea,
+        Mark::Sweep,
+        Mark::Contact,
+        Mark::Ray,
+        Mark::Estimate,
+        Mark::TrueCentre,
+        Mark::AsPlaced,
+        Mark::GraspHeld,
+        Mark::GraspFailed,
+        Mark::EndedPlaced,
+        Mark::EndedNotPlaced,
+    ];
+
+    fn label(self) -> &'static str {
+        match self {
+            Mark::Descent => "scan descent, nothing touched",
+            Mark::DescentTouched => "scan descent that touched",
+            Mark::SearchArea => "footprint of the pad that fired",
+            Mark::Sweep => "probe sweep",
+            Mark::Contact => "contact felt by a sweep",
+            Mark::Ray => "ray from a contact",
+            Mark::Estimate => "estimated centre",
+            Mark::TrueCentre => "true centre at that estimate",
+            Mark::AsPlaced => "object as placed",
+            Mark::GraspHeld => "grasp attempt, held",
+            Mark::GraspFailed => "grasp attempt, not held",
+            Mark::EndedPlaced => "where it ended: placed",
+            Mark::EndedNotPlaced => "where it ended: not placed",
+        }
+    }
+
+    /// Draws the mark through `points` (a line or outline) or at the first point.
+    fn draw(
+        self,
+        chart: &mut Chart,
+        points: &[Point2<f64>],
+    ) -> Result<(), Box<dyn std::error::Error>> {
+        let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.y)).collect();
+        let at = xy[0];
+        match self {
+            Mark::Descent => chart.draw_series([PathElement::new(xy, GREY.mix(0.35))])?,
+            Mark::DescentTouched => chart.draw_series([PathElement::new(xy, BLUE.mix(0.6))])?,
+            Mark::SearchArea => {
+                let mut closed = xy.clone();
+                closed.push(at);
+                chart.draw_series([PathElement::new(closed, BLUE.stroke_width(2))])?
+            }
+            Mark::Sweep => chart.draw_series([PathElement::new(xy, DARK_GREY.mix(0.8))])?,
+            Mark::Contact => chart.draw_series([Circle::new(at, 4, ORANGE.filled())])?,
+            Mark::Ray => chart.draw_series([PathElement::new(xy, ORANGE.stroke_width(2))])?,
+            Mark::Estimate => chart.draw_series([Cross::new(at, 6, RED.stroke_width(3))])?,
+            Mark::TrueCentre => chart.draw_series([Circle::new(at, 9, VIOLET.stroke_width(2))])?,
+            Mark::AsPlaced => chart.draw_series([Circle::new(at, 5, BLACK.filled())])?,
+            Mark::GraspHeld | Mark::GraspFailed => {
+                let colour = if self == Mark::GraspHeld { GREEN } else { RED };
+                chart.draw_series([PathElement::new(xy.clone(), colour.stroke_width(2))])?;
+                let head = *xy.last().unwrap_or(&at);
+                chart.draw_series([Circle::new(head, 3, colour.filled())])?
+            }
+            Mark::EndedPlaced => chart.draw_series([TriangleMarker::new(at, 8, GREEN.filled())])?,
+            Mark::EndedNotPlaced => {
+                chart.draw_series([TriangleMarker::new(at, 8, RED.filled())])?
+            }
+        };
+        Ok(())
+    }
+
+    /// The points to draw the legend's sample through, in a box `w` wide around `(x, y)`.
+    fn sample(self, x: f64, y: f64, w: f64) -> Vec<Point2<f64>> {
+        match self {
+            Mark::SearchArea => vec![
+                Point2::new(x - w / 2.0, y - w / 4.0),
+                Point2::new(x + w / 2.0, y - w / 4.0),
+                Point2::new(x + w / 2.0, y + w / 4.0),
+                Point2::new(x - w / 2.0, y + w / 4.0),
+            ],
+            Mark::Descent | Mark::DescentTouched | Mark::Sweep | Mark::Ray => {
+                vec![Point2::new(x - w / 2.0, y), Point2::new(x + w / 2.0, y)]
+            }
+            Mark::GraspHeld | Mark::GraspFailed => {
+                vec![Point2::new(x - w / 2.0, y), Point2::new(x + w / 3.0, y)]
+            }
+            _ => vec![Point2::new(x, y)],
+        }
+    }
+}
+
+/// The legend, on the table's own axes in the empty corner right of the table and below the
+/// basket, each entry drawn with the very mark it names.
+fn legend(chart: &mut Chart) -> Result<(), Box<dyn std::error::Error>> {
+    let (x, top_y, row_m, sample_m) = (0.52, 0.56, 0.06, 0.05);
+    chart.draw_series([Rectangle::new(
+        [
+            (x - 0.05, top_y + 0.04),
+            (VIEW_X.1, top_y - row_m * Mark::ALL.len() as f64),
         ],
-    )?;
-    Ok(())
-}
-
-fn arrow(
-    chart: &mut ChartContext<
-        '_,
-        BitMapBackend<'_>,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    at: Point2<f64>,
-    direction: Vector2<f64>,
-    colour: RGBColor,
-) -> Result<(), Box<dyn std::error::Error>> {
-    let tail = at - direction * 0.08;
-    chart.draw_series([PathElement::new(
-        vec![(tail.x, tail.y), (at.x, at.y)],
-        colour.stroke_width(2),
+        WHITE.mix(0.85).filled(),
     )])?;
-    chart.draw_series([Circle::new((at.x, at.y), 3, colour.filled())])?;
-    Ok(())
-}
-
-fn legend(root: &Area, entries: &[(&str, RGBColor)]) -> Result<(), Box<dyn std::error::Error>> {
-    let (x0, y0) = (SIZE.0 as i32 - 290, SIZE.1 as i32 - 210);
-    for (i, (label, colour)) in entries.iter().enumerate() {
-        let y = y0 + 20 * i as i32;
-        root.draw(&Rectangle::new(
-            [(x0, y), (x0 + 14, y + 10)],
-            colour.filled(),
-        ))?;
-        root.draw(&Text::new(
-            label.to_string(),
-            (x0 + 20, y - 2),
+    for (i, mark) in Mark::ALL.iter().enumerate() {
+        let y = top_y - row_m * i as f64;
+        mark.draw(chart, &mark.sample(x, y, sample_m))?;
+        chart.draw_series([Text::new(
+            mark.label(),
+            (x + sample_m, y + 0.012),
             (FONT_FAMILY, 13),
-        ))?;
+        )])?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_legend_names_every_mark_once() {
+        let mut labels: Vec<&str> = Mark::ALL.iter().map(|m| m.label()).collect();
+        labels.sort();
+        labels.dedup();
+        assert_eq!(labels.len(), Mark::ALL.len());
+        // This match stops compiling when a mark is added: list it here and in `Mark::ALL`.
+        for mark in Mark::ALL {
+            match mark {
+                Mark::Descent
+                | Mark::DescentTouched
+                | Mark::SearchArea
+                | Mark::Sweep
+                | Mark::Contact
+                | Mark::Ray
+                | Mark::Estimate
+                | Mark::TrueCentre
+                | Mark::AsPlaced
+                | Mark::GraspHeld
+                | Mark::GraspFailed
+                | Mark::EndedPlaced
+                | Mark::EndedNotPlaced => {}
+            }
+        }
+    }
 }

@@ -90,3 +90,17 @@ pub trait Observer<R> {
 impl<R> Observer<R> for () {
     fn on_event(&mut self, _: &R, _: &TimedEvent) {}
 }
+
+/// Two observers, each seeing every event.
+impl<R, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
+    fn on_event(&mut self, robot: &R, event: &TimedEvent) {
+        self.0.on_event(robot, event);
+        self.1.on_event(robot, event);
+    }
+}
+
+impl<R, O: Observer<R> + ?Sized> Observer<R> for &mut O {
+    fn on_event(&mut self, robot: &R, event: &TimedEvent) {
+        (**self).on_event(robot, event);
+    }
+}

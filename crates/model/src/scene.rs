@@ -140,6 +140,9 @@ struct ObjectEntry {
     x: f64,
     y: f64,
     yaw_deg: Option<f64>,
+    /// Exact, for files written by the program (`Scene::to_toml`): degrees cannot say every
+    /// angle in radians.
+    yaw_rad: Option<f64>,
     size: Option<[f64; 3]>,
     radius: Option<f64>,
     height: Option<f64>,
@@ -319,7 +322,16 @@ fn placed_object(i: usize, entry: &ObjectEntry) -> Result<PlacedObject, SceneErr
     })?;
     let x_m = finite(&field("x"), entry.x)?;
     let y_m = finite(&field("y"), entry.y)?;
-    let yaw_rad = finite(&field("yaw_deg"), entry.yaw_deg.unwrap_or(0.0))? * PI / 180.0;
+    let yaw_rad = match (entry.yaw_deg, entry.yaw_rad) {
+        (Some(_), Some(_)) => {
+            return Err(SceneError::new(
+                field("yaw_rad"),
+                "give yaw_deg or yaw_rad, not both",
+            ));
+        }
+        (_, Some(rad)) => finite(&field("yaw_rad"), rad)?,
+        (deg, None) => finite(&field("yaw_deg"), deg.unwrap_or(0.0))? * PI / 180.0,
+    };
     let only_for = |name: &str, present: bool, kinds: &str| {
         if present {
             Err(SceneError::new(field(name), format!("is only for {kinds}")))
@@ -374,6 +386,56 @@ fn placed_object(i: usize, entry: &ObjectEntry) -> Result<PlacedObject, SceneErr
         y_m,
         yaw_rad,
     })
+}
+
+impl Scene {
+    /// The scene as a scene file that [`Scene::from_toml`] reads back to this very scene, bit
+    /// for bit (recordings carry it, so a recorded run can be run again).
+    pub fn to_toml(&self) -> String {
+        let s = &self.sensors;
+        let mut text = format!(
+            "seed = {}\ntime_limit_s = {:?}\n\n[sensors]\nskin_noise = {:?}\nskin_dropout = {:?}\n\
+             skin_false_positive = {:?}\nft_noise_n = {:?}\nft_drift_n_per_sqrt_s = {:?}\n\
+             ft_saturates = {}\n",
+            self.seed,
+            self.time_limit_s,
+            s.skin_noise,
+            s.skin_dropout,
+            s.skin_false_positive,
+            s.ft_noise_n,
+            s.ft_drift_n_per_sqrt_s,
+            s.ft_saturates
+        );
+        for object in &self.objects {
+            text.push_str(&object_entry(object));
+        }
+        text
+    }
+}
+
+fn object_entry(object: &PlacedObject) -> String {
+    let model = &object.model;
+    let shape = match (model.kind, model.footprint) {
+        (ObjectKind::Box, Footprint::Rect { half_x_m, half_y_m }) => format!(
+            "size = [{:?}, {:?}, {:?}]\n",
+            2.0 * half_x_m,
+            2.0 * half_y_m,
+            model.height_m
+        ),
+        (ObjectKind::Cylinder, Footprint::Circle { radius_m }) => {
+            format!("radius = {radius_m:?}\nheight = {:?}\n", model.height_m)
+        }
+        _ => String::new(),
+    };
+    format!(
+        "\n[[object]]\nkind = \"{}\"\nx = {:?}\ny = {:?}\nyaw_rad = {:?}\n{shape}mass_kg = {:?}\nfriction = {:?}\n",
+        model.kind.name(),
+        object.x_m,
+        object.y_m,
+        object.yaw_rad,
+        model.mass_kg,
+        model.friction
+    )
 }
 
 /// The footprint as table-plane points to test against the table: the corners of a rectangle,
@@ -455,6 +517,24 @@ fn toml_error(text: &str, error: &toml::de::Error) -> SceneError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scene_written_as_toml_reads_back_bit_for_bit() {
+        let cell = Cell::default();
+        let text = "seed = 7\ntime_limit_s = 900.5\n[sensors]\nskin_dropout = 0.1\nft_noise_n = 7.2\n\
+            [[object]]\nkind = \"bleach_cleanser\"\nx = 0.1\ny = 0.6\nyaw_deg = 0.0\n\
+            [[object]]\nkind = \"box\"\nx = -0.2\ny = 0.8\nsize = [0.05, 0.07, 0.2]\nfriction = 0.7\n\
+            [[object]]\nkind = \"cylinder\"\nx = 0.25\ny = 0.9\nradius = 0.04\nheight = 0.19\nmass_kg = 0.5\n";
+        let mut scene = Scene::from_toml(text, &cell).expect("a valid scene");
+        for k in 0..2000 {
+            scene.objects[0].yaw_rad = -PI + k as f64 * 0.003_141_7;
+            let again = Scene::from_toml(&scene.to_toml(), &cell).expect("its own file");
+            assert_eq!(again, scene, "{}", scene.to_toml());
+        }
+        let both =
+            "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\nyaw_deg = 1.0\nyaw_rad = 0.1\n";
+        assert_eq!(error_of(both).field, "object[0].yaw_rad");
+    }
 
     fn error_of(text: &str) -> SceneError {
         Scene::from_toml(text, &Cell::default()).expect_err("the scene must be rejected")

@@ -10,6 +10,7 @@ mod gripper;
 mod noise;
 mod robot;
 mod skin;
+pub mod tap;
 mod world;
 
 pub use config::SimConfig;

@@ -29,6 +29,7 @@ use crate::config::SimConfig;
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
 use crate::skin::SkinSensor;
+use crate::tap::{CellState, Tap};
 use crate::world::{World, capsules_meet};
 
 /// Where an object is, as only the simulator knows it.
@@ -79,6 +80,7 @@ pub struct SimRobot {
     stats: SimStats,
     /// Every tick is a solver step (the objects' first settling).
     settling: bool,
+    tap: Option<Box<dyn Tap>>,
 }
 
 impl SimRobot {
@@ -88,6 +90,17 @@ impl SimRobot {
         workcell: &Arc<Workcell>,
         config: SimConfig,
         start: Joints,
+    ) -> Result<SimRobot, HardwareError> {
+        SimRobot::tapped(scene, workcell, config, start, None)
+    }
+
+    /// As [`SimRobot::new`], every sample from the first one on also handed to `tap`.
+    pub fn tapped(
+        scene: &Scene,
+        workcell: &Arc<Workcell>,
+        config: SimConfig,
+        start: Joints,
+        tap: Option<Box<dyn Tap>>,
     ) -> Result<SimRobot, HardwareError> {
         if !workcell.arm.limits.contains(&start) || !start.is_finite() {
             return Err(HardwareError::InvalidCommand(
@@ -118,6 +131,7 @@ impl SimRobot {
                 force_limit_stops: 0,
             },
             settling: false,
+            tap,
         };
         // Let the objects settle on the table before anything starts, through the solver: they
         // are placed just above the mat with no speed, which the fast path would take for rest.
@@ -535,6 +549,9 @@ impl SimRobot {
             self.ft_samples_taken += 1;
             let reading = self.ft.sample(t_sample, force, torque, gravity_torque);
             self.stats.ft_samples += 1;
+            if let Some(tap) = self.tap.as_mut() {
+                tap.wrench_sample(&reading);
+            }
             if fired.is_none()
                 && let Some(safety) = detectors.safety.as_mut()
                 && let Some(mean) = safety.tool_exceeded(true_tool_load_n)
@@ -567,6 +584,7 @@ impl SimRobot {
             let frames = self.workcell.arm.link_frames(&self.joints);
             let reading = self.skin.sample(now, &frames, &self.world);
             self.stats.skin_samples += 1;
+            self.tap_skin_sample(&reading);
             if stop.skin_touch && fired.is_none() {
                 let pads: Vec<usize> = reading
                     .touched_pads()
@@ -580,6 +598,22 @@ impl SimRobot {
             }
         }
         fired
+    }
+
+    fn tap_skin_sample(&mut self, reading: &SkinReading) {
+        if self.tap.is_none() {
+            return;
+        }
+        let objects = self.objects();
+        let state = CellState {
+            time_s: reading.time_s,
+            joints: self.joints,
+            finger_openings_m: self.world.finger_openings_m(),
+            objects: &objects,
+        };
+        if let Some(tap) = self.tap.as_mut() {
+            tap.skin_sample(reading, &state);
+        }
     }
 
     fn detection_at(

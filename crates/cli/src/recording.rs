@@ -1,0 +1,141 @@
+//! `--record`: MCAP recordings of a run or of a campaign's runs. Without the cargo feature
+//! `record` the flags stay, and say that this binary cannot record.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use blindgrasp_experiments::RunResult;
+use blindgrasp_experiments::campaign::Campaign;
+use blindgrasp_experiments::campaign::Progress;
+use blindgrasp_experiments::records::RunRecord;
+use blindgrasp_method::Method;
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::workcell::Workcell;
+
+use crate::Failure;
+
+/// Which of a campaign's runs to keep, and where.
+#[cfg_attr(not(feature = "record"), allow(dead_code))]
+pub struct CampaignRequest {
+    keep_all: bool,
+    dir: PathBuf,
+}
+
+/// `--record failures|all DIR`.
+pub fn parse_campaign_request(
+    values: Option<&[String]>,
+) -> Result<Option<CampaignRequest>, Failure> {
+    let Some([which, dir]) = values else {
+        return Ok(None);
+    };
+    let keep_all = match which.as_str() {
+        "failures" => false,
+        "all" => true,
+        other => {
+            return Err(Failure::Input(format!(
+                "--record: `{other}`, expected failures or all, then the folder"
+            )));
+        }
+    };
+    let dir = PathBuf::from(dir);
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "--record {}: not a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::Input(format!("--record {}: {e}", dir.display())))?;
+    Ok(Some(CampaignRequest { keep_all, dir }))
+}
+
+#[cfg(feature = "record")]
+mod enabled {
+    use super::*;
+    use blindgrasp_experiments::record::{CampaignRecorder, Keep, Recording};
+    use blindgrasp_sim::SimConfig;
+
+    /// One run into `path`; the note says what was written, or the recording's own failure.
+    pub fn run_recorded(
+        workcell: &Arc<Workcell>,
+        scene: &Scene,
+        method: &Method,
+        path: &Path,
+    ) -> Result<(RunResult, Result<Option<String>, anyhow::Error>), Failure> {
+        let recording = Recording::create(path, workcell, scene)
+            .map_err(|e| Failure::Input(format!("--record {e}")))?;
+        let (result, closed) = recording.run(scene, method, SimConfig::default());
+        let note = closed
+            .map(|stats| {
+                Some(format!(
+                    "recorded {} ({} messages, {:.1} MB)",
+                    path.display(),
+                    stats.messages,
+                    stats.bytes as f64 / 1e6
+                ))
+            })
+            .map_err(anyhow::Error::from);
+        Ok((result, note))
+    }
+
+    pub fn run_campaign(
+        campaign: &Campaign,
+        request: CampaignRequest,
+        on_run: &(dyn Fn(&RunRecord) + Sync),
+    ) -> Result<(Progress, Option<String>), Failure> {
+        let keep = if request.keep_all {
+            Keep::All
+        } else {
+            Keep::Failures
+        };
+        let recorder = CampaignRecorder::new(&request.dir, keep, &campaign.workcell);
+        let progress = campaign
+            .run_with(&|run| recorder.run(run), on_run)
+            .map_err(|e| Failure::Run(e.into()))?;
+        let problems = recorder.problems.into_inner().unwrap_or_default();
+        for problem in &problems {
+            eprintln!("warning: {}", crate::one_line(problem));
+        }
+        let note = format!(
+            "kept {} recordings in {}{}",
+            recorder.kept.into_inner(),
+            request.dir.display(),
+            if problems.is_empty() {
+                String::new()
+            } else {
+                format!(", {} failed", problems.len())
+            }
+        );
+        Ok((progress, Some(note)))
+    }
+}
+
+#[cfg(not(feature = "record"))]
+mod enabled {
+    use super::*;
+
+    fn not_built() -> Failure {
+        Failure::Input(
+            "--record: this binary was built without recording (cargo feature `record`)".into(),
+        )
+    }
+
+    pub fn run_recorded(
+        _: &Arc<Workcell>,
+        _: &Scene,
+        _: &Method,
+        _: &Path,
+    ) -> Result<(RunResult, Result<Option<String>, anyhow::Error>), Failure> {
+        Err(not_built())
+    }
+
+    pub fn run_campaign(
+        _: &Campaign,
+        _: CampaignRequest,
+        _: &(dyn Fn(&RunRecord) + Sync),
+    ) -> Result<(Progress, Option<String>), Failure> {
+        Err(not_built())
+    }
+}
+
+pub use enabled::{run_campaign, run_recorded};

@@ -1,0 +1,450 @@
+//! A run as an MCAP recording that Foxglove, Lichtblick or Rerun replays: the arm's frames and
+//! joints, the cell and its objects as they truly are, every skin and wrist sample, and what
+//! the method did and believed. Stamped in simulated time (log time and message stamps alike),
+//! in ROS conventions (REP 103/105: `base_link`, z up, SI units). Topics (README, "Recordings"):
+//!
+//! | topic | schema | rate |
+//! |---|---|---|
+//! | `/tf` | `foxglove.FrameTransforms` | every skin sample (30 Hz) |
+//! | `/joint_states` | `foxglove.JointStates` | 30 Hz |
+//! | `/scene` | `foxglove.SceneUpdate`: table, basket, floor, objects | 30 Hz |
+//! | `/skin/pads` | `foxglove.SceneUpdate`: the pads coloured by value | 30 Hz |
+//! | `/skin/v1` | `skin.Skin` (ours): each pad's value and touch | 30 Hz |
+//! | `/wrench/v1` | `wrench.Wrench` (ours): the wrist force and torque | every sample (500 Hz) |
+//! | `/method` | `foxglove.Log`: phases and events | as they happen |
+//! | `/method/scene` | `foxglove.SceneUpdate`: areas, sweeps, contacts, rays, centres, grasps | as they happen |
+//! | `/robot_description` | `std_msgs/msg/String` (JSON): the URDF | once, at 0 s |
+//!
+//! Attachments: `robot.urdf`, `scene.toml` and `method.toml` (with them `blindgrasp run` runs
+//! the same run again), `result.json`.
+//! Recording only watches: a run's result is the same with or without it.
+
+mod custom;
+mod messages;
+pub mod robot_model;
+
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::sync::Arc;
+
+use foxglove::Encode;
+use foxglove::messages::{FrameTransforms, JointStates, Log, SceneUpdate, log::Level};
+use mcap::records::MessageHeader;
+use serde_json::json;
+
+use blindgrasp_hardware::{SkinReading, Wrench};
+use blindgrasp_method::{Event, Method, Observer, TimedEvent};
+use blindgrasp_model::objects::ObjectModel;
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::workcell::Workcell;
+use blindgrasp_sim::SimConfig;
+use blindgrasp_sim::tap::{CellState, Tap};
+
+use crate::run::{RunResult, run_observed};
+use messages::{cell_scene, joint_states, method_scene, nanos, skin_scene, stamp, transforms};
+
+#[derive(Debug, thiserror::Error)]
+#[error("recording {path}: {message}")]
+pub struct RecordError {
+    pub path: String,
+    pub message: String,
+}
+
+/// What a finished recording holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordingStats {
+    pub messages: u64,
+    pub bytes: u64,
+}
+
+const STRING_SCHEMA: &str =
+    r#"{"title":"std_msgs/msg/String","type":"object","properties":{"data":{"type":"string"}}}"#;
+
+struct Channels {
+    tf: u16,
+    joint_states: u16,
+    scene: u16,
+    skin_pads: u16,
+    skin: u16,
+    wrench: u16,
+    method_log: u16,
+    method_scene: u16,
+    robot_description: u16,
+}
+
+/// An open recording of one run.
+pub struct Recording {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Channels,
+    workcell: Arc<Workcell>,
+    models: Vec<ObjectModel>,
+    messages: u64,
+    events: usize,
+    /// The first write that failed; the run goes on, the recording is reported broken.
+    error: Option<String>,
+}
+
+impl Recording {
+    /// A new recording at `path` of `scene` in `workcell`.
+    pub fn create(
+        path: &Path,
+        workcell: &Arc<Workcell>,
+        scene: &Scene,
+    ) -> Result<Recording, RecordError> {
+        let fail = |message: String| RecordError {
+            path: path.display().to_string(),
+            message,
+        };
+        let file = File::create(path).map_err(|e| fail(e.to_string()))?;
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Lz4))
+            .compression_level(9)
+            .library(concat!("blindgrasp ", env!("CARGO_PKG_VERSION")));
+        let mut writer = options
+            .create(BufWriter::new(file))
+            .map_err(|e| fail(e.to_string()))?;
+        let channels = Channels::add(&mut writer).map_err(|e| fail(e.to_string()))?;
+        let mut recording = Recording {
+            path: path.to_path_buf(),
+            writer,
+            channels,
+            workcell: Arc::clone(workcell),
+            models: scene.objects.iter().map(|o| o.model.clone()).collect(),
+            messages: 0,
+            events: 0,
+            error: None,
+        };
+        let urdf = robot_model::urdf(workcell);
+        let description = json!({ "data": urdf }).to_string();
+        recording.write(
+            recording.channels.robot_description,
+            0.0,
+            description.as_bytes(),
+        );
+        Ok(recording)
+    }
+
+    /// Runs `method` on `scene` into this recording, and closes it.
+    pub fn run(
+        self,
+        scene: &Scene,
+        method: &Method,
+        sim: SimConfig,
+    ) -> (RunResult, Result<RecordingStats, RecordError>) {
+        let workcell = Arc::clone(&self.workcell);
+        let shared = Rc::new(RefCell::new(self));
+        let tap = Box::new(Shared(Rc::clone(&shared)));
+        let mut events = Shared(Rc::clone(&shared));
+        let result = run_observed(scene, &workcell, method, sim, Some(tap), &mut events);
+        drop(events);
+        let recording = match Rc::try_unwrap(shared) {
+            Ok(cell) => cell.into_inner(),
+            Err(_) => unreachable!("the robot and the observer are gone"),
+        };
+        let closed = recording.close(scene, method, &result);
+        (result, closed)
+    }
+
+    fn close(
+        mut self,
+        scene: &Scene,
+        method: &Method,
+        result: &RunResult,
+    ) -> Result<RecordingStats, RecordError> {
+        let end_ns = nanos(result.sim_time_s);
+        let result_json = serde_json::to_string_pretty(result).unwrap_or_default();
+        let attachments = [
+            (
+                "robot.urdf",
+                "application/xml",
+                robot_model::urdf(&self.workcell),
+            ),
+            ("scene.toml", "application/toml", scene.to_toml()),
+            ("method.toml", "application/toml", method.to_toml()),
+            ("result.json", "application/json", result_json),
+        ];
+        let mut outcome: Result<(), String> = self.error.take().map_or(Ok(()), Err);
+        for (name, media_type, text) in attachments {
+            if outcome.is_ok() {
+                outcome = self
+                    .writer
+                    .attach(&mcap::Attachment {
+                        log_time: end_ns,
+                        create_time: end_ns,
+                        name: name.into(),
+                        media_type: media_type.into(),
+                        data: text.into_bytes().into(),
+                    })
+                    .map_err(|e| e.to_string());
+            }
+        }
+        let metadata = BTreeMap::from([
+            ("method".to_string(), result.method.clone()),
+            ("method_hash".to_string(), result.method_hash.clone()),
+            ("commit".to_string(), result.commit.clone()),
+            ("seed".to_string(), result.seed.to_string()),
+        ]);
+        if outcome.is_ok() {
+            outcome = self
+                .writer
+                .write_metadata(&mcap::records::Metadata {
+                    name: "blindgrasp".into(),
+                    metadata,
+                })
+                .map_err(|e| e.to_string());
+        }
+        let finished = outcome.and_then(|()| self.writer.finish().map_err(|e| e.to_string()));
+        let fail = |message: String| RecordError {
+            path: self.path.display().to_string(),
+            message,
+        };
+        finished.map_err(fail)?;
+        let bytes = std::fs::metadata(&self.path)
+            .map_err(|e| fail(e.to_string()))?
+            .len();
+        Ok(RecordingStats {
+            messages: self.messages,
+            bytes,
+        })
+    }
+
+    fn write(&mut self, channel_id: u16, time_s: f64, data: &[u8]) {
+        if self.error.is_some() {
+            return;
+        }
+        let time_ns = nanos(time_s);
+        let header = MessageHeader {
+            channel_id,
+            sequence: self.messages as u32,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        match self.writer.write_to_known_channel(&header, data) {
+            Ok(()) => self.messages += 1,
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    fn write_encoded(&mut self, channel_id: u16, time_s: f64, message: &impl Encode) {
+        let mut data = Vec::with_capacity(message.encoded_len().unwrap_or(256));
+        match message.encode(&mut data) {
+            Ok(()) => self.write(channel_id, time_s, &data),
+            Err(e) => self.error = self.error.take().or(Some(e.to_string())),
+        }
+    }
+
+    fn skin_sample(&mut self, reading: &SkinReading, state: &CellState) {
+        let t = reading.time_s;
+        let c = &self.channels;
+        let (tf, joints, scene, pads, skin) = (c.tf, c.joint_states, c.scene, c.skin_pads, c.skin);
+        let frames = transforms(&self.workcell, t, &state.joints, state.finger_openings_m);
+        self.write_encoded(tf, t, &frames);
+        let states = joint_states(t, &state.joints, state.finger_openings_m);
+        self.write_encoded(joints, t, &states);
+        let cell = cell_scene(&self.workcell, t, &self.models, state.objects);
+        self.write_encoded(scene, t, &cell);
+        let coloured = skin_scene(&self.workcell, reading);
+        self.write_encoded(pads, t, &coloured);
+        let values = custom::Skin {
+            timestamp: stamp(t),
+            value: reading
+                .pads
+                .iter()
+                .map(|p| p.value.unwrap_or(f64::NAN))
+                .collect(),
+            lost: reading.pads.iter().map(|p| p.value.is_none()).collect(),
+            touched: reading.pads.iter().map(|p| p.touched).collect(),
+            touch_threshold: self.workcell.skin.touch_threshold,
+        };
+        self.write_encoded(skin, t, &values);
+    }
+
+    fn wrench_sample(&mut self, reading: &Wrench) {
+        let message = custom::Wrench {
+            timestamp: stamp(reading.time_s),
+            frame_id: robot_model::BASE_FRAME.into(),
+            force_n: messages::vector(&reading.force_n),
+            torque_nm: messages::vector(&reading.torque_nm),
+        };
+        self.write_encoded(self.channels.wrench, reading.time_s, &message);
+    }
+
+    fn event(&mut self, event: &TimedEvent) {
+        let t = event.time_s;
+        let level = match event.event {
+            Event::GaveUp | Event::SweepBlocked { .. } | Event::GraspUnreachable { .. } => {
+                Level::Warning
+            }
+            _ => Level::Info,
+        };
+        let log = Log {
+            timestamp: Some(stamp(t)),
+            level: level as i32,
+            message: serde_json::to_string(&event.event).unwrap_or_default(),
+            name: "method".into(),
+            ..Default::default()
+        };
+        self.write_encoded(self.channels.method_log, t, &log);
+        if let Some(update) = method_scene(t, self.events, &event.event) {
+            self.write_encoded(self.channels.method_scene, t, &update);
+        }
+        self.events += 1;
+    }
+}
+
+impl Channels {
+    fn add(writer: &mut mcap::Writer<BufWriter<File>>) -> mcap::McapResult<Channels> {
+        let mut add_encoded = |topic: &str, schema: Option<foxglove::Schema>, encoding: String| {
+            let schema = schema.expect("Foxglove's schemas are known");
+            let id = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+            writer.add_channel(id, topic, &encoding, &BTreeMap::new())
+        };
+        let tf = add_encoded(
+            "/tf",
+            FrameTransforms::get_schema(),
+            FrameTransforms::get_message_encoding(),
+        )?;
+        let joint_states = add_encoded(
+            "/joint_states",
+            JointStates::get_schema(),
+            JointStates::get_message_encoding(),
+        )?;
+        let scene = add_encoded(
+            "/scene",
+            SceneUpdate::get_schema(),
+            SceneUpdate::get_message_encoding(),
+        )?;
+        let skin_pads = add_encoded(
+            "/skin/pads",
+            SceneUpdate::get_schema(),
+            SceneUpdate::get_message_encoding(),
+        )?;
+        let method_log = add_encoded("/method", Log::get_schema(), Log::get_message_encoding())?;
+        let method_scene = add_encoded(
+            "/method/scene",
+            SceneUpdate::get_schema(),
+            SceneUpdate::get_message_encoding(),
+        )?;
+        let skin = add_encoded(
+            "/skin/v1",
+            custom::Skin::get_schema(),
+            custom::Skin::get_message_encoding(),
+        )?;
+        let wrench = add_encoded(
+            "/wrench/v1",
+            custom::Wrench::get_schema(),
+            custom::Wrench::get_message_encoding(),
+        )?;
+        let mut add_json = |topic: &str, name: &str, schema: &str| {
+            let id = writer.add_schema(name, "jsonschema", schema.as_bytes())?;
+            writer.add_channel(id, topic, "json", &BTreeMap::new())
+        };
+        Ok(Channels {
+            tf,
+            joint_states,
+            scene,
+            skin_pads,
+            skin,
+            wrench,
+            method_log,
+            method_scene,
+            robot_description: add_json(
+                "/robot_description",
+                "std_msgs/msg/String",
+                STRING_SCHEMA,
+            )?,
+        })
+    }
+}
+
+/// The recording as the simulator's tap and the method's observer at once.
+struct Shared(Rc<RefCell<Recording>>);
+
+impl Tap for Shared {
+    fn skin_sample(&mut self, reading: &SkinReading, state: &CellState) {
+        self.0.borrow_mut().skin_sample(reading, state);
+    }
+    fn wrench_sample(&mut self, reading: &Wrench) {
+        self.0.borrow_mut().wrench_sample(reading);
+    }
+}
+
+impl<R> Observer<R> for Shared {
+    fn on_event(&mut self, _: &R, event: &TimedEvent) {
+        self.0.borrow_mut().event(event);
+    }
+}
+
+/// Which runs of a campaign keep their recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// The runs that did not place every object (or failed).
+    Failures,
+    All,
+}
+
+/// A campaign's runner that records each run into `dir/NAME.mcap` and keeps what `keep`
+/// asks for. A recording that fails does not fail the run: it is said in `problems`.
+pub struct CampaignRecorder {
+    pub dir: PathBuf,
+    pub keep: Keep,
+    pub workcell: Arc<Workcell>,
+    pub kept: std::sync::atomic::AtomicUsize,
+    pub problems: std::sync::Mutex<Vec<String>>,
+}
+
+impl CampaignRecorder {
+    pub fn new(dir: &Path, keep: Keep, workcell: &Arc<Workcell>) -> CampaignRecorder {
+        CampaignRecorder {
+            dir: dir.to_path_buf(),
+            keep,
+            workcell: Arc::clone(workcell),
+            kept: Default::default(),
+            problems: Default::default(),
+        }
+    }
+
+    pub fn run(&self, run: &crate::campaign::PlannedRun) -> RunResult {
+        let path = self.dir.join(format!("{}.mcap", run.name));
+        // Written beside its final name, so a crash leaves no half recording under it.
+        let partial = self.dir.join(format!("{}.mcap.partial", run.name));
+        let (result, closed) = match Recording::create(&partial, &self.workcell, run.scene) {
+            Ok(recording) => recording.run(run.scene, run.method, SimConfig::default()),
+            Err(e) => {
+                self.problem(e.to_string());
+                let result = crate::run::run_scene(
+                    run.scene,
+                    &self.workcell,
+                    run.method,
+                    SimConfig::default(),
+                );
+                return result;
+            }
+        };
+        let lost_one = result.failure.is_some() || result.objects_placed < result.objects_total;
+        let keep = self.keep == Keep::All || lost_one;
+        let moved = match (&closed, keep) {
+            (Ok(_), true) => std::fs::rename(&partial, &path),
+            _ => std::fs::remove_file(&partial),
+        };
+        if let Err(e) = closed {
+            self.problem(e.to_string());
+        } else if let Err(e) = moved {
+            self.problem(format!("{}: {e}", path.display()));
+        } else if keep {
+            self.kept.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        result
+    }
+
+    fn problem(&self, message: String) {
+        if let Ok(mut problems) = self.problems.lock() {
+            problems.push(message);
+        }
+    }
+}
