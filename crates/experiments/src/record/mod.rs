@@ -102,8 +102,10 @@ impl Recording {
         };
         let file = File::create(path).map_err(|e| fail(e.to_string()))?;
         let options = mcap::WriteOptions::new()
+            // LZ4's fast level: a third the size of no compression, for a third more
+            // instructions per run (HC levels: 12 % smaller, twice the run's time; BENCHMARKS.md).
             .compression(Some(mcap::Compression::Lz4))
-            .compression_level(9)
+            .compression_level(0)
             .library(concat!("blindgrasp ", env!("CARGO_PKG_VERSION")));
         let mut writer = options
             .create(BufWriter::new(file))
