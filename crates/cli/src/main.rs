@@ -492,7 +492,7 @@ fn report(dir: &Path) -> Result<(), Failure> {
     // Nothing about where or when it ran: the report rebuilds byte for byte from the runs.
     let commits: std::collections::BTreeSet<&str> = records
         .iter()
-        .filter_map(|r| r.result["commit"].as_str())
+        .filter_map(|r| r.result.view.commit.as_deref())
         .collect();
     let provenance = format!(
         "From `runs.jsonl` ({} runs; commits {}).",

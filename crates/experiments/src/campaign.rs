@@ -13,7 +13,9 @@ use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
 use crate::protocol::{Experiment, MethodRole, Setting, scene_of, settings, shard};
-use crate::records::{Appender, BadLine, RECORD_VERSION, RecordsError, RunKey, RunRecord};
+use crate::records::{
+    Appender, BadLine, RECORD_VERSION, RecordsError, RunKey, RunRecord, StoredResult,
+};
 use crate::run::{RunResult, failed_run, run_scene};
 
 /// What to run.
@@ -298,7 +300,7 @@ impl Campaign {
             method: result.method.clone(),
             method_hash: result.method_hash.clone(),
             sensors: self.sensors.clone(),
-            result: serde_json::to_value(&result).unwrap_or_default(),
+            result: StoredResult::of(&result),
         }
     }
 }
@@ -405,8 +407,8 @@ mod tests {
         assert_eq!((third.already_done, third.ran), (4, 0));
         // The results are real runs: the skin method's empty table was scanned to the end.
         let empty = all.iter().find(|r| r.setting == "skin/empty").unwrap();
-        assert_eq!(empty.result["objects_total"], 0);
-        assert!(empty.result["sim_time_s"].as_f64().unwrap() > 60.0);
+        assert_eq!(empty.result.view.objects_total, 0);
+        assert!(empty.result.view.sim_time_s.unwrap() > 60.0);
         // Another method's runs are not this one's: the skin rows run again under `paper`.
         let paper = Campaign {
             method: Method::named("paper").unwrap(),
@@ -438,7 +440,7 @@ mod tests {
         assert_eq!(all.len(), 4);
         let failures: Vec<&str> = all
             .iter()
-            .filter_map(|r| r.result["failure"].as_str())
+            .filter_map(|r| r.result.view.failure.as_deref())
             .filter(|f| f.contains("panicked: a solver blew up"))
             .collect();
         assert_eq!(failures.len(), 1, "{all:?}");

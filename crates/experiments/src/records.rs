@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::run::RunResult;
+
 /// Written into every record; records without one are from before versions (0).
 pub const RECORD_VERSION: u32 = 1;
 
@@ -30,8 +32,102 @@ pub struct RunRecord {
     /// The sensor preset the scene ran with.
     #[serde(default = "lab_sensors")]
     pub sensors: String,
-    /// The `RunResult`, as written.
-    pub result: serde_json::Value,
+    /// The `RunResult`, as written, with the fields summaries read typed.
+    pub result: StoredResult,
+}
+
+/// A stored `RunResult`: the whole of it as written, and the fields summaries read, typed and
+/// checked when the record is read (a record whose fields have the wrong types is a bad line).
+/// Fields added to results over time have the defaults their absence meant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredResult {
+    pub raw: serde_json::Value,
+    pub view: ResultView,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct ResultView {
+    #[serde(default)]
+    pub commit: Option<String>,
+    #[serde(default)]
+    pub failure: Option<String>,
+    #[serde(default)]
+    pub sim_time_s: Option<f64>,
+    #[serde(default)]
+    pub objects_total: usize,
+    #[serde(default)]
+    pub objects_in_basket: usize,
+    /// Absent before placing was told apart from pushing in.
+    #[serde(default)]
+    pub objects_placed: Option<usize>,
+    #[serde(default)]
+    pub objects: Vec<ObjectView>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct ObjectView {
+    #[serde(default)]
+    pub found: bool,
+    #[serde(default)]
+    pub met_s: Option<f64>,
+    #[serde(default)]
+    pub in_basket: bool,
+    #[serde(default)]
+    pub grasp_attempts: usize,
+    #[serde(default)]
+    pub pushed_in: bool,
+    /// `judge::Outcome`'s name; absent before the judge.
+    #[serde(default)]
+    pub outcome: Option<String>,
+    #[serde(default)]
+    pub problem: Option<ProblemView>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ProblemView {
+    /// `judge::Cause`'s name.
+    pub cause: String,
+}
+
+impl ResultView {
+    /// Objects placed by the gripper; before the judge, the basket's count.
+    pub fn placed(&self) -> usize {
+        self.objects_placed.unwrap_or(self.objects_in_basket)
+    }
+}
+
+impl ObjectView {
+    pub fn placed(&self) -> bool {
+        match &self.outcome {
+            Some(outcome) => outcome == "placed",
+            None => self.in_basket,
+        }
+    }
+}
+
+impl StoredResult {
+    pub fn from_value(raw: serde_json::Value) -> Result<StoredResult, serde_json::Error> {
+        let view = ResultView::deserialize(&raw)?;
+        Ok(StoredResult { raw, view })
+    }
+
+    pub fn of(result: &RunResult) -> StoredResult {
+        let raw = serde_json::to_value(result).expect("a run result serializes");
+        StoredResult::from_value(raw).expect("a run result has its own fields' types")
+    }
+}
+
+impl Serialize for StoredResult {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.raw.serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for StoredResult {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let raw = serde_json::Value::deserialize(deserializer)?;
+        StoredResult::from_value(raw).map_err(serde::de::Error::custom)
+    }
 }
 
 fn lab_sensors() -> String {
@@ -325,7 +421,10 @@ mod tests {
             method: "tuned".into(),
             method_hash: "00".into(),
             sensors: "lab".into(),
-            result: serde_json::json!({"objects_total": 1, "sim_time_s": 0.1 + 0.2}),
+            result: StoredResult::from_value(
+                serde_json::json!({"objects_total": 1, "sim_time_s": 0.1 + 0.2}),
+            )
+            .unwrap(),
         }
     }
 
@@ -372,6 +471,30 @@ mod tests {
         assert_eq!(after[..bytes.len()], bytes[..]);
         assert_eq!(Runs::read(&path).unwrap().records.len(), 4);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_record_whose_result_has_a_field_of_the_wrong_type_is_a_bad_line() {
+        let wrong = line("b").replace("\"objects_total\":1", "\"objects_total\":\"one\"");
+        assert_ne!(wrong, line("b"));
+        let runs = Runs::parse(format!("{}{wrong}{}", line("a"), line("c")).as_bytes());
+        let settings: Vec<&str> = runs
+            .records
+            .iter()
+            .map(|(r, _)| r.setting.as_str())
+            .collect();
+        assert_eq!(settings, ["a", "c"]);
+        assert_eq!(runs.bad_lines.len(), 1);
+        assert_eq!(runs.bad_lines[0].line, 2);
+        assert!(
+            runs.bad_lines[0].problem.contains("objects_total")
+                || runs.bad_lines[0].problem.contains("invalid type"),
+            "{:?}",
+            runs.bad_lines
+        );
+        // The typed view reads what summaries need; the raw result keeps every field.
+        assert_eq!(runs.records[0].0.result.view.objects_total, 1);
+        assert_eq!(runs.records[0].0.result.raw["sim_time_s"], 0.1 + 0.2);
     }
 
     #[test]

@@ -242,11 +242,12 @@ mod tests {
             method: "m".into(),
             method_hash: String::new(),
             sensors: "lab".into(),
-            result: serde_json::json!({
+            result: crate::records::StoredResult::from_value(serde_json::json!({
                 "objects_placed": placed, "objects_total": 1, "sim_time_s": 100.0,
                 "objects": [{"outcome": if placed == 1 { "placed" } else { "lying_on_table" },
                              "problem": {"cause": cause}}],
-            }),
+            }))
+            .unwrap(),
         };
         let a = summarize(&[record("x", 1, ""), record("y", 0, "grasps_failed")]);
         let b = summarize(&[record("x", 0, "localized_off")]);
@@ -272,10 +273,11 @@ mod tests {
             method: "tuned".into(),
             method_hash: String::new(),
             sensors: "lab".into(),
-            result: serde_json::json!({
+            result: crate::records::StoredResult::from_value(serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time, "objects": [{"found": true, "grasp_attempts": 1}],
-            }),
+            }))
+            .unwrap(),
         };
         let summary = summarize(&[
             run("table1", "skin/object", 140.0, 1),

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::records::RunRecord;
+use crate::records::{ObjectView, RunRecord};
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeanSd {
@@ -132,26 +132,19 @@ pub struct Slot {
 fn slots(records: &[&RunRecord]) -> Vec<Slot> {
     let count = records
         .iter()
-        .map(|r| r.result["objects"].as_array().map_or(0, Vec::len))
+        .map(|r| r.result.view.objects.len())
         .max()
         .unwrap_or(0);
     let mut sums = vec![(0.0, 0.0, 0.0); count];
     for record in records {
-        let objects = record.result["objects"]
-            .as_array()
-            .cloned()
-            .unwrap_or_default();
-        let met = |o: &serde_json::Value| o["met_s"].as_f64().unwrap_or(f64::INFINITY);
+        let objects = &record.result.view.objects;
+        let met = |o: &ObjectView| o.met_s.unwrap_or(f64::INFINITY);
         for (i, object) in objects.iter().enumerate() {
-            let placed = match object.get("outcome") {
-                Some(outcome) => outcome == "placed",
-                None => object["in_basket"].as_bool() == Some(true),
-            };
             let rank = objects
                 .iter()
                 .filter(|other| met(other) < met(object))
                 .count();
-            sums[i].0 += f64::from(u8::from(placed));
+            sums[i].0 += f64::from(u8::from(object.placed()));
             sums[i].1 += f64::from(u8::from(rank == 0 && met(object).is_finite()));
             sums[i].2 += rank as f64;
         }
@@ -180,36 +173,25 @@ fn group(records: &[&RunRecord]) -> Group {
     let mut pushed_in = 0;
     let mut lost_by_cause = BTreeMap::new();
     for record in records {
-        let r = &record.result;
-        if !r["failure"].is_null() {
+        let r = &record.result.view;
+        if r.failure.is_some() {
             failed_runs += 1;
         }
-        // Records from before `objects_placed` count the basket.
-        let placed = r.get("objects_placed").unwrap_or(&r["objects_in_basket"]);
-        per_run.push((
-            placed.as_u64().unwrap_or(0) as usize,
-            r["objects_total"].as_u64().unwrap_or(0) as usize,
-        ));
-        for object in r["objects"].as_array().into_iter().flatten() {
-            if object["pushed_in"].as_bool() == Some(true) {
+        per_run.push((r.placed(), r.objects_total));
+        for object in &r.objects {
+            if object.pushed_in {
                 pushed_in += 1;
             }
-            let placed = match object.get("outcome") {
-                Some(outcome) => outcome == "placed",
-                None => object["in_basket"].as_bool() == Some(true),
-            };
-            if !placed {
-                let cause = object["problem"]["cause"].as_str().unwrap_or("unexplained");
+            if !object.placed() {
+                let cause = object.problem.as_ref().map_or("unexplained", |p| &p.cause);
                 *lost_by_cause.entry(cause.to_string()).or_default() += 1;
             }
         }
-        if let Some(t) = r["sim_time_s"].as_f64() {
+        if let Some(t) = r.sim_time_s {
             times.push(t);
         }
-        for object in r["objects"].as_array().into_iter().flatten() {
-            if object["found"].as_bool() == Some(true) {
-                attempts.push(object["grasp_attempts"].as_f64().unwrap_or(0.0));
-            }
+        for object in r.objects.iter().filter(|o| o.found) {
+            attempts.push(object.grasp_attempts as f64);
         }
     }
     Group {
@@ -315,11 +297,12 @@ mod tests {
             method: "tuned".into(),
             method_hash: String::new(),
             sensors: "lab".into(),
-            result: serde_json::json!({
+            result: crate::records::StoredResult::from_value(serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time,
                 "objects": [{"found": true, "grasp_attempts": 2}],
-            }),
+            }))
+            .unwrap(),
         };
         let records = vec![
             record("a", 1, 100.0),
@@ -351,7 +334,10 @@ mod tests {
                 method: "tuned".into(),
                 method_hash: String::new(),
                 sensors: "lab".into(),
-                result: serde_json::json!({"objects_total": 1, "sim_time_s": time, "objects": []}),
+                result: crate::records::StoredResult::from_value(
+                    serde_json::json!({"objects_total": 1, "sim_time_s": time, "objects": []}),
+                )
+                .unwrap(),
             })
             .unwrap()
                 + "\n"
@@ -392,7 +378,10 @@ mod tests {
             method: "tuned".into(),
             method_hash: String::new(),
             sensors: "lab".into(),
-            result: serde_json::json!({"objects_total": 3, "objects_placed": 2, "objects": objects}),
+            result: crate::records::StoredResult::from_value(
+                serde_json::json!({"objects_total": 3, "objects_placed": 2, "objects": objects}),
+            )
+            .unwrap(),
         };
         let records = vec![
             run(

@@ -289,7 +289,7 @@ fn recorded_shape_campaign(method: &str) -> (Vec<String>, Vec<String>) {
     let mut lost: Vec<String> = runs
         .sorted_records()
         .iter()
-        .filter(|r| r.result["objects_placed"] != r.result["objects_total"])
+        .filter(|r| r.result.view.placed() != r.result.view.objects_total)
         .map(|r| format!("shape-{}-rep{}-{method}.mcap", r.setting, r.repetition))
         .collect();
     lost.sort();
