@@ -23,6 +23,9 @@ const LIFTED_M: f64 = 0.02;
 pub const LOCALIZED_OFF_M: f64 = 0.03;
 /// An object that reaches the basket this soon after a release was placed there.
 pub const PLACED_WITHIN_S: f64 = 3.0;
+/// A grasp holds the object whose centre is nearest the tool centre, if it is within this
+/// (the RG6 opens 15 cm): the one truly between the fingers, whichever the method aimed at.
+const BETWEEN_THE_FINGERS_M: f64 = 0.1;
 
 /// What kind of motion a sample closes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -234,6 +237,18 @@ impl Judge {
     }
 }
 
+/// The object a closed grasp holds, from the truth.
+fn between_the_fingers(robot: &SimRobot, objects: &[ObjectState]) -> Option<usize> {
+    let tcp = robot.tcp_pose().translation.vector;
+    let tcp = Point2::new(tcp.x, tcp.y);
+    (0..objects.len())
+        .filter(|&i| !objects[i].in_basket)
+        .map(|i| (i, (objects[i].xy - tcp).norm()))
+        .filter(|&(_, d)| d <= BETWEEN_THE_FINGERS_M)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
 impl Observer<Watched> for Judge {
     fn on_event(&mut self, robot: &Watched, event: &TimedEvent) {
         let t = event.time_s;
@@ -295,9 +310,9 @@ impl Observer<Watched> for Judge {
                 if let Some(i) = self.current().target {
                     self.story.attempts_reached[i] = true;
                     self.story.attempts[i] += 1;
-                    if *success {
-                        self.story.held_s[i].get_or_insert(t);
-                    }
+                }
+                if *success && let Some(held) = between_the_fingers(&robot.robot, &now) {
+                    self.story.held_s[held].get_or_insert(t);
                 }
             }
             Event::GaveUp => {

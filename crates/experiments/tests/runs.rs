@@ -226,3 +226,77 @@ fn the_papers_high_probe_tips_the_can_over_and_the_judge_says_so() {
     assert_eq!(problem.phase, Phase::Localization);
     assert_eq!(result.objects_placed, 0);
 }
+
+#[test]
+fn a_shadowed_object_is_found_by_descending_again_where_one_was_cleared() {
+    use blindgrasp_experiments::judge::Cause;
+    use blindgrasp_method::config::AfterClearing;
+    // A triple at the paper's positions: at pan 67° the upper arm's pads meet the bleach
+    // bottle at (0, 0.6) before the forearm's reach the can at (0.25, 0.75); at 75° the can
+    // only grazes a pad's edge. Moving on after the bottle, the scan never finds the can.
+    let scene = scene_of(
+        &[
+            (ObjectKind::ChipsCan, 0.25, 0.75),
+            (ObjectKind::BleachCleanser, 0.0, 0.6),
+            (ObjectKind::MustardBottle, -0.2, 0.55),
+        ],
+        7,
+    );
+    let moving_on = run(&scene, "tuned");
+    let can = &moving_on.objects[0];
+    assert_eq!(
+        can.problem.as_ref().map(|p| p.cause),
+        Some(Cause::NeverTouched),
+        "{can:?}"
+    );
+
+    let mut again = Method::named("tuned").unwrap();
+    again.config.scan.after_clearing = AfterClearing::DescendAgain { max_repeats: 1 };
+    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
+    let descending_again = run_scene(&scene, &workcell, &again, SimConfig::default());
+    let can = &descending_again.objects[0];
+    assert!(can.met_s.is_some(), "{can:?}");
+    assert_eq!(can.outcome, Outcome::Placed, "{can:?}");
+    let descents: Vec<(i64, bool)> = descending_again
+        .timeline
+        .iter()
+        .filter_map(|e| match e.event {
+            Event::Descent { pan_rad, touched } => {
+                Some((pan_rad.to_degrees().round() as i64, touched))
+            }
+            _ => None,
+        })
+        .collect();
+    assert!(
+        descents
+            .windows(2)
+            .any(|w| w[0].0 == w[1].0 && w[0].1 && w[1].1),
+        "a second descent at the same pan touched: {descents:?}"
+    );
+}
+
+#[test]
+fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_at() {
+    // A triple of the tuned campaign (repetition 0 of chips can + mustard + Windex): the
+    // approach to the mustard bottle starts on the Windex bottle, the open fingers come down
+    // around it, and the grasp closes on the Windex, which is carried and let go over the
+    // basket. The judge once called it pushed in, because the method was aiming at the
+    // mustard.
+    let scene = Scene::from_toml(
+        "seed = 4184440282627414671\n\
+         [[object]]\nkind = \"chips_can\"\nx = 0.2483548120572343\ny = 0.7501139079010425\nyaw_deg = -1.5123650840113845\n\
+         [[object]]\nkind = \"mustard_bottle\"\nx = -0.002285669073732747\ny = 0.6011801217375563\nyaw_deg = 0.3294270938349184\n\
+         [[object]]\nkind = \"windex_bottle\"\nx = -0.19945263624973056\ny = 0.5495470834223215\nyaw_deg = -1.3335067456634686\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let result = run(&scene, "tuned");
+    let windex = &result.objects[2];
+    assert!(windex.in_basket, "{windex:?}");
+    assert!(
+        !windex.found,
+        "the method never estimated the Windex: {windex:?}"
+    );
+    assert_eq!(windex.outcome, Outcome::Placed, "{windex:?}");
+    assert!(!windex.pushed_in);
+}

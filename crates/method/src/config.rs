@@ -56,6 +56,31 @@ pub struct ScanConfig {
     pub max_touches_per_move: usize,
     /// Inflation of the touched pad's footprint (II-C: "slightly inflated").
     pub pad_margin_m: f64,
+    /// What follows a descent that touched, once its object is handled.
+    pub after_clearing: AfterClearing,
+}
+
+/// What the scan does at a pan where a descent touched, once that object was handled.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AfterClearing {
+    /// The paper (Fig. 3): "returns to the position before the downward movement and
+    /// continues to the next step sideways".
+    NextStep,
+    /// Descends again at the same pan, up to `max_repeats` more times while descents there
+    /// keep touching: an object the cleared one stood over (nearer the base, or taller) may
+    /// have stopped the descent before the pads reached another one.
+    DescendAgain { max_repeats: usize },
+}
+
+impl AfterClearing {
+    /// Descents at one pan, at most.
+    pub fn max_descents(self) -> usize {
+        match self {
+            AfterClearing::NextStep => 1,
+            AfterClearing::DescendAgain { max_repeats } => 1 + max_repeats,
+        }
+    }
 }
 
 /// The height the probe sweeps at.

@@ -10,8 +10,8 @@ use serde::Serialize;
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
-    ApproachStop, CentreEstimate, ConfigError, GraspConfig, GraspHeight, LineSpacing,
-    LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, ScanConfig, Search,
+    AfterClearing, ApproachStop, CentreEstimate, ConfigError, GraspConfig, GraspHeight,
+    LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, ScanConfig, Search,
     WithoutSecondContact,
 };
 use crate::geometry::{OrientedRect, grasp_offsets};
@@ -293,6 +293,8 @@ fn scan() -> ScanConfig {
         max_touches_per_move: 3,
         // II-C: "slightly inflated"; a typical object radius.
         pad_margin_m: 0.04,
+        // Fig. 3: on to the next step.
+        after_clearing: AfterClearing::NextStep,
     }
 }
 

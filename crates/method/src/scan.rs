@@ -31,30 +31,46 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize;
         for k in 0..=steps {
             let pan = scan.pan_start_rad + k as f64 * scan.pan_step_rad;
-            let raised = Ur10e::stretched(pan, scan.raise_rad);
-            let lowest = Ur10e::stretched(pan, scan.lowest_raise_rad);
-            let descent = scan.descent;
-            self.reach_scan_pose(raised)?;
-            let down = self.robot.move_joints(lowest, descent, StopWhen::skin())?;
-            self.emit(Event::Descent {
-                pan_rad: pan,
-                touched: down.detection.is_some(),
-            });
-            match down.detection {
-                Some(detection) => {
-                    self.robot.move_joints(raised, descent, StopWhen::NEVER)?;
-                    self.search_and_clear(&detection)?;
-                    self.emit(Event::Phase {
-                        phase: Phase::RoughScan,
-                    });
-                }
-                None => {
-                    self.robot
-                        .move_joints(raised, config.motion.travel, StopWhen::NEVER)?;
+            for _ in 0..scan.after_clearing.max_descents() {
+                if !self.descend_and_clear(pan)? {
+                    break;
                 }
             }
         }
         Ok(())
+    }
+
+    /// One descent of the stretched arm at `pan`, and the search and grasp of what it
+    /// touched; whether it touched.
+    fn descend_and_clear(&mut self, pan: f64) -> Step<bool> {
+        let config = self.config;
+        let scan = &config.scan;
+        let raised = Ur10e::stretched(pan, scan.raise_rad);
+        let lowest = Ur10e::stretched(pan, scan.lowest_raise_rad);
+        self.reach_scan_pose(raised)?;
+        let down = self
+            .robot
+            .move_joints(lowest, scan.descent, StopWhen::skin())?;
+        self.emit(Event::Descent {
+            pan_rad: pan,
+            touched: down.detection.is_some(),
+        });
+        match down.detection {
+            Some(detection) => {
+                self.robot
+                    .move_joints(raised, scan.descent, StopWhen::NEVER)?;
+                self.search_and_clear(&detection)?;
+                self.emit(Event::Phase {
+                    phase: Phase::RoughScan,
+                });
+                Ok(true)
+            }
+            None => {
+                self.robot
+                    .move_joints(raised, config.motion.travel, StopWhen::NEVER)?;
+                Ok(false)
+            }
+        }
     }
 
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
