@@ -120,6 +120,9 @@ enum MethodName {
     Paper,
     /// Ours: the paper's pipeline with measured departures (`method show tuned`).
     Tuned,
+    /// Ours, going past the paper (in progress): `tuned` that descends again where it cleared
+    /// an object and approaches from the other side second.
+    Map,
     /// The paper's baseline: Algorithm 1 over the whole table, no skin.
     Baseline,
 }
@@ -129,6 +132,7 @@ impl MethodName {
         match self {
             MethodName::Paper => "paper",
             MethodName::Tuned => "tuned",
+            MethodName::Map => "map",
             MethodName::Baseline => "baseline",
         }
     }

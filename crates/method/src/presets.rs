@@ -1,4 +1,4 @@
-//! The named methods — `paper`, `tuned`, `baseline` — as parameter sets, each value with the
+//! The named methods — `paper`, `tuned`, `map`, `baseline` — as parameter sets, each value with the
 //! paper's word or the reason for ours (docs/fidelity.md maps the paper's sentences to them),
 //! and the TOML they are shown and overridden in.
 
@@ -14,7 +14,7 @@ use crate::config::{
     LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, ScanConfig, Search,
     WithoutSecondContact,
 };
-use crate::geometry::{OrientedRect, grasp_offsets};
+use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
 const DEG: f64 = PI / 180.0;
 
@@ -26,13 +26,14 @@ pub struct Method {
 }
 
 /// The names `Method::named` knows, in the order `--help` lists them.
-pub const METHOD_NAMES: [&str; 3] = ["paper", "tuned", "baseline"];
+pub const METHOD_NAMES: [&str; 4] = ["paper", "tuned", "map", "baseline"];
 
 impl Method {
     pub fn named(name: &str) -> Option<Method> {
         let config = match name {
             "paper" => paper(),
             "tuned" => tuned(),
+            "map" => map(),
             "baseline" => baseline(),
             _ => return None,
         };
@@ -166,6 +167,42 @@ pub fn paper() -> MethodConfig {
             ..shared.grasp
         },
         ..shared
+    }
+}
+
+/// Ours, going past the paper (issue 10, in progress): `tuned` with two more departures, each
+/// measured on the full triples (BENCHMARKS.md, "Towards the map method"). The table map that
+/// names it — free space from silent pads and sweeps, known objects — is not built yet.
+pub fn map() -> MethodConfig {
+    let tuned = tuned();
+    MethodConfig {
+        scan: ScanConfig {
+            // Departure: the paper moves on after clearing (Fig. 3). In the triples the upper
+            // arm's pads meet the centre object at the pan where the forearm's would meet the
+            // right-hand one, which was then never touched in 100 of 600 runs; descending once
+            // more where an object was cleared finds it (10 left).
+            after_clearing: AfterClearing::DescendAgain { max_repeats: 1 },
+            ..tuned.scan
+        },
+        grasp: GraspConfig {
+            // Departure: the paper's refinements all approach from the orthogonal sweep's start
+            // side. There, the approach start often lies on a neighbour or cannot be driven,
+            // and the offsets that can be end in grasps on an edge that slip; approaching
+            // from the other side, centred, comes second.
+            offsets: {
+                let mut offsets = grasp_offsets();
+                offsets.insert(
+                    1,
+                    GraspOffset {
+                        turn_rad: PI,
+                        ..GraspOffset::NONE
+                    },
+                );
+                offsets
+            },
+            ..tuned.grasp
+        },
+        ..tuned
     }
 }
 
@@ -351,7 +388,7 @@ mod tests {
             .iter()
             .map(|n| Method::named(n).unwrap().parameters_hash())
             .collect();
-        assert_eq!(hashes.len(), 3);
+        assert_eq!(hashes.len(), METHOD_NAMES.len());
     }
 
     #[test]
