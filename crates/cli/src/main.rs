@@ -418,14 +418,7 @@ fn experiment(
             "--reps {reps}: at most {MAX_REPETITIONS} (the paper's are 5 and 10)"
         )));
     }
-    if out.exists() && !out.is_dir() {
-        return Err(Failure::Input(format!(
-            "--out {}: not a folder",
-            out.display()
-        )));
-    }
-    std::fs::create_dir_all(&out)
-        .map_err(|e| Failure::Input(format!("--out {}: {e}", out.display())))?;
+    output_folder("--out", &out)?;
     let method = load_method(method)?;
     // A customized baseline is Table I's baseline too.
     let baseline = match method.config.search {
@@ -479,6 +472,18 @@ fn experiment(
         progress.ran
     );
     report(&campaign.out)
+}
+
+/// `dir` made ready to write into, or the input error naming `flag`.
+fn output_folder(flag: &str, dir: &Path) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{flag} {}: not a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::Input(format!("{flag} {}: {e}", dir.display())))
 }
 
 /// Repetitions per setting a campaign may ask for: more is a typo that would plan billions of

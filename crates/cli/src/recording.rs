@@ -38,14 +38,7 @@ pub fn parse_campaign_request(
         }
     };
     let dir = PathBuf::from(dir);
-    if dir.exists() && !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "--record {}: not a folder",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| Failure::Input(format!("--record {}: {e}", dir.display())))?;
+    crate::output_folder("--record", &dir)?;
     Ok(Some(CampaignRequest { keep_all, dir }))
 }
 
