@@ -601,19 +601,20 @@ impl SimRobot {
     }
 
     fn tap_skin_sample(&mut self, reading: &SkinReading) {
-        if self.tap.is_none() {
+        let Some(mut tap) = self.tap.take() else {
             return;
-        }
-        let objects = self.objects();
-        let state = CellState {
-            time_s: reading.time_s,
-            joints: self.joints,
-            finger_openings_m: self.world.finger_openings_m(),
-            objects: &objects,
         };
-        if let Some(tap) = self.tap.as_mut() {
-            tap.skin_sample(reading, &state);
-        }
+        let objects = self.objects();
+        tap.skin_sample(
+            reading,
+            &CellState {
+                time_s: reading.time_s,
+                joints: self.joints,
+                finger_openings_m: self.world.finger_openings_m(),
+                objects: &objects,
+            },
+        );
+        self.tap = Some(tap);
     }
 
     fn detection_at(

@@ -301,67 +301,38 @@ impl Recording {
 
 impl Channels {
     fn add(writer: &mut mcap::Writer<BufWriter<File>>) -> mcap::McapResult<Channels> {
-        let mut add_encoded = |topic: &str, schema: Option<foxglove::Schema>, encoding: String| {
-            let schema = schema.expect("Foxglove's schemas are known");
-            let id = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
-            writer.add_channel(id, topic, &encoding, &BTreeMap::new())
-        };
-        let tf = add_encoded(
-            "/tf",
-            FrameTransforms::get_schema(),
-            FrameTransforms::get_message_encoding(),
+        let string_schema = writer.add_schema(
+            "std_msgs/msg/String",
+            "jsonschema",
+            STRING_SCHEMA.as_bytes(),
         )?;
-        let joint_states = add_encoded(
-            "/joint_states",
-            JointStates::get_schema(),
-            JointStates::get_message_encoding(),
-        )?;
-        let scene = add_encoded(
-            "/scene",
-            SceneUpdate::get_schema(),
-            SceneUpdate::get_message_encoding(),
-        )?;
-        let skin_pads = add_encoded(
-            "/skin/pads",
-            SceneUpdate::get_schema(),
-            SceneUpdate::get_message_encoding(),
-        )?;
-        let method_log = add_encoded("/method", Log::get_schema(), Log::get_message_encoding())?;
-        let method_scene = add_encoded(
-            "/method/scene",
-            SceneUpdate::get_schema(),
-            SceneUpdate::get_message_encoding(),
-        )?;
-        let skin = add_encoded(
-            "/skin/v1",
-            custom::Skin::get_schema(),
-            custom::Skin::get_message_encoding(),
-        )?;
-        let wrench = add_encoded(
-            "/wrench/v1",
-            custom::Wrench::get_schema(),
-            custom::Wrench::get_message_encoding(),
-        )?;
-        let mut add_json = |topic: &str, name: &str, schema: &str| {
-            let id = writer.add_schema(name, "jsonschema", schema.as_bytes())?;
-            writer.add_channel(id, topic, "json", &BTreeMap::new())
-        };
         Ok(Channels {
-            tf,
-            joint_states,
-            scene,
-            skin_pads,
-            skin,
-            wrench,
-            method_log,
-            method_scene,
-            robot_description: add_json(
+            tf: channel::<FrameTransforms>(writer, "/tf")?,
+            joint_states: channel::<JointStates>(writer, "/joint_states")?,
+            scene: channel::<SceneUpdate>(writer, "/scene")?,
+            skin_pads: channel::<SceneUpdate>(writer, "/skin/pads")?,
+            skin: channel::<custom::Skin>(writer, "/skin/v1")?,
+            wrench: channel::<custom::Wrench>(writer, "/wrench/v1")?,
+            method_log: channel::<Log>(writer, "/method")?,
+            method_scene: channel::<SceneUpdate>(writer, "/method/scene")?,
+            robot_description: writer.add_channel(
+                string_schema,
                 "/robot_description",
-                "std_msgs/msg/String",
-                STRING_SCHEMA,
+                "json",
+                &BTreeMap::new(),
             )?,
         })
     }
+}
+
+/// A channel for messages of type `T`, with its schema.
+fn channel<T: Encode>(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    topic: &str,
+) -> mcap::McapResult<u16> {
+    let schema = T::get_schema().expect("Foxglove's and our derived schemas are known");
+    let id = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+    writer.add_channel(id, topic, &T::get_message_encoding(), &BTreeMap::new())
 }
 
 /// The recording as the simulator's tap and the method's observer at once.
