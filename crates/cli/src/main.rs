@@ -78,8 +78,9 @@ enum Command {
         /// Only slice I of N of the settings (1-based), e.g. for a Slurm job array.
         #[arg(long)]
         shard: Option<String>,
-        /// The sensors every scene runs with: lab (UR10e F/T noise) or paper (the paper's
-        /// simulator: a noise-free wrist sensor).
+        /// The sensors every scene runs with: lab (UR10e F/T noise), paper (the paper's
+        /// simulator: a noise-free wrist sensor), noisy-ft (the lab's with the wrist noise
+        /// doubled) or skin-dropout (the lab's losing one skin reading in ten).
         #[arg(long, value_enum, default_value_t = SensorsArg::Lab)]
         sensors: SensorsArg,
         /// Keep MCAP recordings of the runs that lost an object (failures) or of all, in DIR,
@@ -142,6 +143,8 @@ impl MethodName {
 enum SensorsArg {
     Lab,
     Paper,
+    NoisyFt,
+    SkinDropout,
 }
 
 #[derive(clap::Args)]
@@ -356,7 +359,7 @@ fn run(
         let path = dir.join("method.toml");
         std::fs::write(&path, method.to_toml())
             .map_err(|e| Failure::Run(anyhow::anyhow!("{}: {e}", path.display())))?;
-        draw_trace(&result, &workcell.cell, &dir.join("trace.png"))
+        draw_trace(&result, workcell, &dir.join("trace.png"))
             .map_err(|e| Failure::Run(e.into()))?;
     }
     let wrote = out.map(|dir| {
@@ -432,6 +435,8 @@ fn experiment(
         sensors: match sensors {
             SensorsArg::Lab => "lab",
             SensorsArg::Paper => "paper",
+            SensorsArg::NoisyFt => "noisy-ft",
+            SensorsArg::SkinDropout => "skin-dropout",
         }
         .to_string(),
         repetitions: reps,

@@ -94,15 +94,18 @@ fn algorithm_1_is_planned_in_one_place() {
 #[test]
 fn the_methods_motions_take_their_numbers_from_the_config() {
     // Every policy number is a parameter of `MethodConfig` (its value in `presets.rs`); the
-    // code that moves the robot holds no fractional literal outside a named constant.
+    // code that moves the robot holds no fractional literal outside a named constant (unit
+    // tests, at a file's end, are not motions).
     for (path, code) in sources("method") {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         if ["presets.rs", "config.rs", "geometry.rs"].contains(&name.as_str()) {
             continue;
         }
+        let code = code.split("#[cfg(test)]").next().unwrap_or_default();
         for (number, line) in code.lines().enumerate() {
             let line = line.split("//").next().unwrap_or("");
-            if line.trim_start().starts_with("const ") {
+            let declaration = line.trim_start().trim_start_matches("pub ");
+            if declaration.starts_with("const ") {
                 continue;
             }
             let literal = line

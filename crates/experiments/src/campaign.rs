@@ -45,7 +45,7 @@ pub struct Campaign {
 
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
-    #[error("unknown sensor preset `{name}`, expected lab or paper")]
+    #[error("unknown sensor preset `{name}`, expected one of {}", SensorSettings::PRESET_NAMES.join(", "))]
     UnknownSensors { name: String },
     #[error("{path}: {source}")]
     Io {

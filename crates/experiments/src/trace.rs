@@ -1,6 +1,7 @@
-//! `trace.png`: a top view of one run — table, basket, the scan's descents, the pad
-//! rectangles that fired, the probe sweeps and their contacts, p1/p2 with their rays, the
-//! estimated centres against the true ones, the grasp attempts and where each object ended.
+//! `trace.png`: a top view of one run — table, basket, the table map the run built (where the
+//! pads and the probe swept), the scan's descents and pans, the pad rectangles that fired, the
+//! probe sweeps and their contacts, p1/p2 with their rays, the estimated centres against the
+//! true ones, the grasp attempts and where each object ended.
 
 use std::path::Path;
 
@@ -8,7 +9,8 @@ use nalgebra::Point2;
 use plotters::prelude::*;
 
 use blindgrasp_method::Event;
-use blindgrasp_model::geometry::Cell;
+use blindgrasp_method::map::{CELL_M, TableMap};
+use blindgrasp_model::workcell::Workcell;
 
 use crate::judge::Outcome;
 use crate::run::RunResult;
@@ -27,7 +29,7 @@ const VIEW_X: (f64, f64) = (-0.55, 1.1);
 const VIEW_Y: (f64, f64) = (-0.25, 1.3);
 const SIZE: (u32, u32) = (900, 850);
 
-pub fn draw_trace(result: &RunResult, cell: &Cell, path: &Path) -> Result<(), TraceError> {
+pub fn draw_trace(result: &RunResult, workcell: &Workcell, path: &Path) -> Result<(), TraceError> {
     let error = |message: String| TraceError {
         path: path.display().to_string(),
         message,
@@ -36,13 +38,18 @@ pub fn draw_trace(result: &RunResult, cell: &Cell, path: &Path) -> Result<(), Tr
         return Err(error("the embedded font does not load".into()));
     }
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    draw(result, cell, &root).map_err(|e| error(e.to_string()))?;
+    draw(result, workcell, &root).map_err(|e| error(e.to_string()))?;
     root.present().map_err(|e| error(e.to_string()))
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std::error::Error>> {
+fn draw(
+    result: &RunResult,
+    workcell: &Workcell,
+    root: &Area,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let cell = &workcell.cell;
     root.fill(&WHITE)?;
     let title = format!(
         "{:?} method, seed {}: {} of {} placed in the basket, {:.0} s simulated",
@@ -72,6 +79,17 @@ fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std:
         RGBColor(200, 200, 200).stroke_width(3),
     )])?;
     chart.draw_series([Circle::new((0.0, 0.0), 12, BLACK.filled())])?;
+    let map = TableMap::from_events(workcell, result.timeline.iter().map(|e| &e.event));
+    for (centre, known) in map.cells() {
+        let mark = if known.probed {
+            Mark::Probed
+        } else if known.swept_by_pads {
+            Mark::SweptByPads
+        } else {
+            continue;
+        };
+        mark.draw(&mut chart, &[centre])?;
+    }
 
     // Drawn first, so the estimate's cross stays visible over them.
     for object in &result.objects {
@@ -82,7 +100,18 @@ fn draw(result: &RunResult, cell: &Cell, root: &Area) -> Result<(), Box<dyn std:
     }
     for event in &result.timeline {
         match &event.event {
-            Event::Descent { pan_rad, touched } => {
+            Event::Pan {
+                to_rad,
+                touched: true,
+                ..
+            } => {
+                let reach = 1.2;
+                let end = Point2::new(to_rad.cos() * reach, to_rad.sin() * reach);
+                Mark::DescentTouched.draw(&mut chart, &[Point2::origin(), end])?;
+            }
+            Event::Descent {
+                pan_rad, touched, ..
+            } => {
                 let reach = 1.2;
                 let end = Point2::new(pan_rad.cos() * reach, pan_rad.sin() * reach);
                 let mark = if *touched {
@@ -160,10 +189,14 @@ const ORANGE: RGBColor = RGBColor(230, 130, 20);
 const RED: RGBColor = RGBColor(200, 30, 30);
 const GREEN: RGBColor = RGBColor(20, 150, 60);
 const VIOLET: RGBColor = RGBColor(120, 40, 170);
+const MAP_PADS: RGBColor = RGBColor(205, 230, 195);
+const MAP_PROBE: RGBColor = RGBColor(160, 205, 225);
 
 /// Every kind of mark the trace draws, drawn the same way on the table and in the legend.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mark {
+    SweptByPads,
+    Probed,
     Descent,
     DescentTouched,
     SearchArea,
@@ -180,7 +213,9 @@ enum Mark {
 }
 
 impl Mark {
-    const ALL: [Mark; 13] = [
+    const ALL: [Mark; 15] = [
+        Mark::SweptByPads,
+        Mark::Probed,
         Mark::Descent,
         Mark::DescentTouched,
         Mark::SearchArea,
@@ -198,8 +233,10 @@ impl Mark {
 
     fn label(self) -> &'static str {
         match self {
+            Mark::SweptByPads => "map: swept by the pads",
+            Mark::Probed => "map: swept by the probe's finger",
             Mark::Descent => "scan descent, nothing touched",
-            Mark::DescentTouched => "scan descent that touched",
+            Mark::DescentTouched => "where a descent or a pan touched",
             Mark::SearchArea => "footprint of the pad that fired",
             Mark::Sweep => "probe sweep",
             Mark::Contact => "contact felt by a sweep",
@@ -222,7 +259,19 @@ impl Mark {
     ) -> Result<(), Box<dyn std::error::Error>> {
         let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.y)).collect();
         let at = xy[0];
+        // A map cell at one point, or the square two points span (the legend's sample).
+        let square = || match xy[..] {
+            [a, b, ..] => [a, b],
+            _ => {
+                let h = CELL_M / 2.0;
+                [(at.0 - h, at.1 - h), (at.0 + h, at.1 + h)]
+            }
+        };
         match self {
+            Mark::SweptByPads => {
+                chart.draw_series([Rectangle::new(square(), MAP_PADS.filled())])?
+            }
+            Mark::Probed => chart.draw_series([Rectangle::new(square(), MAP_PROBE.filled())])?,
             Mark::Descent => chart.draw_series([PathElement::new(xy, GREY.mix(0.35))])?,
             Mark::DescentTouched => chart.draw_series([PathElement::new(xy, BLUE.mix(0.6))])?,
             Mark::SearchArea => {
@@ -259,6 +308,10 @@ impl Mark {
                 Point2::new(x + w / 2.0, y + w / 4.0),
                 Point2::new(x - w / 2.0, y + w / 4.0),
             ],
+            Mark::SweptByPads | Mark::Probed => vec![
+                Point2::new(x - w / 3.0, y - w / 3.0),
+                Point2::new(x + w / 3.0, y + w / 3.0),
+            ],
             Mark::Descent | Mark::DescentTouched | Mark::Sweep | Mark::Ray => {
                 vec![Point2::new(x - w / 2.0, y), Point2::new(x + w / 2.0, y)]
             }
@@ -273,7 +326,7 @@ impl Mark {
 /// The legend, on the table's own axes in the empty corner right of the table and below the
 /// basket, each entry drawn with the very mark it names.
 fn legend(chart: &mut Chart) -> Result<(), Box<dyn std::error::Error>> {
-    let (x, top_y, row_m, sample_m) = (0.52, 0.56, 0.06, 0.05);
+    let (x, top_y, row_m, sample_m) = (0.52, 0.58, 0.052, 0.05);
     chart.draw_series([Rectangle::new(
         [
             (x - 0.05, top_y + 0.04),
@@ -306,7 +359,9 @@ mod tests {
         // This match stops compiling when a mark is added: list it here and in `Mark::ALL`.
         for mark in Mark::ALL {
             match mark {
-                Mark::Descent
+                Mark::SweptByPads
+                | Mark::Probed
+                | Mark::Descent
                 | Mark::DescentTouched
                 | Mark::SearchArea
                 | Mark::Sweep

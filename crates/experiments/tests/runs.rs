@@ -261,9 +261,9 @@ fn a_shadowed_object_is_found_by_descending_again_where_one_was_cleared() {
         .timeline
         .iter()
         .filter_map(|e| match e.event {
-            Event::Descent { pan_rad, touched } => {
-                Some((pan_rad.to_degrees().round() as i64, touched))
-            }
+            Event::Descent {
+                pan_rad, touched, ..
+            } => Some((pan_rad.to_degrees().round() as i64, touched)),
             _ => None,
         })
         .collect();
@@ -299,4 +299,43 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
     );
     assert_eq!(windex.outcome, Outcome::Placed, "{windex:?}");
     assert!(!windex.pushed_in);
+}
+
+#[test]
+fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_can() {
+    use blindgrasp_method::config::ForceFilter;
+    use blindgrasp_model::scene::SensorSettings;
+    let scene = Scene {
+        sensors: SensorSettings::NOISY_FT,
+        ..Scene::default()
+    };
+    let adapted = run(&scene, "map");
+    let (sigma_n, window) = adapted
+        .timeline
+        .iter()
+        .find_map(|e| match e.event {
+            Event::ForceNoise {
+                sigma_n,
+                window_samples,
+                ..
+            } => Some((sigma_n, window_samples)),
+            _ => None,
+        })
+        .expect("the noise was measured");
+    // 7.2 N per sample (and the cell's own jitter at rest): four times the sensor's 25.
+    assert!((6.8..9.0).contains(&sigma_n), "σ = {sigma_n} N");
+    assert!(window >= 4 * 25, "{window} samples");
+    assert_eq!(
+        adapted.objects[0].outcome,
+        Outcome::Placed,
+        "{:?}",
+        adapted.objects[0]
+    );
+
+    // Through the sensor's own filter the fixed thresholds fire on the noise.
+    let mut fixed = Method::named("map").unwrap();
+    fixed.config.localization.force_filter = ForceFilter::Sensor;
+    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
+    let unadapted = run_scene(&scene, &workcell, &fixed, SimConfig::default());
+    assert_ne!(unadapted.objects[0].outcome, Outcome::Placed);
 }

@@ -9,8 +9,8 @@
 //! - a descent that watches the force stops where any part of the tool's footprint comes down
 //!   on a cylinder;
 //! - a lateral approach that watches the force stops where the palm meets one;
-//! - a joint move that watches the skin stops at the first sample where a pad's box comes down
-//!   on a cylinder;
+//! - a joint move that watches the skin stops at the first sample where a pad's box reaches a
+//!   cylinder, from above or from the side;
 //! - closing the gripper holds a cylinder that sits between the jaws; opening it over the
 //!   basket clears it.
 //!
@@ -26,6 +26,29 @@ use blindgrasp_model::trajectory::{JointMoveSettings, LinearMoveSettings, Trajec
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::{Joints, Pose};
+
+/// A cylinder's points checked against the pads: this far apart up its axis, this many round.
+const AXIS_STEP_M: f64 = 0.01;
+const ROUND_STEPS: usize = 24;
+
+/// The axis and surface points of an object, `AXIS_STEP_M` apart in height.
+fn cylinder_points(o: &FakeObject) -> impl Iterator<Item = Point3<f64>> + '_ {
+    let levels = (o.height_m / AXIS_STEP_M).ceil() as usize;
+    (0..=levels).flat_map(move |k| {
+        let z = (k as f64 * AXIS_STEP_M).min(o.height_m);
+        (0..=ROUND_STEPS).map(move |j| {
+            if j == ROUND_STEPS {
+                return Point3::new(o.centre.x, o.centre.y, z);
+            }
+            let angle = std::f64::consts::TAU * j as f64 / ROUND_STEPS as f64;
+            Point3::new(
+                o.centre.x + o.radius_m * angle.cos(),
+                o.centre.y + o.radius_m * angle.sin(),
+                z,
+            )
+        })
+    })
+}
 
 use crate::{
     Detection, GripperState, HardwareError, MotionOutcome, PadReading, Robot, SkinReading,
@@ -83,6 +106,7 @@ pub struct FakeRobot {
     pub cleared: Vec<usize>,
     pub log: Vec<FakeMotion>,
     pending_skin: VecDeque<usize>,
+    pending_misses: usize,
 }
 
 /// The time steps at which the fake looks for contacts along a motion.
@@ -113,6 +137,7 @@ impl FakeRobot {
             cleared: Vec::new(),
             log: Vec::new(),
             pending_skin: VecDeque::new(),
+            pending_misses: 0,
         }
     }
 
@@ -185,38 +210,28 @@ impl FakeRobot {
         })
     }
 
-    /// A pad whose box comes down on an object at `q`.
+    /// A pad whose box reaches into an object at `q`, from above or from the side: a point
+    /// of the cylinder (its axis and its surface, every centimetre up and every 15° round)
+    /// inside the box.
     fn pad_contact(&self, q: &Joints) -> Option<usize> {
         let frames = self.workcell.arm.link_frames(q);
-        for pad in &self.workcell.pads {
-            let corners: Vec<Point3<f64>> = pad
-                .corners()
+        let standing = || {
+            self.objects
                 .iter()
-                .map(|c| frames.pose(pad.link) * c)
-                .collect();
-            let low = corners.iter().map(|c| c.z).fold(f64::INFINITY, f64::min);
-            let (mut lo, mut hi) = (
-                Point2::new(f64::MAX, f64::MAX),
-                Point2::new(f64::MIN, f64::MIN),
-            );
-            for c in &corners {
-                lo = Point2::new(lo.x.min(c.x), lo.y.min(c.y));
-                hi = Point2::new(hi.x.max(c.x), hi.y.max(c.y));
-            }
-            let under = self.objects.iter().enumerate().any(|(i, o)| {
-                Some(i) != self.held
-                    && !self.cleared.contains(&i)
-                    && low <= o.height_m
-                    && o.centre.x >= lo.x - o.radius_m
-                    && o.centre.x <= hi.x + o.radius_m
-                    && o.centre.y >= lo.y - o.radius_m
-                    && o.centre.y <= hi.y + o.radius_m
-            });
-            if under {
-                return Some(pad.index);
-            }
-        }
-        None
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != self.held && !self.cleared.contains(i))
+                .map(|(_, o)| o)
+        };
+        self.workcell.pads.iter().find_map(|pad| {
+            let to_pad = frames.pose(pad.link).inverse();
+            let inside = |p: Point3<f64>| {
+                let local = to_pad * p;
+                (0..3).all(|i| (pad.min[i]..=pad.max[i]).contains(&local[i]))
+            };
+            standing()
+                .any(|o| cylinder_points(o).any(inside))
+                .then_some(pad.index)
+        })
     }
 
     /// Walks `path` in time; the first sample where `contact` fires, if any.
@@ -266,6 +281,12 @@ impl FakeRobot {
     /// geometry says (a false positive).
     pub fn queue_skin_touch(&mut self, pad: usize) {
         self.pending_skin.push_back(pad);
+    }
+
+    /// Makes the next closing of the gripper hold nothing, whatever is between the jaws (an
+    /// object that slipped out as the fingers closed).
+    pub fn queue_grasp_miss(&mut self) {
+        self.pending_misses += 1;
     }
 }
 
@@ -427,6 +448,8 @@ impl Robot for FakeRobot {
         let across = tcp.rotation * Vector3::y();
         let across = Vector2::new(across.x, across.y);
         let opening_m = self.opening_m;
+        let missed = self.pending_misses > 0;
+        self.pending_misses = self.pending_misses.saturating_sub(1);
         let between = self.objects.iter().enumerate().position(|(i, o)| {
             let d = o.centre - at;
             !self.cleared.contains(&i)
@@ -435,6 +458,7 @@ impl Robot for FakeRobot {
                 && d.dot(&across).abs() < opening_m / 2.0
                 && (d - across * d.dot(&across)).norm() < o.radius_m
         });
+        let between = between.filter(|_| !missed);
         self.held = between;
         self.grip = GripperState {
             width_m: between.map_or(0.0, |i| 2.0 * self.objects[i].radius_m),

@@ -73,6 +73,9 @@ pub struct StopWhen {
     /// Unit vector to measure the force along; for a sweep, against the motion, so the
     /// detector sees the object's resistance and not the noise of the other axes.
     pub force_along: Option<Vector3<f64>>,
+    /// Samples the force's mean runs over; `None`: the sensor's own filter
+    /// (`Workcell::ft.filter_window_samples`). A longer mean is quieter and later.
+    pub force_window_samples: Option<usize>,
 }
 
 impl StopWhen {
@@ -81,6 +84,7 @@ impl StopWhen {
         include_gripper_pad: false,
         force_above_n: None,
         force_along: None,
+        force_window_samples: None,
     };
     pub fn skin() -> StopWhen {
         StopWhen {
@@ -100,6 +104,13 @@ impl StopWhen {
             force_above_n: Some(threshold_n),
             force_along: motion_direction.try_normalize(1e-12).map(|d| -d),
             ..StopWhen::NEVER
+        }
+    }
+    /// The same stop with the force's mean over `samples` samples.
+    pub fn with_force_window(self, samples: Option<usize>) -> StopWhen {
+        StopWhen {
+            force_window_samples: samples.or(self.force_window_samples),
+            ..self
         }
     }
 }

@@ -6,7 +6,7 @@ use blindgrasp_hardware::Robot;
 use crate::algorithm1::Algorithm1;
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::OrientedRect;
-use crate::grasp::GraspPlan;
+use crate::grasp::{GraspPlan, Reprobe};
 use crate::session::{Session, Step};
 
 impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
@@ -33,7 +33,11 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         while let Some(found) = self.localize_with(&mut planner, height_m)? {
             if let Some(plan) = GraspPlan::new(&found, None, &config.grasp) {
                 self.emit_estimate(&found, &plan);
-                self.grasp_and_place(plan)?;
+                let reprobe = Reprobe {
+                    height_m,
+                    objects_top_m: min_object_height_m,
+                };
+                self.grasp_and_place(plan, reprobe)?;
                 self.go_home()?;
                 self.emit(Event::Phase {
                     phase: Phase::BaselineSweeps,

@@ -58,6 +58,33 @@ pub struct ScanConfig {
     pub pad_margin_m: f64,
     /// What follows a descent that touched, once its object is handled.
     pub after_clearing: AfterClearing,
+    /// How the stretched arm moves over the table.
+    pub pattern: ScanPattern,
+}
+
+/// The motion that looks for objects with the skin.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ScanPattern {
+    /// The paper (Fig. 3): at every `pan_step_rad` from `pan_start_rad` to `pan_end_rad`, the
+    /// arm descends from `raise_rad` to `lowest_raise_rad` at `descent`.
+    Descents,
+    /// Ours: the arm, lowered to `lowest_raise_rad`, pans from `pan_start_rad` to
+    /// `pan_end_rad` at `speed` in one motion, watching every pad: an object taller than the
+    /// pads' floor meets the side of a pad. Once a touch's object is handled the arm comes
+    /// down again `resume_back_rad` back from where it stopped, on ground it has swept (the
+    /// pads would come down on what stands beside them where they stopped), and pans on; if
+    /// nothing was placed, it comes down at the first pan where no pad is over the touched
+    /// area. While a pass touched something, another runs the other way, up
+    /// to `max_passes` in all. An object met by a pad's leading side has its centre about
+    /// `side_depth_m` beyond that side: the area searched is the pad's length, and
+    /// `scan.pad_margin_m` either side of that line across.
+    Pan {
+        speed: JointMoveSettings,
+        max_passes: usize,
+        side_depth_m: f64,
+        resume_back_rad: f64,
+    },
 }
 
 /// What the scan does at a pan where a descent touched, once that object was handled.
@@ -171,6 +198,22 @@ pub struct LocalizationConfig {
     /// After a contact the probe backs off this far, at this speed, before it rises.
     pub back_off_m: f64,
     pub back_off_speed_m_s: f64,
+    /// How the wrist force is averaged for every force stop of the method.
+    pub force_filter: ForceFilter,
+}
+
+/// The mean the force stops (sweep contacts, landings, the grasp's approach) compare with
+/// their thresholds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ForceFilter {
+    /// The sensor's own filter, whatever the noise: the paper's fixed thresholds.
+    Sensor,
+    /// Ours: before anything else the arm rests `rest_s` and the method measures the wrist's
+    /// noise per sample, σ (the largest of the three axes). Every force stop then averages
+    /// over the fewest samples n, at least the sensor's own, that keep the smallest force
+    /// threshold `sigmas` times σ/√n.
+    FromRestNoise { rest_s: f64, sigmas: f64 },
 }
 
 /// The grasp's height above the table.
@@ -199,6 +242,19 @@ pub enum ApproachStop {
     ForceAgainst { force_n: f64 },
 }
 
+/// What follows a lateral grasp that reached its pose and did not hold.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AfterFailedGrasp {
+    /// The paper (II-D): the next pose of the list, offset from the first estimate.
+    NextOffset,
+    /// Ours: the object may have moved, so Algorithm 1 runs again at the probe height over a
+    /// square `half_size_m` either side of the last estimate, and the list starts again at
+    /// the new estimate; at most `max_times` per object. Finding nothing there ends the
+    /// grasping: nothing stands at the probe's height.
+    Relocalize { half_size_m: f64, max_times: usize },
+}
+
 /// Grasping with retries and placing in the basket (paper II-D).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -214,6 +270,8 @@ pub struct GraspConfig {
     pub min_grip_width_m: f64,
     /// The initial grasp and its refinements, tried in order (the paper's G_i).
     pub offsets: Vec<GraspOffset>,
+    /// What follows a grasp that was driven and did not hold.
+    pub after_failure: AfterFailedGrasp,
     /// Lift after a successful grasp (to the travel height at least); the held object is then
     /// carried in a straight line to `drop_point` and let go there (above the basket, tool
     /// horizontal along +x).
@@ -232,8 +290,10 @@ pub struct MotionConfig {
     pub carry: LinearMoveSettings,
     /// Height for moving the tool over the table between sweeps and grasps.
     pub travel_height_m: f64,
-    /// Vertical moves down to the probe or grasp height, and back up.
+    /// Vertical moves down to the probe or grasp height, and the lift of a held object.
     pub descend_speed_m_s: f64,
+    /// The empty tool's straight rise to the travel height: nothing is above it.
+    pub rise_speed_m_s: f64,
     /// Arm configurations keep every link at least this far above the table top.
     pub min_arm_clearance_m: f64,
 }
@@ -359,6 +419,24 @@ impl MethodConfig {
         )?;
         positive("scan.descent.speed_rad_s", scan.descent.speed_rad_s)?;
         positive("scan.descent.accel_rad_s2", scan.descent.accel_rad_s2)?;
+        if let ScanPattern::Pan {
+            speed,
+            max_passes,
+            side_depth_m,
+            resume_back_rad,
+        } = scan.pattern
+        {
+            non_negative("scan.pattern.side_depth_m", side_depth_m)?;
+            non_negative("scan.pattern.resume_back_rad", resume_back_rad)?;
+            positive("scan.pattern.speed.speed_rad_s", speed.speed_rad_s)?;
+            positive("scan.pattern.speed.accel_rad_s2", speed.accel_rad_s2)?;
+            if max_passes == 0 {
+                return Err(ConfigError::new(
+                    "scan.pattern.max_passes",
+                    "must be at least 1",
+                ));
+            }
+        }
         non_negative("scan.pad_margin_m", scan.pad_margin_m)
     }
 
@@ -405,6 +483,10 @@ impl MethodConfig {
         )?;
         positive("localization.min_sweep_length_m", l.min_sweep_length_m)?;
         non_negative("localization.back_off_m", l.back_off_m)?;
+        if let ForceFilter::FromRestNoise { rest_s, sigmas } = l.force_filter {
+            positive("localization.force_filter.rest_s", rest_s)?;
+            positive("localization.force_filter.sigmas", sigmas)?;
+        }
         positive("localization.back_off_speed_m_s", l.back_off_speed_m_s)
     }
 
@@ -423,6 +505,9 @@ impl MethodConfig {
         }
         if let ApproachStop::ForceAgainst { force_n } = g.approach_stop {
             positive("grasp.approach_stop.force_n", force_n)?;
+        }
+        if let AfterFailedGrasp::Relocalize { half_size_m, .. } = g.after_failure {
+            positive("grasp.after_failure.half_size_m", half_size_m)?;
         }
         if g.offsets.is_empty() {
             return Err(ConfigError::new(
@@ -445,7 +530,18 @@ impl MethodConfig {
         positive("motion.carry.speed_m_s", m.carry.speed_m_s)?;
         positive("motion.carry.accel_m_s2", m.carry.accel_m_s2)?;
         positive("motion.travel_height_m", m.travel_height_m)?;
-        positive("motion.descend_speed_m_s", m.descend_speed_m_s)
+        positive("motion.descend_speed_m_s", m.descend_speed_m_s)?;
+        positive("motion.rise_speed_m_s", m.rise_speed_m_s)
+    }
+
+    /// The smallest force any of the method's force stops waits for.
+    pub fn smallest_force_threshold_n(&self) -> f64 {
+        let l = &self.localization;
+        let approach = match self.grasp.approach_stop {
+            ApproachStop::Never => f64::INFINITY,
+            ApproachStop::ForceAgainst { force_n } => force_n,
+        };
+        l.contact_force_n.min(l.landing_force_n).min(approach)
     }
 
     /// How far the leading finger's front is ahead of the tool centre during sweeps.

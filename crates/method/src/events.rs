@@ -23,10 +23,25 @@ pub enum Event {
     Phase {
         phase: Phase,
     },
-    /// One descent of the rough scan at a pan angle.
+    /// The wrist's noise at rest, from this many samples, and the force mean chosen from it.
+    ForceNoise {
+        sigma_n: f64,
+        samples: usize,
+        window_samples: usize,
+    },
+    /// One descent of the rough scan at a pan angle, down to the shoulder raise
+    /// `raise_rad` unless it touched.
     Descent {
         pan_rad: f64,
         touched: bool,
+        raise_rad: f64,
+    },
+    /// One pan of the arm stretched at `raise_rad`, from a pan angle to where it stopped.
+    Pan {
+        from_rad: f64,
+        to_rad: f64,
+        touched: bool,
+        raise_rad: f64,
     },
     /// A pad fired; its footprint (inflated) is the area to search.
     SkinTouch {
@@ -34,11 +49,14 @@ pub enum Event {
         area: OrientedRect,
         pad_lowest_m: f64,
     },
-    /// A probe sweep, why it ran, and where it felt something, if it did.
+    /// A probe sweep, why it ran, and where it felt something (the tool centre), if it did;
+    /// the leading finger's front is `lead_m` ahead of the tool centre, `finger_width_m` wide.
     Sweep {
         role: SweepRole,
         sweep: Sweep,
         contact: Option<Point2<f64>>,
+        lead_m: f64,
+        finger_width_m: f64,
     },
     /// A sweep that could not start: every reachable start landed on something, or none was
     /// within reach.

@@ -49,6 +49,49 @@ impl OrientedRect {
         d.dot(&self.rear).abs() <= self.half_length_m + 1e-12
             && d.dot(&self.left()).abs() <= self.half_width_m + 1e-12
     }
+
+    /// Whether the two rectangles share any point (separating axes: the four edge normals).
+    pub fn overlaps(&self, other: &OrientedRect) -> bool {
+        let separated_along = |axis: Vector2<f64>| {
+            let extent = |r: &OrientedRect| {
+                let c = r.centre.coords.dot(&axis);
+                let h = r.half_length_m * r.rear.dot(&axis).abs()
+                    + r.half_width_m * r.left().dot(&axis).abs();
+                (c - h, c + h)
+            };
+            let ((a_lo, a_hi), (b_lo, b_hi)) = (extent(self), extent(other));
+            a_hi < b_lo || b_hi < a_lo
+        };
+        ![self.rear, self.left(), other.rear, other.left()]
+            .into_iter()
+            .any(separated_along)
+    }
+}
+
+/// Pan angles are searched this finely for the arm to clear an area: 0.5° is 1 cm at the
+/// forearm's end.
+const PAN_CLEAR_STEP_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The first pan from `from_rad` towards `to_rad` at which no pad of the arm stretched at
+/// `raise_rad` lies over `area`; `to_rad` if the arm is over it all the way.
+pub fn pan_clear_of(
+    arm: &Ur10e,
+    pads: &[PadBox],
+    area: &OrientedRect,
+    raise_rad: f64,
+    from_rad: f64,
+    to_rad: f64,
+) -> f64 {
+    let steps = ((to_rad - from_rad).abs() / PAN_CLEAR_STEP_RAD).ceil() as usize;
+    let pan_at = |k: usize| from_rad + (to_rad - from_rad) * (k as f64 / steps.max(1) as f64);
+    (0..=steps)
+        .map(pan_at)
+        .find(|&pan| {
+            let q = Ur10e::stretched(pan, raise_rad);
+            pads.iter()
+                .all(|pad| !pad_footprint(arm, pad, &q).0.overlaps(area))
+        })
+        .unwrap_or(to_rad)
 }
 
 /// A pad's footprint on the table at `joints`, and the height of its lowest point.
@@ -92,6 +135,25 @@ pub fn pad_footprint(arm: &Ur10e, pad: &PadBox, joints: &Joints) -> (OrientedRec
         },
         lowest,
     )
+}
+
+/// Where an object met by the side of a moving pad can stand: the pad's footprint shifted
+/// across, to the side it moved towards (`towards_left`), so that its middle line lies
+/// `depth_m` beyond that side; `margin_m` either side of that line, and along the pad's length
+/// inflated by `margin_m`.
+pub fn beside_footprint(
+    footprint: &OrientedRect,
+    towards_left: bool,
+    depth_m: f64,
+    margin_m: f64,
+) -> OrientedRect {
+    let side = if towards_left { 1.0 } else { -1.0 };
+    OrientedRect {
+        centre: footprint.centre + footprint.left() * (side * (footprint.half_width_m + depth_m)),
+        rear: footprint.rear,
+        half_length_m: footprint.half_length_m + margin_m,
+        half_width_m: margin_m,
+    }
 }
 
 /// The width across the sweep of the widest part of the tool-down probe (the RG6's body and
@@ -398,6 +460,69 @@ mod tests {
         assert!((turned.rear - expected).norm() < 1e-9);
         assert!((turned.half_length_m - rect.half_length_m).abs() < 1e-9);
         assert!(turned.centre.coords.dot(&turned.rear) > 0.5);
+    }
+
+    #[test]
+    fn rectangles_overlap_only_where_they_share_points() {
+        let square = |x: f64, y: f64, turn: f64| OrientedRect {
+            centre: Point2::new(x, y),
+            rear: Rotation2::new(turn) * Vector2::y(),
+            half_length_m: 0.1,
+            half_width_m: 0.1,
+        };
+        let a = square(0.0, 0.0, 0.0);
+        assert!(a.overlaps(&square(0.19, 0.0, 0.0)));
+        assert!(!a.overlaps(&square(0.21, 0.0, 0.0)));
+        // Turned 45°, its corner reaches 0.141 m: it touches at 0.24 and not at 0.25.
+        assert!(a.overlaps(&square(0.24, 0.0, FRAC_PI_2 / 2.0)));
+        assert!(!a.overlaps(&square(0.25, 0.0, FRAC_PI_2 / 2.0)));
+        // Corner to corner diagonally, turned: the axes of both are needed.
+        assert!(!a.overlaps(&square(0.22, 0.22, FRAC_PI_2 / 2.0)));
+    }
+
+    #[test]
+    fn an_object_met_sideways_is_searched_beyond_the_side_the_pad_moved_towards() {
+        let footprint = OrientedRect {
+            centre: Point2::new(0.0, 0.6),
+            rear: Vector2::y(),
+            half_length_m: 0.2,
+            half_width_m: 0.07,
+        };
+        // Facing +y, left is −x.
+        let left = beside_footprint(&footprint, true, 0.03, 0.04);
+        assert!(
+            (left.centre - Point2::new(-0.10, 0.6)).norm() < 1e-12,
+            "{left:?}"
+        );
+        assert!((left.half_length_m - 0.24).abs() < 1e-12 && left.half_width_m == 0.04);
+        let right = beside_footprint(&footprint, false, 0.03, 0.04);
+        assert!((right.centre - Point2::new(0.10, 0.6)).norm() < 1e-12);
+        assert!(!right.contains(Point2::new(0.0, 0.6)) && right.contains(Point2::new(0.13, 0.8)));
+    }
+
+    #[test]
+    fn the_pan_that_clears_an_area_leaves_every_pad_off_it() {
+        let arm = Ur10e::default();
+        let pads = blindgrasp_model::skin::arm_pads();
+        let area = OrientedRect {
+            centre: Point2::new(0.0, 0.8),
+            rear: Vector2::y(),
+            half_length_m: 0.08,
+            half_width_m: 0.08,
+        };
+        let over = |pan: f64| {
+            let q = Ur10e::stretched(pan, 0.0);
+            pads.iter()
+                .any(|pad| pad_footprint(&arm, pad, &q).0.overlaps(&area))
+        };
+        let from = 75f64.to_radians();
+        assert!(over(from));
+        let clear = pan_clear_of(&arm, &pads, &area, 0.0, from, 145f64.to_radians());
+        assert!(clear > from && !over(clear), "{}", clear.to_degrees());
+        assert!(over(clear - PAN_CLEAR_STEP_RAD), "{}", clear.to_degrees());
+        // The other way round the arm clears it on the other side.
+        let back = pan_clear_of(&arm, &pads, &area, 0.0, from, 35f64.to_radians());
+        assert!(back < from && !over(back));
     }
 
     #[test]

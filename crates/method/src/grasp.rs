@@ -7,9 +7,9 @@ use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
-use crate::config::{ApproachStop, GraspConfig, GraspHeight};
+use crate::config::{AfterFailedGrasp, ApproachStop, GraspConfig, GraspHeight};
 use crate::events::{Event, Observer, Phase};
-use crate::geometry::GraspPose;
+use crate::geometry::{GraspPose, OrientedRect};
 use crate::session::{Session, Step, is_unreachable};
 
 /// The initial grasp: jaws centred on the estimate, approaching along v2 (II-D), at a height.
@@ -45,6 +45,23 @@ impl GraspPlan {
     }
 }
 
+/// Where the probe searches again for an object a grasp missed: the height it sweeps at, and
+/// how tall the objects are at least.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reprobe {
+    pub height_m: f64,
+    pub objects_top_m: f64,
+}
+
+/// How a turn through the grasp list ended.
+enum Tried {
+    Placed,
+    /// A driven grasp did not hold, and the turn stopped there.
+    NotHeld,
+    /// Every pose failed or was out of reach.
+    Exhausted,
+}
+
 /// How a grasp ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GraspOutcome {
@@ -66,11 +83,37 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         });
     }
 
-    /// The initial lateral grasp, then the refinements in order until one holds.
-    pub fn grasp_and_place(&mut self, plan: GraspPlan) -> Step<GraspOutcome> {
+    /// The initial lateral grasp, then the refinements in order until one holds; after a
+    /// grasp that did not hold, the object probed again where the rule says so.
+    pub fn grasp_and_place(&mut self, plan: GraspPlan, reprobe: Reprobe) -> Step<GraspOutcome> {
         self.emit(Event::Phase {
             phase: Phase::Grasping,
         });
+        let (half_size_m, max_times) = match self.config.grasp.after_failure {
+            AfterFailedGrasp::NextOffset => (0.0, 0),
+            AfterFailedGrasp::Relocalize {
+                half_size_m,
+                max_times,
+            } => (half_size_m, max_times),
+        };
+        let mut plan = plan;
+        for relocalized in 0..=max_times {
+            match self.grasps_in_turn(&plan, relocalized < max_times)? {
+                Tried::Placed => return Ok(GraspOutcome::Placed),
+                Tried::Exhausted => break,
+                Tried::NotHeld => match self.relocalize(&plan, half_size_m, reprobe)? {
+                    Some(fresh) => plan = fresh,
+                    None => break,
+                },
+            }
+        }
+        self.emit(Event::GaveUp);
+        Ok(GraspOutcome::GaveUp)
+    }
+
+    /// The grasps of the offset list around `plan`'s estimate, in order, until one holds (and
+    /// is placed), or, when `stop_when_not_held`, until the first driven one did not hold.
+    fn grasps_in_turn(&mut self, plan: &GraspPlan, stop_when_not_held: bool) -> Step<Tried> {
         let config = self.config;
         let config = &config.grasp;
         for (attempt, offset) in config.offsets.iter().enumerate() {
@@ -87,9 +130,12 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                     });
                     if success {
                         self.place()?;
-                        return Ok(GraspOutcome::Placed);
+                        return Ok(Tried::Placed);
                     }
                     self.withdraw(pose)?;
+                    if stop_when_not_held {
+                        return Ok(Tried::NotHeld);
+                    }
                 }
                 Ok(None) => self.emit(Event::GraspUnreachable { attempt, pose }),
                 Err(e) if is_unreachable(&e) => {
@@ -99,8 +145,42 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 Err(e) => return Err(e),
             }
         }
-        self.emit(Event::GaveUp);
-        Ok(GraspOutcome::GaveUp)
+        Ok(Tried::Exhausted)
+    }
+
+    /// Algorithm 1 again over a square `half_size_m` either side of `plan`'s estimate; the
+    /// grasp on what it finds, if it finds anything.
+    fn relocalize(
+        &mut self,
+        plan: &GraspPlan,
+        half_size_m: f64,
+        reprobe: Reprobe,
+    ) -> Step<Option<GraspPlan>> {
+        self.emit(Event::Phase {
+            phase: Phase::Localization,
+        });
+        let centre = plan.initial.centre;
+        let area = OrientedRect {
+            centre,
+            rear: centre.coords.try_normalize(1e-9).unwrap_or_else(Vector2::y),
+            half_length_m: half_size_m,
+            half_width_m: half_size_m,
+        };
+        let Some(found) = self.localize(&area, reprobe.height_m, reprobe.objects_top_m)? else {
+            return Ok(None);
+        };
+        let fresh = GraspPlan {
+            initial: GraspPose {
+                centre: found.centre,
+                approach: found.p2.direction,
+            },
+            height_m: plan.height_m,
+        };
+        self.emit_estimate(&found, &fresh);
+        self.emit(Event::Phase {
+            phase: Phase::Grasping,
+        });
+        Ok(Some(fresh))
     }
 
     /// Approach and close; the width the fingers stopped at, or `None` if out of reach.
@@ -144,7 +224,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 force_n,
             ),
         };
-        self.robot.move_linear(centre, approach_speed, stop)?;
+        self.robot
+            .move_linear(centre, approach_speed, self.force_stop(stop))?;
         Ok(Some(self.robot.close_gripper(config.force_n)?.width_m))
     }
 

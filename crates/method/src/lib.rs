@@ -11,9 +11,11 @@ pub mod algorithm1;
 mod baseline;
 pub mod config;
 pub mod events;
+pub mod force_filter;
 pub mod geometry;
 pub mod grasp;
 mod localize;
+pub mod map;
 pub mod presets;
 pub mod scan;
 mod session;
@@ -53,14 +55,16 @@ pub fn run<R: Robot, O: Observer<R>>(
     observer: &mut O,
 ) -> RunLog {
     let mut session = Session::new(robot, config, observer);
-    let result = match &config.search {
-        Search::Skin => session.rough_scan(),
-        Search::WholeTable {
-            area,
-            max_finds_per_line,
-            min_object_height_m,
-        } => session.clear_whole_table(area, *max_finds_per_line, *min_object_height_m),
-    };
+    let result = session
+        .adapt_force_filter()
+        .and_then(|()| match &config.search {
+            Search::Skin => session.rough_scan(),
+            Search::WholeTable {
+                area,
+                max_finds_per_line,
+                min_object_height_m,
+            } => session.clear_whole_table(area, *max_finds_per_line, *min_object_height_m),
+        });
     let end = match result {
         Ok(()) => RunEnd::Completed,
         Err(HardwareError::TimeLimit { .. }) => RunEnd::TimeLimit,

@@ -91,10 +91,10 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let direction = line.direction();
         // An end the arm cannot reach in a straight line (near the base, or past its reach)
         // comes nearer the start until it can; planning fails before anything moves.
-        let stop = StopWhen::force_against(
+        let stop = self.force_stop(StopWhen::force_against(
             Vector3::new(direction.x, direction.y, 0.0),
             l.contact_force_n,
-        );
+        ));
         let speed = LinearMoveSettings::at_speed(l.sweep_speed_m_s);
         let (min_length_m, end_step_m) = (l.min_sweep_length_m, l.unreachable_end_step_m);
         let mut end = line.end;
@@ -111,10 +111,14 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 Err(e) => return Err(e),
             }
         };
+        let finger_half_m = self.robot.gripper_model().finger_half_m;
         self.emit(Event::Sweep {
             role,
             sweep: Sweep { start, end },
             contact,
+            lead_m: self.config.finger_lead_m(2.0 * finger_half_m.y),
+            // Tool down, the finger's x lies across the sweep.
+            finger_width_m: 2.0 * finger_half_m.x,
         });
         if contact.is_some() {
             self.back_off(direction)?;

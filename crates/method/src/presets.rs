@@ -10,9 +10,9 @@ use serde::Serialize;
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
-    AfterClearing, ApproachStop, CentreEstimate, ConfigError, GraspConfig, GraspHeight,
-    LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, ScanConfig, Search,
-    WithoutSecondContact,
+    AfterClearing, AfterFailedGrasp, ApproachStop, CentreEstimate, ConfigError, ForceFilter,
+    GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig, MotionConfig,
+    ProbeHeight, ScanConfig, ScanPattern, Search, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -182,6 +182,20 @@ pub fn map() -> MethodConfig {
             // right-hand one, which was then never touched in 100 of 600 runs; descending once
             // more where an object was cleared finds it (10 left).
             after_clearing: AfterClearing::DescendAgain { max_repeats: 1 },
+            // Departure: the paper descends at every pan step (Fig. 3), 15 descents of 4 s
+            // each and most of an empty table's time. Lowered once, the arm pans over the
+            // whole table at the descents' speed, so a pad's side meets an object as a pad's
+            // underside met it, with the same stopping distance. A second pass, the other way,
+            // finds what the handling of an object moved onto swept ground.
+            pattern: ScanPattern::Pan {
+                speed: tuned.scan.descent,
+                max_passes: 2,
+                // The objects' radii (3.3–5 cm) less the cushion's compression at the stop.
+                side_depth_m: 0.03,
+                // 1.3 cm at the nearest objects (0.25 m out), 6 cm at the forearm's end: past
+                // the stop's overshoot and the cushion.
+                resume_back_rad: 3.0 * DEG,
+            },
             ..tuned.scan
         },
         grasp: GraspConfig {
@@ -200,7 +214,31 @@ pub fn map() -> MethodConfig {
                 );
                 offsets
             },
+            // Departure: a grasp that failed has often pushed the object or turned it; the
+            // offsets of the first estimate then aim at where it was. Probed again over a
+            // square twice the largest object's half size (8 cm) the estimate is fresh.
+            after_failure: AfterFailedGrasp::Relocalize {
+                half_size_m: 0.08,
+                max_times: 2,
+            },
             ..tuned.grasp
+        },
+        localization: LocalizationConfig {
+            // Departure: with the wrist's noise doubled every fixed threshold fires on noise
+            // (single objects: 1 of 20 placed). 4σ of the filtered mean is what the 3 N
+            // contact threshold is at the UR10e's noise through its 25-sample filter, so at
+            // that noise nothing changes; half a second at rest gives σ to a few per cent.
+            force_filter: ForceFilter::FromRestNoise {
+                rest_s: 0.5,
+                sigmas: 4.0,
+            },
+            ..tuned.localization
+        },
+        motion: MotionConfig {
+            // Departure: rising, the empty tool has nothing above it; at the carry's speed
+            // each rise to the travel height takes 0.8 s instead of 2.1 s.
+            rise_speed_m_s: tuned.motion.carry.speed_m_s,
+            ..tuned.motion
         },
         ..tuned
     }
@@ -260,6 +298,8 @@ pub fn tuned() -> MethodConfig {
             // Off the object before rising, so the fingers do not drag it along.
             back_off_m: 0.03,
             back_off_speed_m_s: 0.05,
+            // The thresholds above assume the UR10e's noise through the sensor's filter.
+            force_filter: ForceFilter::Sensor,
         },
         grasp: GraspConfig {
             // Departure: at the pad's lowest point, near the object's top, the RG6's 25 mm
@@ -280,6 +320,8 @@ pub fn tuned() -> MethodConfig {
             min_grip_width_m: 0.02,
             // The paper gives only the ranges (0–40 mm behind, ±45 mm, ±30°).
             offsets: grasp_offsets(),
+            // II-D: "if the initial grasp fails, we test several grasp poses G_i".
+            after_failure: AfterFailedGrasp::NextOffset,
             lift_m: 0.15,
             // Over the basket's middle, 0.45 m up: the carry line keeps the tallest object
             // (27 cm) held at 10 cm clear of the robot's base and the other objects.
@@ -296,6 +338,8 @@ pub fn tuned() -> MethodConfig {
             },
             travel_height_m: 0.36,
             descend_speed_m_s: 0.15,
+            // As the descents, as before this was a parameter of its own.
+            rise_speed_m_s: 0.15,
             // The clearance check of every planned motion keeps links off the table; this
             // only filters IK solutions.
             min_arm_clearance_m: 0.0,
@@ -332,6 +376,8 @@ fn scan() -> ScanConfig {
         pad_margin_m: 0.04,
         // Fig. 3: on to the next step.
         after_clearing: AfterClearing::NextStep,
+        // Fig. 3: descents.
+        pattern: ScanPattern::Descents,
     }
 }
 

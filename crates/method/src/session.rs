@@ -15,12 +15,17 @@ use blindgrasp_model::{Joints, Pose};
 
 use crate::config::MethodConfig;
 use crate::events::{Event, Observer, TimedEvent};
+use crate::map::TableMap;
 
 pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
     pub robot: &'a mut R,
     pub config: &'a MethodConfig,
     observer: &'a mut O,
     pub timeline: Vec<TimedEvent>,
+    /// The force mean every force stop uses; `None`: the sensor's own.
+    pub force_window_samples: Option<usize>,
+    /// What the run has learnt of the table, from every event so far.
+    pub map: TableMap,
 }
 
 /// A motion failed for a reason that ends only this step of the method (unreachable pose),
@@ -37,11 +42,14 @@ pub(crate) fn is_unreachable(error: &HardwareError) -> bool {
 
 impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     pub fn new(robot: &'a mut R, config: &'a MethodConfig, observer: &'a mut O) -> Self {
+        let map = TableMap::new(robot.workcell());
         Session {
+            map,
             robot,
             config,
             observer,
             timeline: Vec::new(),
+            force_window_samples: None,
         }
     }
 
@@ -50,6 +58,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             time_s: self.robot.time_s(),
             event,
         };
+        self.map.observe(&timed.event);
         self.observer.on_event(self.robot, &timed);
         self.timeline.push(timed);
     }
@@ -112,7 +121,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let up = Point3::new(tcp.x, tcp.y, motion.travel_height_m);
         match self.robot.move_linear(
             up,
-            LinearMoveSettings::at_speed(motion.descend_speed_m_s),
+            LinearMoveSettings::at_speed(motion.rise_speed_m_s),
             StopWhen::NEVER,
         ) {
             Ok(_) => Ok(()),
@@ -148,7 +157,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
             down_speed,
-            StopWhen::force_above(config.localization.landing_force_n),
+            self.force_stop(StopWhen::force_above(config.localization.landing_force_n)),
         )
     }
 

@@ -297,3 +297,100 @@ fn a_pad_firing_over_nothing_is_searched_and_the_scan_goes_on() {
         .count();
     assert_eq!(descents, steps);
 }
+
+fn pans(events: &[Event]) -> Vec<(f64, f64, bool)> {
+    events
+        .iter()
+        .filter_map(|e| match *e {
+            Event::Pan {
+                from_rad,
+                to_rad,
+                touched,
+                ..
+            } => Some((from_rad.to_degrees(), to_rad.to_degrees(), touched)),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_map_method_scans_an_empty_table_in_one_pan_without_descending() {
+    let (_, events, end) = run(&Method::named("map").unwrap(), vec![]);
+    assert_eq!(end, RunEnd::Completed);
+    let pans = pans(&events);
+    assert_eq!(pans.len(), 1, "{pans:?}");
+    let (from, to, touched) = pans[0];
+    assert!((from - 35.0).abs() < 1e-9 && (to - 145.0).abs() < 1e-6 && !touched);
+    assert!(!events.iter().any(|e| matches!(e, Event::Descent { .. })));
+}
+
+#[test]
+fn a_pan_that_meets_a_can_stops_searches_beside_the_pad_and_clears_it() {
+    let can = can(0.0, 0.6, 0.035);
+    let (robot, events, end) = run(&Method::named("map").unwrap(), vec![can]);
+    assert_eq!(end, RunEnd::Completed);
+    assert_eq!(robot.cleared, [0]);
+    let pans = pans(&events);
+    // The first pan stopped on the can, short of the pan pointing at it.
+    let (_, stopped, touched) = pans[0];
+    assert!(touched && stopped < 90.0, "{pans:?}");
+    // The area searched lies beside the pad, and holds the can.
+    let area = first(&events, |e| match e {
+        Event::SkinTouch { area, .. } => Some(*area),
+        _ => None,
+    });
+    assert!(area.contains(can.centre), "{area:?}");
+    // The pan went on where it stopped, and with a single object handled cleanly, no
+    // second pass runs.
+    assert_eq!(pans.len(), 2, "{pans:?}");
+    assert!(pans[1].0 < stopped && (pans[1].1 - 145.0).abs() < 1e-6 && !pans[1].2);
+}
+
+#[test]
+fn after_a_pass_that_touched_two_objects_a_second_pass_runs_the_other_way() {
+    let cans = vec![can(0.2, 0.7, 0.035), can(-0.2, 0.7, 0.035)];
+    let (robot, events, end) = run(&Method::named("map").unwrap(), cans);
+    assert_eq!(end, RunEnd::Completed);
+    assert_eq!(robot.cleared.len(), 2);
+    let pans = pans(&events);
+    let (from, to, touched) = *pans.last().unwrap();
+    assert!(
+        (from - 145.0).abs() < 1e-6 && (to - 35.0).abs() < 1e-6 && !touched,
+        "{pans:?}"
+    );
+}
+
+#[test]
+fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_only() {
+    let after_a_miss = |name: &str| {
+        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
+        robot.queue_grasp_miss();
+        let mut events = Events::default();
+        let method = Method::named(name).unwrap();
+        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+        assert_eq!(log.end, RunEnd::Completed);
+        assert_eq!(robot.cleared, [0], "{name}");
+        let story: Vec<String> = events
+            .0
+            .iter()
+            .filter_map(|e| match &e.event {
+                Event::CentreEstimate { .. } => Some("estimate".to_string()),
+                Event::GraspAttempt {
+                    attempt, success, ..
+                } => Some(format!("grasp {attempt} {success}")),
+                _ => None,
+            })
+            .collect();
+        story
+    };
+    // The paper's list goes on from the first estimate; ours probes the object again and
+    // starts the list over at the new estimate.
+    assert_eq!(
+        after_a_miss("tuned"),
+        ["estimate", "grasp 0 false", "grasp 1 true"]
+    );
+    assert_eq!(
+        after_a_miss("map"),
+        ["estimate", "grasp 0 false", "estimate", "grasp 0 true"]
+    );
+}

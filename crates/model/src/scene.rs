@@ -68,10 +68,27 @@ impl SensorSettings {
         ..SensorSettings::LAB
     };
 
+    /// The lab's sensors with the wrist's noise doubled (7.2 N): a worse sensor, or a
+    /// vibrating cell; the robustness check of issue 10.
+    pub const NOISY_FT: SensorSettings = SensorSettings {
+        ft_noise_n: 7.2,
+        ..SensorSettings::LAB
+    };
+    /// The lab's sensors losing one skin reading in ten.
+    pub const SKIN_DROPOUT: SensorSettings = SensorSettings {
+        skin_dropout: 0.1,
+        ..SensorSettings::LAB
+    };
+
+    /// The named presets, in the order help texts list them.
+    pub const PRESET_NAMES: [&str; 4] = ["lab", "paper", "noisy-ft", "skin-dropout"];
+
     pub fn preset(name: &str) -> Option<SensorSettings> {
         match name {
             "lab" => Some(SensorSettings::LAB),
             "paper" => Some(SensorSettings::PAPER),
+            "noisy-ft" => Some(SensorSettings::NOISY_FT),
+            "skin-dropout" => Some(SensorSettings::SKIN_DROPOUT),
             _ => None,
         }
     }
@@ -170,7 +187,10 @@ impl SensorsEntry {
             Some(name) => SensorSettings::preset(name).ok_or_else(|| {
                 SceneError::new(
                     "sensors.preset",
-                    format!("unknown preset {name:?}; known: \"lab\", \"paper\""),
+                    format!(
+                        "unknown preset {name:?}; known: {}",
+                        SensorSettings::PRESET_NAMES.join(", ")
+                    ),
                 )
             })?,
         };

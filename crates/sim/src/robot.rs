@@ -685,10 +685,11 @@ struct SafetyLimit {
 impl Detectors {
     fn new(stop: &StopWhen, safety: bool, workcell: &Workcell) -> Self {
         let window = workcell.ft.filter_window_samples;
+        let asked_window = stop.force_window_samples.unwrap_or(window);
         Detectors {
             asked: stop
                 .force_above_n
-                .map(|threshold| ForceDetector::new(window, threshold, stop.force_along)),
+                .map(|threshold| ForceDetector::new(asked_window, threshold, stop.force_along)),
             safety: safety.then(|| SafetyLimit {
                 tool: ForceDetector::new(window, workcell.safety.force_limit_n, None),
                 tool_armed: false,

@@ -1,0 +1,342 @@
+//! The table as a run knows it from touch: a grid on the table plane holding where the pads
+//! swept (nothing there stood as tall as their floor), where the probe's leading finger swept
+//! (nothing stood at its height), the surface points felt, and every object the method
+//! localized with what became of it. It is built from the method's own events alone, so the
+//! method keeps it as it goes and the pictures rebuild the same map from a run's timeline.
+
+use nalgebra::Point2;
+
+use blindgrasp_model::geometry::Rect;
+use blindgrasp_model::skin::PadBox;
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
+
+use crate::algorithm1::Blocked;
+use crate::events::Event;
+use crate::geometry::{OrientedRect, pad_footprint};
+
+/// Grid resolution: a tenth of the narrowest object.
+pub const CELL_M: f64 = 0.01;
+/// A pan is carved every degree: 2 cm at the forearm's end, inside any pad's 13 cm width.
+const PAN_CARVE_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
+/// A surface point this near a localized object's centre is that object's (the largest
+/// object's half diagonal, 7 cm, plus the estimate's error).
+const EXPLAINED_M: f64 = 0.10;
+
+/// What became of an object the method localized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectState {
+    Localized,
+    Held,
+    Placed,
+    /// Every grasp failed: it is still there, an obstacle.
+    LeftBehind,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnownObject {
+    pub centre: Point2<f64>,
+    pub state: ObjectState,
+}
+
+/// What the map knows of one cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CellKnowledge {
+    /// A silent pad passed over it at its lowest.
+    pub swept_by_pads: bool,
+    /// The probe's leading finger passed through it without a contact.
+    pub probed: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct TableMap {
+    arm: Ur10e,
+    pads: [PadBox; 10],
+    table: Rect,
+    nx: usize,
+    ny: usize,
+    cells: Vec<CellKnowledge>,
+    /// Surface points the probe felt.
+    pub contacts: Vec<Point2<f64>>,
+    pub objects: Vec<KnownObject>,
+    /// Touches whose search found nothing, and sweeps that could not start for landing on
+    /// something: evidence of an object the map does not hold.
+    pub unexplained_evidence: usize,
+}
+
+impl TableMap {
+    pub fn new(workcell: &Workcell) -> Self {
+        let table = workcell.cell.table;
+        let nx = ((table.max.x - table.min.x) / CELL_M).ceil() as usize;
+        let ny = ((table.max.y - table.min.y) / CELL_M).ceil() as usize;
+        TableMap {
+            arm: workcell.arm,
+            pads: workcell.pads,
+            table,
+            nx,
+            ny,
+            cells: vec![CellKnowledge::default(); nx * ny],
+            contacts: Vec::new(),
+            objects: Vec::new(),
+            unexplained_evidence: 0,
+        }
+    }
+
+    /// The map after every event of `events`, in order.
+    pub fn from_events<'e>(
+        workcell: &Workcell,
+        events: impl IntoIterator<Item = &'e Event>,
+    ) -> Self {
+        let mut map = TableMap::new(workcell);
+        events.into_iter().for_each(|e| map.observe(e));
+        map
+    }
+
+    pub fn observe(&mut self, event: &Event) {
+        match *event {
+            Event::Pan {
+                from_rad,
+                to_rad,
+                touched,
+                raise_rad,
+            } => {
+                // Where a pad touched, the object reaches into its footprint: carved to a
+                // step short of the stop.
+                let turn = to_rad - from_rad;
+                let carved = if touched {
+                    turn - turn.signum() * PAN_CARVE_STEP_RAD.min(turn.abs())
+                } else {
+                    turn
+                };
+                let steps = (carved.abs() / PAN_CARVE_STEP_RAD).ceil().max(1.0);
+                for k in 0..=steps as usize {
+                    self.carve_arm(from_rad + carved * k as f64 / steps, raise_rad);
+                }
+            }
+            Event::Descent {
+                pan_rad,
+                touched: false,
+                raise_rad,
+            } => self.carve_arm(pan_rad, raise_rad),
+            Event::Sweep {
+                sweep,
+                contact,
+                lead_m,
+                finger_width_m,
+                ..
+            } => {
+                let direction = sweep.direction();
+                let stop = contact.unwrap_or(sweep.end);
+                let front = stop + direction * lead_m;
+                let length_m = (front - sweep.start).norm();
+                let path = OrientedRect {
+                    centre: nalgebra::center(&sweep.start, &front),
+                    rear: direction,
+                    half_length_m: length_m / 2.0,
+                    half_width_m: finger_width_m / 2.0,
+                };
+                self.carve(&path, |cell| cell.probed = true);
+                if contact.is_some() {
+                    self.contacts.push(front);
+                }
+            }
+            Event::SweepBlocked {
+                blocked: Blocked::Landing,
+                ..
+            }
+            | Event::NothingFound => self.unexplained_evidence += 1,
+            Event::CentreEstimate { centre, .. } => self.objects.push(KnownObject {
+                centre,
+                state: ObjectState::Localized,
+            }),
+            Event::GraspAttempt { success: true, .. } => self.set_latest(ObjectState::Held),
+            Event::Released => self.set_latest(ObjectState::Placed),
+            Event::GaveUp => self.set_latest(ObjectState::LeftBehind),
+            _ => {}
+        }
+    }
+
+    /// Whether the map holds something the method has not dealt with: an object left behind,
+    /// evidence of an object it never localized, or a felt surface no known object explains.
+    pub fn needs_another_look(&self) -> bool {
+        self.unexplained_evidence > 0
+            || self
+                .objects
+                .iter()
+                .any(|o| o.state == ObjectState::LeftBehind)
+            || self.contacts.iter().any(|c| {
+                !self
+                    .objects
+                    .iter()
+                    .any(|o| (o.centre - c).norm() <= EXPLAINED_M)
+            })
+    }
+
+    /// The share of `area`'s cells the pads or the probe have swept.
+    pub fn coverage_of(&self, area: &Rect) -> f64 {
+        let (mut inside, mut known) = (0usize, 0usize);
+        for (centre, cell) in self.cells() {
+            if area.contains(centre) {
+                inside += 1;
+                known += usize::from(cell.swept_by_pads || cell.probed);
+            }
+        }
+        if inside == 0 {
+            return 1.0;
+        }
+        known as f64 / inside as f64
+    }
+
+    /// Every cell's centre and what is known there.
+    pub fn cells(&self) -> impl Iterator<Item = (Point2<f64>, CellKnowledge)> + '_ {
+        self.cells.iter().enumerate().map(|(i, cell)| {
+            let (ix, iy) = (i % self.nx, i / self.nx);
+            (self.cell_centre(ix, iy), *cell)
+        })
+    }
+
+    fn cell_centre(&self, ix: usize, iy: usize) -> Point2<f64> {
+        Point2::new(
+            self.table.min.x + (ix as f64) * CELL_M + CELL_M / 2.0,
+            self.table.min.y + (iy as f64) * CELL_M + CELL_M / 2.0,
+        )
+    }
+
+    fn set_latest(&mut self, state: ObjectState) {
+        if let Some(object) = self.objects.last_mut() {
+            object.state = state;
+        }
+    }
+
+    /// Every pad's footprint with the arm stretched at `pan_rad`, `raise_rad`.
+    fn carve_arm(&mut self, pan_rad: f64, raise_rad: f64) {
+        let q = Ur10e::stretched(pan_rad, raise_rad);
+        for k in 0..self.pads.len() {
+            let (footprint, _) = pad_footprint(&self.arm, &self.pads[k], &q);
+            self.carve(&footprint, |cell| cell.swept_by_pads = true);
+        }
+    }
+
+    fn carve(&mut self, rect: &OrientedRect, mark: impl Fn(&mut CellKnowledge)) {
+        let corners = rect.corners();
+        let index = |v: f64, min: f64, n: usize| {
+            ((v - min) / CELL_M).floor().clamp(0.0, n as f64 - 1.0) as usize
+        };
+        let lo_x = corners.iter().map(|c| c.x).fold(f64::INFINITY, f64::min);
+        let hi_x = corners
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let lo_y = corners.iter().map(|c| c.y).fold(f64::INFINITY, f64::min);
+        let hi_y = corners
+            .iter()
+            .map(|c| c.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if hi_x < self.table.min.x
+            || lo_x > self.table.max.x
+            || hi_y < self.table.min.y
+            || lo_y > self.table.max.y
+        {
+            return;
+        }
+        for iy in index(lo_y, self.table.min.y, self.ny)..=index(hi_y, self.table.min.y, self.ny) {
+            for ix in
+                index(lo_x, self.table.min.x, self.nx)..=index(hi_x, self.table.min.x, self.nx)
+            {
+                if rect.contains(self.cell_centre(ix, iy)) {
+                    mark(&mut self.cells[iy * self.nx + ix]);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector2;
+
+    use super::*;
+    use crate::algorithm1::SweepRole;
+    use crate::geometry::Sweep;
+
+    fn known_at(map: &TableMap, p: Point2<f64>) -> CellKnowledge {
+        map.cells()
+            .min_by(|a, b| (a.0 - p).norm().total_cmp(&(b.0 - p).norm()))
+            .unwrap()
+            .1
+    }
+
+    fn sweep_to(end_y: f64, contact: Option<f64>) -> Event {
+        Event::Sweep {
+            role: SweepRole::Line { index: 0 },
+            sweep: Sweep {
+                start: Point2::new(0.0, 0.9),
+                end: Point2::new(0.0, end_y),
+            },
+            contact: contact.map(|y| Point2::new(0.0, y)),
+            lead_m: 0.1,
+            finger_width_m: 0.025,
+        }
+    }
+
+    #[test]
+    fn a_silent_pan_carves_the_pads_path_and_a_touched_one_stops_short_of_the_touch() {
+        let workcell = Workcell::default();
+        let pan = |to_deg: f64, touched| Event::Pan {
+            from_rad: 35f64.to_radians(),
+            to_rad: to_deg.to_radians(),
+            touched,
+            raise_rad: 0.0,
+        };
+        let map = TableMap::from_events(&workcell, [&pan(145.0, false)]);
+        // Straight ahead, within the forearm's reach, and beside the base.
+        assert!(known_at(&map, Point2::new(0.0, 0.7)).swept_by_pads);
+        assert!(known_at(&map, Point2::new(-0.3, 0.5)).swept_by_pads);
+        // Behind the base nothing was swept.
+        assert!(!known_at(&map, Point2::new(0.0, -0.1)).swept_by_pads);
+
+        let stopped = TableMap::from_events(&workcell, [&pan(90.0, true)]);
+        assert!(!known_at(&stopped, Point2::new(-0.3, 0.5)).swept_by_pads);
+        let coverage = |m: &TableMap| {
+            m.coverage_of(&Rect {
+                min: Point2::new(-0.3, 0.3),
+                max: Point2::new(0.3, 1.0),
+            })
+        };
+        assert!(coverage(&map) > 0.95, "{}", coverage(&map));
+        assert!(coverage(&stopped) < coverage(&map));
+    }
+
+    #[test]
+    fn a_sweep_carves_its_finger_path_up_to_the_contact() {
+        let map = TableMap::from_events(&Workcell::default(), [&sweep_to(0.4, Some(0.7))]);
+        // The finger's front reached 0.1 m past the tool centre, and no further.
+        assert!(known_at(&map, Point2::new(0.0, 0.62)).probed);
+        assert!(!known_at(&map, Point2::new(0.0, 0.58)).probed);
+        assert!(!known_at(&map, Point2::new(0.03, 0.8)).probed);
+        assert_eq!(map.contacts, [Point2::new(0.0, 0.6)]);
+    }
+
+    #[test]
+    fn the_map_wants_another_look_at_what_no_placed_object_explains() {
+        let workcell = Workcell::default();
+        let estimate = |x: f64| Event::CentreEstimate {
+            p1: Point2::new(x, 0.6),
+            v1: -Vector2::y(),
+            p2: Point2::new(x, 0.6),
+            v2: Vector2::x(),
+            centre: Point2::new(x, 0.55),
+            grasp_height_m: 0.1,
+        };
+        let placed = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::Released];
+        assert!(!TableMap::from_events(&workcell, &placed).needs_another_look());
+        // A surface felt far from the object that was placed.
+        let elsewhere = [sweep_to(0.4, Some(0.7)), estimate(0.3), Event::Released];
+        assert!(TableMap::from_events(&workcell, &elsewhere).needs_another_look());
+        let left = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::GaveUp];
+        let map = TableMap::from_events(&workcell, &left);
+        assert_eq!(map.objects[0].state, ObjectState::LeftBehind);
+        assert!(map.needs_another_look());
+        assert!(TableMap::from_events(&workcell, &[Event::NothingFound]).needs_another_look());
+    }
+}
