@@ -121,8 +121,8 @@ enum MethodName {
     Paper,
     /// Ours: the paper's pipeline with measured departures (`method show tuned`).
     Tuned,
-    /// Ours, going past the paper (in progress): `tuned` that descends again where it cleared
-    /// an object and approaches from the other side second.
+    /// Ours, going past the paper: one low pan of the skin, a map of the table, noise-aware
+    /// detection, a fresh localization after a failed grasp (`method show map`).
     Map,
     /// The paper's baseline: Algorithm 1 over the whole table, no skin.
     Baseline,

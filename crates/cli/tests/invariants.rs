@@ -92,6 +92,19 @@ fn algorithm_1_is_planned_in_one_place() {
 }
 
 #[test]
+fn the_table_map_is_built_from_events_alone() {
+    // The method keeps the map from the events it emits, and the pictures rebuild it from a
+    // run's timeline: it must not read the robot, or the two would differ.
+    let (_, code) = sources("method")
+        .into_iter()
+        .find(|(path, _)| path.ends_with("map.rs"))
+        .expect("method/src/map.rs");
+    for forbidden in ["blindgrasp_hardware", "Robot", "Session"] {
+        assert!(!code.contains(forbidden), "map.rs names {forbidden}");
+    }
+}
+
+#[test]
 fn the_methods_motions_take_their_numbers_from_the_config() {
     // Every policy number is a parameter of `MethodConfig` (its value in `presets.rs`); the
     // code that moves the robot holds no fractional literal outside a named constant (unit

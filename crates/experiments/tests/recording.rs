@@ -8,17 +8,18 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use foxglove::Decode;
-use foxglove::messages::{FrameTransforms, JointStates};
+use foxglove::messages::{FrameTransforms, Grid, JointStates};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use blindgrasp_experiments::record::Recording;
 use blindgrasp_experiments::run_scene;
-use blindgrasp_method::Method;
+use blindgrasp_method::map::TableMap;
+use blindgrasp_method::{Event, Method};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_sim::SimConfig;
 
-const TOPICS: [(&str, &str, &str); 9] = [
+const TOPICS: [(&str, &str, &str); 10] = [
     ("/tf", "foxglove.FrameTransforms", "protobuf"),
     ("/joint_states", "foxglove.JointStates", "protobuf"),
     ("/scene", "foxglove.SceneUpdate", "protobuf"),
@@ -27,6 +28,7 @@ const TOPICS: [(&str, &str, &str); 9] = [
     ("/wrench/v1", "wrench.Wrench", "protobuf"),
     ("/method", "foxglove.Log", "protobuf"),
     ("/method/scene", "foxglove.SceneUpdate", "protobuf"),
+    ("/method/map", "foxglove.Grid", "protobuf"),
     ("/robot_description", "std_msgs/msg/String", "json"),
 ];
 
@@ -50,6 +52,7 @@ fn a_recorded_run_reads_back_complete_and_changes_nothing() {
     let mut tf_and_joints: Vec<(FrameTransforms, JointStates)> = Vec::new();
     let mut pending_tf = None;
     let mut urdf_from_topic = None;
+    let mut last_map = None;
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         let topic = message.channel.topic.clone();
@@ -85,6 +88,7 @@ fn a_recorded_run_reads_back_complete_and_changes_nothing() {
                 let joints = JointStates::decode(&message.data[..]).unwrap();
                 tf_and_joints.push((pending_tf.take().expect("/tf before /joint_states"), joints));
             }
+            "/method/map" => last_map = Some(Grid::decode(&message.data[..]).unwrap()),
             "/robot_description" => {
                 let json: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
                 urdf_from_topic = Some(json["data"].as_str().unwrap().to_string());
@@ -114,6 +118,32 @@ fn a_recorded_run_reads_back_complete_and_changes_nothing() {
         );
     }
     assert_eq!(counts["/method"], recorded.timeline.len() as u64);
+    // The map after every event that swept the table, the last as the run left it.
+    let sweeping = recorded
+        .timeline
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.event,
+                Event::Pan { .. } | Event::Descent { touched: false, .. } | Event::Sweep { .. }
+            )
+        })
+        .count();
+    assert_eq!(counts["/method/map"], sweeping as u64);
+    let map = TableMap::from_events(&workcell, recorded.timeline.iter().map(|e| &e.event));
+    let grid = last_map.expect("a map was recorded");
+    let (columns, rows, _) = map.grid();
+    assert_eq!(grid.column_count as usize, columns);
+    assert_eq!(grid.data.len(), 4 * columns * rows);
+    let known = map
+        .cells()
+        .filter(|(_, k)| k.probed || k.swept_by_pads)
+        .count();
+    let opaque = grid.data.chunks(4).filter(|rgba| rgba[3] > 0).count();
+    assert!(
+        known > 0 && opaque == known,
+        "{opaque} cells drawn, {known} known"
+    );
     assert_eq!(counts["/robot_description"], 1);
 
     // The Foxglove layout in the repository shows topics this recording has.

@@ -242,6 +242,17 @@ pub enum ApproachStop {
     ForceAgainst { force_n: f64 },
 }
 
+/// The side the lateral grasps approach from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ApproachSide {
+    /// The paper (II-D): along v2, the orthogonal sweep's direction.
+    AlongV2,
+    /// Ours: along v2 or against it, whichever way in (the open gripper's width, from the
+    /// approach's start to the estimate) the table map knows more of as swept.
+    Explored,
+}
+
 /// What follows a lateral grasp that reached its pose and did not hold.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -272,6 +283,8 @@ pub struct GraspConfig {
     pub offsets: Vec<GraspOffset>,
     /// What follows a grasp that was driven and did not hold.
     pub after_failure: AfterFailedGrasp,
+    /// Which way the grasps approach.
+    pub approach_side: ApproachSide,
     /// Lift after a successful grasp (to the travel height at least); the held object is then
     /// carried in a straight line to `drop_point` and let go there (above the basket, tool
     /// horizontal along +x).

@@ -7,7 +7,7 @@ use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
-use crate::config::{AfterFailedGrasp, ApproachStop, GraspConfig, GraspHeight};
+use crate::config::{AfterFailedGrasp, ApproachSide, ApproachStop, GraspConfig, GraspHeight};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{GraspPose, OrientedRect};
 use crate::session::{Session, Step, is_unreachable};
@@ -98,6 +98,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         };
         let mut plan = plan;
         for relocalized in 0..=max_times {
+            plan.initial = self.approach_side(plan.initial);
             match self.grasps_in_turn(&plan, relocalized < max_times)? {
                 Tried::Placed => return Ok(GraspOutcome::Placed),
                 Tried::Exhausted => break,
@@ -109,6 +110,33 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         }
         self.emit(Event::GaveUp);
         Ok(GraspOutcome::GaveUp)
+    }
+
+    /// The initial grasp turned to come from the side the rule wants.
+    fn approach_side(&self, initial: GraspPose) -> GraspPose {
+        if self.config.grasp.approach_side == ApproachSide::AlongV2 {
+            return initial;
+        }
+        let gripper = self.robot.gripper_model();
+        let half_width_m = gripper.max_opening_m / 2.0 + 2.0 * gripper.finger_half_m.y;
+        let distance_m = self.config.grasp.approach_distance_m;
+        let way_in = |pose: &GraspPose| OrientedRect {
+            centre: pose.centre - pose.approach * (distance_m / 2.0),
+            rear: pose.approach,
+            half_length_m: distance_m / 2.0,
+            half_width_m,
+        };
+        let turned = GraspPose {
+            approach: -initial.approach,
+            ..initial
+        };
+        if self.map.known_free_share(&way_in(&turned))
+            > self.map.known_free_share(&way_in(&initial))
+        {
+            turned
+        } else {
+            initial
+        }
     }
 
     /// The grasps of the offset list around `plan`'s estimate, in order, until one holds (and

@@ -172,6 +172,21 @@ impl TableMap {
             })
     }
 
+    /// The share of the cells inside `rect` that the pads or the probe have swept.
+    pub fn known_free_share(&self, rect: &OrientedRect) -> f64 {
+        let (mut inside, mut known) = (0usize, 0usize);
+        for (centre, cell) in self.cells() {
+            if rect.contains(centre) {
+                inside += 1;
+                known += usize::from(cell.swept_by_pads || cell.probed);
+            }
+        }
+        if inside == 0 {
+            return 0.0;
+        }
+        known as f64 / inside as f64
+    }
+
     /// The share of `area`'s cells the pads or the probe have swept.
     pub fn coverage_of(&self, area: &Rect) -> f64 {
         let (mut inside, mut known) = (0usize, 0usize);
@@ -187,7 +202,12 @@ impl TableMap {
         known as f64 / inside as f64
     }
 
-    /// Every cell's centre and what is known there.
+    /// Columns (along x) and rows (along y) of the grid, and its corner nearest the origin.
+    pub fn grid(&self) -> (usize, usize, Point2<f64>) {
+        (self.nx, self.ny, self.table.min)
+    }
+
+    /// Every cell's centre and what is known there, row by row from the table's near edge.
     pub fn cells(&self) -> impl Iterator<Item = (Point2<f64>, CellKnowledge)> + '_ {
         self.cells.iter().enumerate().map(|(i, cell)| {
             let (ix, iy) = (i % self.nx, i / self.nx);

@@ -10,9 +10,9 @@ use serde::Serialize;
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
-    AfterClearing, AfterFailedGrasp, ApproachStop, CentreEstimate, ConfigError, ForceFilter,
-    GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig, MotionConfig,
-    ProbeHeight, ScanConfig, ScanPattern, Search, WithoutSecondContact,
+    AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
+    ForceFilter, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig,
+    MotionConfig, ProbeHeight, ScanConfig, ScanPattern, Search, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -170,9 +170,10 @@ pub fn paper() -> MethodConfig {
     }
 }
 
-/// Ours, going past the paper (issue 10, in progress): `tuned` with two more departures, each
-/// measured on the full triples (BENCHMARKS.md, "Towards the map method"). The table map that
-/// names it — free space from silent pads and sweeps, known objects — is not built yet.
+/// Ours, going past the paper: `tuned` scanning with one low pan instead of descents, keeping
+/// a map of the table (`crate::map`) that decides whether to look again, with detection that
+/// follows the measured noise and a fresh localization after a grasp that did not hold; each
+/// departure measured in BENCHMARKS.md ("The map method") and listed in docs/fidelity.md.
 pub fn map() -> MethodConfig {
     let tuned = tuned();
     MethodConfig {
@@ -182,11 +183,17 @@ pub fn map() -> MethodConfig {
             // right-hand one, which was then never touched in 100 of 600 runs; descending once
             // more where an object was cleared finds it (10 left).
             after_clearing: AfterClearing::DescendAgain { max_repeats: 1 },
+            // The map of an empty table's pan from 35° leaves the table's near right corner
+            // (x > 0.1 m, y < 0.5 m) unswept, where the position grid has cans; from 14° the
+            // pads sweep all of it from y = 0.2 m on, for 3 s more.
+            pan_start_rad: 0.25,
             // Departure: the paper descends at every pan step (Fig. 3), 15 descents of 4 s
             // each and most of an empty table's time. Lowered once, the arm pans over the
             // whole table at the descents' speed, so a pad's side meets an object as a pad's
-            // underside met it, with the same stopping distance. A second pass, the other way,
-            // finds what the handling of an object moved onto swept ground.
+            // underside met it, with the same stopping distance. It needs pads that sense
+            // sideways: the paper's mounting did not (IV), the pads here, boxes bounding the
+            // shells, do. A second pass, the other way, finds what the handling of an object
+            // moved onto swept ground.
             pattern: ScanPattern::Pan {
                 speed: tuned.scan.descent,
                 max_passes: 2,
@@ -221,6 +228,9 @@ pub fn map() -> MethodConfig {
                 half_size_m: 0.08,
                 max_times: 2,
             },
+            // Departure: v2 runs from the side the pan has not reached yet, where a neighbour
+            // may stand; the swept side is known clear of anything as tall as the pads' floor.
+            approach_side: ApproachSide::Explored,
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -322,6 +332,8 @@ pub fn tuned() -> MethodConfig {
             offsets: grasp_offsets(),
             // II-D: "if the initial grasp fails, we test several grasp poses G_i".
             after_failure: AfterFailedGrasp::NextOffset,
+            // II-D: "the initial approach vector is identical to v2".
+            approach_side: ApproachSide::AlongV2,
             lift_m: 0.15,
             // Over the basket's middle, 0.45 m up: the carry line keeps the tallest object
             // (27 cm) held at 10 cm clear of the robot's base and the other objects.

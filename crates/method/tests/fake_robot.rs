@@ -394,3 +394,18 @@ fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_on
         ["estimate", "grasp 0 false", "estimate", "grasp 0 true"]
     );
 }
+
+#[test]
+fn the_map_method_approaches_from_the_side_its_pan_has_swept() {
+    let first_approach = |name: &str| {
+        let (_, events, _) = run(&Method::named(name).unwrap(), vec![can(0.0, 0.6, 0.035)]);
+        first(&events, |e| match e {
+            Event::GraspAttempt { pose, .. } => Some(pose.approach),
+            _ => None,
+        })
+    };
+    // v2 runs left to right: the paper's approach comes from the left, where the pan, which
+    // stopped at the can coming from the right, has not been.
+    assert!(first_approach("tuned").x > 0.5);
+    assert!(first_approach("map").x < -0.5);
+}

@@ -3,14 +3,16 @@
 //! contacts, rays, centres, grasps). Pure functions; the recorder writes what they return.
 
 use foxglove::messages::{
-    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms,
-    JointState, JointStates, LinePrimitive, Point3, Pose as FoxPose, Quaternion, SceneEntity,
-    SceneUpdate, SpherePrimitive, Timestamp, Vector3 as FoxVector3, line_primitive,
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, Grid,
+    JointState, JointStates, LinePrimitive, PackedElementField, Point3, Pose as FoxPose,
+    Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector2 as FoxVector2,
+    Vector3 as FoxVector3, line_primitive,
 };
 use nalgebra::{Point2, UnitQuaternion, Vector3};
 
 use blindgrasp_hardware::{PadReading, SkinReading};
 use blindgrasp_method::Event;
+use blindgrasp_method::map::{CELL_M, TableMap};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel, Part};
 use blindgrasp_model::skin::GRIPPER_PAD;
 use blindgrasp_model::workcell::Workcell;
@@ -259,6 +261,53 @@ fn pad_colour(reading: &PadReading, threshold: f64) -> Color {
             };
             rgba(1.0, 0.8 * (1.0 - level), 0.1 * (1.0 - level), alpha)
         }
+    }
+}
+
+/// The table map as a grid on the table top, one RGBA cell each: green where the pads swept,
+/// blue where the probe's finger did, clear where nothing is known.
+pub fn map_grid(time_s: f64, map: &TableMap) -> Grid {
+    use foxglove::messages::packed_element_field::NumericType;
+    let (columns, _, corner) = map.grid();
+    let data: Vec<u8> = map
+        .cells()
+        .flat_map(|(_, known)| match (known.probed, known.swept_by_pads) {
+            (true, _) => [70, 140, 210, 170],
+            (false, true) => [90, 190, 90, 110],
+            (false, false) => [0, 0, 0, 0],
+        })
+        .collect();
+    let field = |name: &str, offset| PackedElementField {
+        name: name.into(),
+        offset,
+        r#type: NumericType::Uint8 as i32,
+    };
+    Grid {
+        timestamp: Some(stamp(time_s)),
+        frame_id: BASE_FRAME.into(),
+        pose: Some(FoxPose {
+            // Just above the mat, under the method's marks.
+            position: Some(FoxVector3 {
+                x: corner.x,
+                y: corner.y,
+                z: 0.002,
+            }),
+            orientation: Some(quaternion(&UnitQuaternion::identity())),
+        }),
+        column_count: columns as u32,
+        cell_size: Some(FoxVector2 {
+            x: CELL_M,
+            y: CELL_M,
+        }),
+        row_stride: 4 * columns as u32,
+        cell_stride: 4,
+        fields: vec![
+            field("red", 0),
+            field("green", 1),
+            field("blue", 2),
+            field("alpha", 3),
+        ],
+        data: data.into(),
     }
 }
 

@@ -13,6 +13,7 @@
 //! | `/wrench/v1` | `wrench.Wrench` (ours): the wrist force and torque | every sample (500 Hz) |
 //! | `/method` | `foxglove.Log`: phases and events | as they happen |
 //! | `/method/scene` | `foxglove.SceneUpdate`: areas, sweeps, contacts, rays, centres, grasps | as they happen |
+//! | `/method/map` | `foxglove.Grid`: the table map, where the pads and the probe swept | after each pan, silent descent and sweep |
 //! | `/robot_description` | `std_msgs/msg/String` (JSON): the URDF | once, at 0 s |
 //!
 //! Attachments: `robot.urdf`, `scene.toml` and `method.toml` (with them `blindgrasp run` runs
@@ -32,11 +33,12 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use foxglove::Encode;
-use foxglove::messages::{FrameTransforms, JointStates, Log, SceneUpdate, log::Level};
+use foxglove::messages::{FrameTransforms, Grid, JointStates, Log, SceneUpdate, log::Level};
 use mcap::records::MessageHeader;
 use serde_json::json;
 
 use blindgrasp_hardware::{SkinReading, Wrench};
+use blindgrasp_method::map::TableMap;
 use blindgrasp_method::{Event, Method, Observer, TimedEvent};
 use blindgrasp_model::objects::ObjectModel;
 use blindgrasp_model::scene::Scene;
@@ -45,7 +47,9 @@ use blindgrasp_sim::SimConfig;
 use blindgrasp_sim::tap::{CellState, Tap};
 
 use crate::run::{RunResult, run_observed};
-use messages::{cell_scene, joint_states, method_scene, nanos, skin_scene, stamp, transforms};
+use messages::{
+    cell_scene, joint_states, map_grid, method_scene, nanos, skin_scene, stamp, transforms,
+};
 
 #[derive(Debug, thiserror::Error)]
 #[error("recording {path}: {message}")]
@@ -73,6 +77,7 @@ struct Channels {
     wrench: u16,
     method_log: u16,
     method_scene: u16,
+    method_map: u16,
     robot_description: u16,
 }
 
@@ -85,6 +90,8 @@ pub struct Recording {
     models: Vec<ObjectModel>,
     messages: u64,
     events: usize,
+    /// The table map as the method builds it, from the same events.
+    map: TableMap,
     /// The first write that failed; the run goes on, the recording is reported broken.
     error: Option<String>,
 }
@@ -119,6 +126,7 @@ impl Recording {
             models: scene.objects.iter().map(|o| o.model.clone()).collect(),
             messages: 0,
             events: 0,
+            map: TableMap::new(workcell),
             error: None,
         };
         let urdf = robot_model::urdf(workcell);
@@ -295,6 +303,14 @@ impl Recording {
         if let Some(update) = method_scene(t, self.events, &event.event) {
             self.write_encoded(self.channels.method_scene, t, &update);
         }
+        self.map.observe(&event.event);
+        if matches!(
+            event.event,
+            Event::Pan { .. } | Event::Descent { touched: false, .. } | Event::Sweep { .. }
+        ) {
+            let grid = map_grid(t, &self.map);
+            self.write_encoded(self.channels.method_map, t, &grid);
+        }
         self.events += 1;
     }
 }
@@ -315,6 +331,7 @@ impl Channels {
             wrench: channel::<custom::Wrench>(writer, "/wrench/v1")?,
             method_log: channel::<Log>(writer, "/method")?,
             method_scene: channel::<SceneUpdate>(writer, "/method/scene")?,
+            method_map: channel::<Grid>(writer, "/method/map")?,
             robot_description: writer.add_channel(
                 string_schema,
                 "/robot_description",
