@@ -339,3 +339,37 @@ fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_
     let unadapted = run_scene(&scene, &workcell, &fixed, SimConfig::default());
     assert_ne!(unadapted.objects[0].outcome, Outcome::Placed);
 }
+
+#[test]
+fn a_rise_that_catches_a_bottles_head_stops_backs_off_and_leaves_it_standing() {
+    use blindgrasp_experiments::judge::Cause;
+    use blindgrasp_method::config::RiseAfterContact;
+    // Repetition 0 of the shape experiment's Windex bottle at −90°: the span-check sweep
+    // grazes the body's flank and backs off, and the finger ends under the trigger head.
+    let scene = Scene::from_toml(
+        "seed = 8009857971780381460\n\
+         [[object]]\nkind = \"windex_bottle\"\nx = 0.0025619117445841327\ny = 0.6000492296776452\nyaw_deg = -91.8621643653275\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let watched = run(&scene, "map");
+    assert_eq!(
+        watched.objects[0].outcome,
+        Outcome::Placed,
+        "{:?}",
+        watched.objects[0]
+    );
+
+    // Risen blind, the finger lifts the head and tips the bottle over.
+    let mut blind = Method::named("map").unwrap();
+    blind.config.localization.rise_after_contact = RiseAfterContact::Blind;
+    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
+    let tipped = run_scene(&scene, &workcell, &blind, SimConfig::default());
+    let bottle = &tipped.objects[0];
+    assert_ne!(bottle.outcome, Outcome::Placed, "{bottle:?}");
+    assert_eq!(
+        bottle.problem.as_ref().map(|p| p.cause),
+        Some(Cause::KnockedOverByItsOwnHandling),
+        "{bottle:?}"
+    );
+}

@@ -200,6 +200,26 @@ pub struct LocalizationConfig {
     pub back_off_speed_m_s: f64,
     /// How the wrist force is averaged for every force stop of the method.
     pub force_filter: ForceFilter,
+    /// What the probe's rise after a contact watches.
+    pub rise_after_contact: RiseAfterContact,
+}
+
+/// The probe's rise from beside an object it touched.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RiseAfterContact {
+    /// Straight up, watching nothing (the paper is silent).
+    Blind,
+    /// Ours: the rise, at `motion.descend_speed_m_s`, stops when the wrist feels `force_n`
+    /// against it: the finger has caught an overhang (a bottle's head) and is lifting the
+    /// object. The probe goes back down,
+    /// `retreat_m` further back the way the sweep came, and rises again, at most
+    /// `max_retreats` times.
+    Watched {
+        force_n: f64,
+        retreat_m: f64,
+        max_retreats: usize,
+    },
 }
 
 /// The mean the force stops (sweep contacts, landings, the grasp's approach) compare with
@@ -496,6 +516,13 @@ impl MethodConfig {
         )?;
         positive("localization.min_sweep_length_m", l.min_sweep_length_m)?;
         non_negative("localization.back_off_m", l.back_off_m)?;
+        if let RiseAfterContact::Watched {
+            force_n, retreat_m, ..
+        } = l.rise_after_contact
+        {
+            positive("localization.rise_after_contact.force_n", force_n)?;
+            positive("localization.rise_after_contact.retreat_m", retreat_m)?;
+        }
         if let ForceFilter::FromRestNoise { rest_s, sigmas } = l.force_filter {
             positive("localization.force_filter.rest_s", rest_s)?;
             positive("localization.force_filter.sigmas", sigmas)?;

@@ -1,14 +1,14 @@
 //! Precise localization with the wrist force sensor: the sweeps Algorithm 1 asks for
 //! (`algorithm1`), run on the robot.
 
-use nalgebra::{Point2, Point3, Vector3};
+use nalgebra::{Point2, Point3, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 
 use crate::algorithm1::{
     Algorithm1, Localization, Next, Placement, StartSearch, SweepGeometry, SweepRole,
 };
-use crate::config::{LineSpacing, ProbeHeight};
+use crate::config::{LineSpacing, ProbeHeight, RiseAfterContact};
 use crate::events::{Event, Observer};
 use crate::geometry::{OrientedRect, Sweep, probe_face_width_m};
 use crate::session::{Session, Step, is_unreachable};
@@ -122,9 +122,53 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         });
         if contact.is_some() {
             self.back_off(direction)?;
+            self.rise_after_contact(direction)?;
+        } else {
+            self.rise()?;
         }
-        self.rise()?;
         Ok(contact)
+    }
+
+    /// Up from beside what a sweep along `direction` touched, as the rule says.
+    fn rise_after_contact(&mut self, direction: Vector2<f64>) -> Step<()> {
+        let l = &self.config.localization;
+        let RiseAfterContact::Watched {
+            force_n,
+            retreat_m,
+            max_retreats,
+        } = l.rise_after_contact
+        else {
+            return self.rise();
+        };
+        let motion = &self.config.motion;
+        for _ in 0..max_retreats {
+            let from = Point3::from(self.robot.tcp_pose().translation.vector);
+            let up = Point3::new(from.x, from.y, motion.travel_height_m);
+            // Against the rise: the pull of an object being lifted, on one axis's noise.
+            let watched = self.force_stop(StopWhen::force_against(Vector3::z(), force_n));
+            // At the descents' speed: fast, the arm could not stop before the object tips.
+            match self.robot.move_linear(
+                up,
+                LinearMoveSettings::at_speed(motion.descend_speed_m_s),
+                watched,
+            ) {
+                Ok(outcome) if outcome.detection.is_none() => return Ok(()),
+                Ok(_) => {
+                    let down = LinearMoveSettings::at_speed(motion.descend_speed_m_s);
+                    self.robot.move_linear(from, down, StopWhen::NEVER)?;
+                    let back = from - Vector3::new(direction.x, direction.y, 0.0) * retreat_m;
+                    let slow = LinearMoveSettings::at_speed(l.back_off_speed_m_s);
+                    match self.robot.move_linear(back, slow, StopWhen::NEVER) {
+                        Ok(_) => {}
+                        Err(e) if is_unreachable(&e) => {}
+                        Err(e) => return Err(e),
+                    }
+                }
+                Err(e) if is_unreachable(&e) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        self.rise()
     }
 
     /// Puts the probe down at the first start along `line` that is reachable and clear; `None`
@@ -166,7 +210,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     }
 
     /// Back off the object before rising, so the fingers do not drag it along.
-    fn back_off(&mut self, direction: nalgebra::Vector2<f64>) -> Step<()> {
+    fn back_off(&mut self, direction: Vector2<f64>) -> Step<()> {
         let l = &self.config.localization;
         let tcp = self.robot.tcp_pose().translation.vector;
         let back = Point3::new(

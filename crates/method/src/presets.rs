@@ -12,7 +12,8 @@ use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 use crate::config::{
     AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig,
-    MotionConfig, ProbeHeight, ScanConfig, ScanPattern, Search, WithoutSecondContact,
+    MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search,
+    WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -242,6 +243,17 @@ pub fn map() -> MethodConfig {
                 rest_s: 0.5,
                 sigmas: 4.0,
             },
+            // Departure: a finger that grazed a Windex bottle's flank and backed off ends
+            // under its trigger head, and rising it tips the bottle over (all 10 shape runs
+            // at yaw −90°). Watched, the rise stops before the bottle tips; a finger's
+            // thickness further back it rises clear.
+            rise_after_contact: RiseAfterContact::Watched {
+                // Tipping the bottle by its head takes about 3.7 N (0.6 kg, its 3 cm
+                // half base over the head's 4.75 cm reach): the contact threshold.
+                force_n: tuned.localization.contact_force_n,
+                retreat_m: 0.03,
+                max_retreats: 3,
+            },
             ..tuned.localization
         },
         motion: MotionConfig {
@@ -310,6 +322,7 @@ pub fn tuned() -> MethodConfig {
             back_off_speed_m_s: 0.05,
             // The thresholds above assume the UR10e's noise through the sensor's filter.
             force_filter: ForceFilter::Sensor,
+            rise_after_contact: RiseAfterContact::Blind,
         },
         grasp: GraspConfig {
             // Departure: at the pad's lowest point, near the object's top, the RG6's 25 mm
