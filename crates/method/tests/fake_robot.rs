@@ -313,6 +313,12 @@ fn pans(events: &[Event]) -> Vec<(f64, f64, bool)> {
         .collect()
 }
 
+/// The map method's pan range, degrees.
+fn pan_range() -> (f64, f64) {
+    let scan = Method::named("map").unwrap().config.scan;
+    (scan.pan_start_rad.to_degrees(), scan.pan_end_rad.to_degrees())
+}
+
 #[test]
 fn the_map_method_scans_an_empty_table_in_one_pan_without_descending() {
     let (_, events, end) = run(&Method::named("map").unwrap(), vec![]);
@@ -320,7 +326,8 @@ fn the_map_method_scans_an_empty_table_in_one_pan_without_descending() {
     let pans = pans(&events);
     assert_eq!(pans.len(), 1, "{pans:?}");
     let (from, to, touched) = pans[0];
-    assert!((from - 35.0).abs() < 1e-9 && (to - 145.0).abs() < 1e-6 && !touched);
+    let (start, end) = pan_range();
+    assert!((from - start).abs() < 1e-9 && (to - end).abs() < 1e-6 && !touched);
     assert!(!events.iter().any(|e| matches!(e, Event::Descent { .. })));
 }
 
@@ -343,7 +350,9 @@ fn a_pan_that_meets_a_can_stops_searches_beside_the_pad_and_clears_it() {
     // The pan went on where it stopped, and with a single object handled cleanly, no
     // second pass runs.
     assert_eq!(pans.len(), 2, "{pans:?}");
-    assert!(pans[1].0 < stopped && (pans[1].1 - 145.0).abs() < 1e-6 && !pans[1].2);
+    let (start, end) = pan_range();
+    assert!(pans[1].0 < stopped && (pans[1].1 - end).abs() < 1e-6 && !pans[1].2);
+    assert!(pans[0].0 == start);
 }
 
 #[test]
@@ -354,8 +363,9 @@ fn after_a_pass_that_touched_two_objects_a_second_pass_runs_the_other_way() {
     assert_eq!(robot.cleared.len(), 2);
     let pans = pans(&events);
     let (from, to, touched) = *pans.last().unwrap();
+    let (start, end) = pan_range();
     assert!(
-        (from - 145.0).abs() < 1e-6 && (to - 35.0).abs() < 1e-6 && !touched,
+        (from - end).abs() < 1e-6 && (to - start).abs() < 1e-6 && !touched,
         "{pans:?}"
     );
 }
