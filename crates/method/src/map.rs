@@ -187,21 +187,6 @@ impl TableMap {
         known as f64 / inside as f64
     }
 
-    /// The share of `area`'s cells the pads or the probe have swept.
-    pub fn coverage_of(&self, area: &Rect) -> f64 {
-        let (mut inside, mut known) = (0usize, 0usize);
-        for (centre, cell) in self.cells() {
-            if area.contains(centre) {
-                inside += 1;
-                known += usize::from(cell.swept_by_pads || cell.probed);
-            }
-        }
-        if inside == 0 {
-            return 1.0;
-        }
-        known as f64 / inside as f64
-    }
-
     /// Columns (along x) and rows (along y) of the grid, and its corner nearest the origin.
     pub fn grid(&self) -> (usize, usize, Point2<f64>) {
         (self.nx, self.ny, self.table.min)
@@ -318,9 +303,11 @@ mod tests {
         let stopped = TableMap::from_events(&workcell, [&pan(90.0, true)]);
         assert!(!known_at(&stopped, Point2::new(-0.3, 0.5)).swept_by_pads);
         let coverage = |m: &TableMap| {
-            m.coverage_of(&Rect {
-                min: Point2::new(-0.3, 0.3),
-                max: Point2::new(0.3, 1.0),
+            m.known_free_share(&OrientedRect {
+                centre: Point2::new(0.0, 0.65),
+                rear: Vector2::y(),
+                half_length_m: 0.35,
+                half_width_m: 0.3,
             })
         };
         assert!(coverage(&map) > 0.95, "{}", coverage(&map));

@@ -146,33 +146,48 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             let Some(touch) = touch else {
                 return Ok(true);
             };
-            at = match self.search_and_clear(touch)? {
-                GraspOutcome::Placed => {
-                    let back = stopped - (to - from).signum() * resume_back_rad;
-                    // Never behind where this pass began.
-                    if (back - from) * (to - from) > 0.0 {
-                        back
-                    } else {
-                        from
-                    }
-                }
-                GraspOutcome::GaveUp => {
-                    let workcell = self.robot.workcell();
-                    pan_clear_of(
-                        &workcell.arm,
-                        &workcell.pads,
-                        &touch.area,
-                        scan.lowest_raise_rad,
-                        stopped,
-                        to,
-                    )
-                }
-            };
+            let outcome = self.search_and_clear(touch)?;
+            at = self.resume_pan_at(outcome, &touch, stopped, (from, to), resume_back_rad);
             self.emit(Event::Phase {
                 phase: Phase::RoughScan,
             });
         }
         Ok(touches > 1 || self.map.needs_another_look())
+    }
+
+    /// Where a pass over `(from, to)` that stopped at `stopped` goes on once the touch there
+    /// was handled: a little back on swept ground if its object was placed, else past the
+    /// area searched.
+    fn resume_pan_at(
+        &self,
+        outcome: GraspOutcome,
+        touch: &Touch,
+        stopped: f64,
+        (from, to): (f64, f64),
+        resume_back_rad: f64,
+    ) -> f64 {
+        match outcome {
+            GraspOutcome::Placed => {
+                let back = stopped - (to - from).signum() * resume_back_rad;
+                // Never behind where this pass began.
+                if (back - from) * (to - from) > 0.0 {
+                    back
+                } else {
+                    from
+                }
+            }
+            GraspOutcome::GaveUp => {
+                let workcell = self.robot.workcell();
+                pan_clear_of(
+                    &workcell.arm,
+                    &workcell.pads,
+                    &touch.area,
+                    self.config.scan.lowest_raise_rad,
+                    stopped,
+                    to,
+                )
+            }
+        }
     }
 
     /// Lowers the arm at pan `at` and pans it to `to`; what stopped it, if anything did.

@@ -316,7 +316,10 @@ fn pans(events: &[Event]) -> Vec<(f64, f64, bool)> {
 /// The map method's pan range, degrees.
 fn pan_range() -> (f64, f64) {
     let scan = Method::named("map").unwrap().config.scan;
-    (scan.pan_start_rad.to_degrees(), scan.pan_end_rad.to_degrees())
+    (
+        scan.pan_start_rad.to_degrees(),
+        scan.pan_end_rad.to_degrees(),
+    )
 }
 
 #[test]
