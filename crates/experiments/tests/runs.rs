@@ -24,10 +24,14 @@ fn scene_of(objects: &[(ObjectKind, f64, f64)], seed: u64) -> Scene {
 }
 
 fn run(scene: &Scene, method: &str) -> RunResult {
+    run_method(scene, &Method::named(method).expect("a named method"))
+}
+
+fn run_method(scene: &Scene, method: &Method) -> RunResult {
     run_scene(
         scene,
         &std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default()),
-        &Method::named(method).expect("a named method"),
+        method,
         SimConfig::default(),
     )
 }
@@ -252,8 +256,7 @@ fn a_shadowed_object_is_found_by_descending_again_where_one_was_cleared() {
 
     let mut again = Method::named("tuned").unwrap();
     again.config.scan.after_clearing = AfterClearing::DescendAgain { max_repeats: 1 };
-    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
-    let descending_again = run_scene(&scene, &workcell, &again, SimConfig::default());
+    let descending_again = run_method(&scene, &again);
     let can = &descending_again.objects[0];
     assert!(can.met_s.is_some(), "{can:?}");
     assert_eq!(can.outcome, Outcome::Placed, "{can:?}");
@@ -335,8 +338,7 @@ fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_
     // Through the sensor's own filter the fixed thresholds fire on the noise.
     let mut fixed = Method::named("map").unwrap();
     fixed.config.localization.force_filter = ForceFilter::Sensor;
-    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
-    let unadapted = run_scene(&scene, &workcell, &fixed, SimConfig::default());
+    let unadapted = run_method(&scene, &fixed);
     assert_ne!(unadapted.objects[0].outcome, Outcome::Placed);
 }
 
@@ -363,8 +365,7 @@ fn a_rise_that_catches_a_bottles_head_stops_backs_off_and_leaves_it_standing() {
     // Risen blind, the finger lifts the head and tips the bottle over.
     let mut blind = Method::named("map").unwrap();
     blind.config.localization.rise_after_contact = RiseAfterContact::Blind;
-    let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
-    let tipped = run_scene(&scene, &workcell, &blind, SimConfig::default());
+    let tipped = run_method(&scene, &blind);
     let bottle = &tipped.objects[0];
     assert_ne!(bottle.outcome, Outcome::Placed, "{bottle:?}");
     assert_eq!(

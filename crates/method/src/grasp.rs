@@ -263,18 +263,12 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let config = &config.grasp;
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
-        let tcp = self.robot.tcp_pose().translation.vector;
-        let back = pose.approach * config.approach_distance_m;
-        let out = Point3::new(tcp.x - back.x, tcp.y - back.y, tcp.z);
-        match self.robot.move_linear(
-            out,
-            LinearMoveSettings::at_speed(config.approach_speed_m_s),
-            StopWhen::NEVER,
-        ) {
-            Ok(_) => {}
-            Err(e) if is_unreachable(&e) => {}
-            Err(e) => return Err(e),
-        }
+        self.back_from(
+            self.tcp(),
+            pose.approach,
+            config.approach_distance_m,
+            config.approach_speed_m_s,
+        )?;
         self.rise()
     }
 

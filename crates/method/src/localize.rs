@@ -121,7 +121,9 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             finger_width_m: 2.0 * finger_half_m.x,
         });
         if contact.is_some() {
-            self.back_off(direction)?;
+            // Off the object before rising, so the fingers do not drag it along.
+            let l = &self.config.localization;
+            self.back_from(self.tcp(), direction, l.back_off_m, l.back_off_speed_m_s)?;
             self.rise_after_contact(direction)?;
         } else {
             self.rise()?;
@@ -142,7 +144,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         };
         let motion = &self.config.motion;
         for _ in 0..max_retreats {
-            let from = Point3::from(self.robot.tcp_pose().translation.vector);
+            let from = self.tcp();
             let up = Point3::new(from.x, from.y, motion.travel_height_m);
             // Against the rise: the pull of an object being lifted, on one axis's noise.
             let watched = self.force_stop(StopWhen::force_against(Vector3::z(), force_n));
@@ -156,13 +158,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 Ok(_) => {
                     let down = LinearMoveSettings::at_speed(motion.descend_speed_m_s);
                     self.robot.move_linear(from, down, StopWhen::NEVER)?;
-                    let back = from - Vector3::new(direction.x, direction.y, 0.0) * retreat_m;
-                    let slow = LinearMoveSettings::at_speed(l.back_off_speed_m_s);
-                    match self.robot.move_linear(back, slow, StopWhen::NEVER) {
-                        Ok(_) => {}
-                        Err(e) if is_unreachable(&e) => {}
-                        Err(e) => return Err(e),
-                    }
+                    self.back_from(from, direction, retreat_m, l.back_off_speed_m_s)?;
                 }
                 Err(e) if is_unreachable(&e) => break,
                 Err(e) => return Err(e),
@@ -206,26 +202,6 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                     return Ok(None);
                 }
             }
-        }
-    }
-
-    /// Back off the object before rising, so the fingers do not drag it along.
-    fn back_off(&mut self, direction: Vector2<f64>) -> Step<()> {
-        let l = &self.config.localization;
-        let tcp = self.robot.tcp_pose().translation.vector;
-        let back = Point3::new(
-            tcp.x - direction.x * l.back_off_m,
-            tcp.y - direction.y * l.back_off_m,
-            tcp.z,
-        );
-        match self.robot.move_linear(
-            back,
-            LinearMoveSettings::at_speed(l.back_off_speed_m_s),
-            StopWhen::NEVER,
-        ) {
-            Ok(_) => Ok(()),
-            Err(e) if is_unreachable(&e) => Ok(()),
-            Err(e) => Err(e),
         }
     }
 }

@@ -130,6 +130,35 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         }
     }
 
+    /// To `distance_m` behind `from` against `direction`, at its height, watching nothing; a
+    /// way back the arm cannot drive is skipped, and the arm stays.
+    pub fn back_from(
+        &mut self,
+        from: Point3<f64>,
+        direction: Vector2<f64>,
+        distance_m: f64,
+        speed_m_s: f64,
+    ) -> Step<()> {
+        let back = Point3::new(
+            from.x - direction.x * distance_m,
+            from.y - direction.y * distance_m,
+            from.z,
+        );
+        match self.robot.move_linear(
+            back,
+            LinearMoveSettings::at_speed(speed_m_s),
+            StopWhen::NEVER,
+        ) {
+            Err(e) if !is_unreachable(&e) => Err(e),
+            _ => Ok(()),
+        }
+    }
+
+    /// The tool centre where it is now.
+    pub fn tcp(&self) -> Point3<f64> {
+        Point3::from(self.robot.tcp_pose().translation.vector)
+    }
+
     /// Over the table at travel height to `at`, then straight down to `height_m`, with the
     /// tool in `rotation`. The way down stops on a force (something under the tool).
     pub fn place_tool(
