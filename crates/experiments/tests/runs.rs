@@ -343,29 +343,31 @@ fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_
 }
 
 #[test]
-fn a_rise_that_catches_a_bottles_head_stops_backs_off_and_leaves_it_standing() {
+fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
     use blindgrasp_experiments::judge::Cause;
     use blindgrasp_method::config::RiseAfterContact;
     // Repetition 0 of the shape experiment's Windex bottle at −90°: the span-check sweep
-    // grazes the body's flank and backs off, and the finger ends under the trigger head.
+    // grazes the body's flank, and 3 cm back the finger is under the trigger head.
     let scene = Scene::from_toml(
         "seed = 8009857971780381460\n\
          [[object]]\nkind = \"windex_bottle\"\nx = 0.0025619117445841327\ny = 0.6000492296776452\nyaw_deg = -91.8621643653275\n",
         &blindgrasp_model::geometry::Cell::default(),
     )
     .unwrap();
-    let watched = run(&scene, "map");
+    let cleared = run(&scene, "map");
     assert_eq!(
-        watched.objects[0].outcome,
+        cleared.objects[0].outcome,
         Outcome::Placed,
         "{:?}",
-        watched.objects[0]
+        cleared.objects[0]
     );
+    assert_eq!(cleared.force_limit_stops, 0);
 
-    // Risen blind, the finger lifts the head and tips the bottle over.
-    let mut blind = Method::named("map").unwrap();
-    blind.config.localization.rise_after_contact = RiseAfterContact::Blind;
-    let tipped = run_method(&scene, &blind);
+    // Backed off 3 cm and risen blind, the finger lifts the head and tips the bottle over.
+    let mut near = Method::named("map").unwrap();
+    near.config.localization.back_off_m = 0.03;
+    near.config.localization.rise_after_contact = RiseAfterContact::Blind;
+    let tipped = run_method(&scene, &near);
     let bottle = &tipped.objects[0];
     assert_ne!(bottle.outcome, Outcome::Placed, "{bottle:?}");
     assert_eq!(
@@ -373,4 +375,32 @@ fn a_rise_that_catches_a_bottles_head_stops_backs_off_and_leaves_it_standing() {
         Some(Cause::KnockedOverByItsOwnHandling),
         "{bottle:?}"
     );
+}
+
+#[test]
+fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
+    use blindgrasp_method::config::TravelRoute;
+    // A position run at (−0.26, 0.50): from the end of the orthogonal sweep to the grasp's
+    // start 20 cm along +x the tool turns from pointing down to pointing along −x, and the
+    // joints' straight line swings the fingers down through the can's top.
+    let scene = Scene::from_toml(
+        "seed = 13074580196699416886\n\
+         [[object]]\nkind = \"chips_can\"\nx = -0.2614103859266004\ny = 0.5025485596457195\nyaw_deg = -0.7399646130148607\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let above = run(&scene, "map");
+    assert_eq!(
+        above.objects[0].outcome,
+        Outcome::Placed,
+        "{:?}",
+        above.objects[0]
+    );
+    assert_eq!(above.force_limit_stops, 0);
+
+    let mut direct = Method::named("map").unwrap();
+    direct.config.motion.travel_route = TravelRoute::Direct;
+    let through = run_method(&scene, &direct);
+    assert_ne!(through.objects[0].outcome, Outcome::Placed);
+    assert!(through.force_limit_stops > 0);
 }

@@ -67,6 +67,7 @@ pub struct FakeObject {
 #[derive(Debug, Clone, PartialEq)]
 pub enum FakeMotion {
     Joints {
+        from: Joints,
         to: Joints,
         watched_skin: bool,
         touched_pad: Option<usize>,
@@ -338,6 +339,7 @@ impl Robot for FakeRobot {
         };
         self.set_skin(found.map(|(_, _, pad)| pad));
         let motion = FakeMotion::Joints {
+            from: path.joints_at(0.0),
             to: target,
             watched_skin: stop.skin_touch,
             touched_pad: found.map(|(_, _, pad)| pad),

@@ -329,6 +329,26 @@ pub struct MotionConfig {
     pub rise_speed_m_s: f64,
     /// Arm configurations keep every link at least this far above the table top.
     pub min_arm_clearance_m: f64,
+    /// The way a free joint move takes over the table.
+    pub travel_route: TravelRoute,
+}
+
+/// The way a free joint move (to a sweep's or a grasp's start) goes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TravelRoute {
+    /// One joint move, wherever the joints' interpolation takes the tool (the paper is
+    /// silent).
+    Direct,
+    /// Ours: a joint move that would take the gripper below `clear_height_m` over the table
+    /// goes instead to a pose above its end, raised by `raise_step_m` until the gripper
+    /// stays clear (`max_height_m` at most), and comes down to the end in a straight line.
+    /// Where no height clears, the move is direct.
+    AboveObjects {
+        clear_height_m: f64,
+        raise_step_m: f64,
+        max_height_m: f64,
+    },
 }
 
 /// A parameter that is not valid, named by its path in the TOML (`grasp.force_n`).
@@ -571,7 +591,18 @@ impl MethodConfig {
         positive("motion.carry.accel_m_s2", m.carry.accel_m_s2)?;
         positive("motion.travel_height_m", m.travel_height_m)?;
         positive("motion.descend_speed_m_s", m.descend_speed_m_s)?;
-        positive("motion.rise_speed_m_s", m.rise_speed_m_s)
+        positive("motion.rise_speed_m_s", m.rise_speed_m_s)?;
+        if let TravelRoute::AboveObjects {
+            clear_height_m,
+            raise_step_m,
+            max_height_m,
+        } = m.travel_route
+        {
+            positive("motion.travel_route.clear_height_m", clear_height_m)?;
+            step("motion.travel_route.raise_step_m", raise_step_m, 2.0)?;
+            positive("motion.travel_route.max_height_m", max_height_m)?;
+        }
+        Ok(())
     }
 
     /// The smallest force any of the method's force stops waits for.

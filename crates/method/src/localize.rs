@@ -156,9 +156,13 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             ) {
                 Ok(outcome) if outcome.detection.is_none() => return Ok(()),
                 Ok(_) => {
+                    // Back down watching the landing force as any descent: what the finger
+                    // lifted may have moved under it.
                     let down = LinearMoveSettings::at_speed(motion.descend_speed_m_s);
-                    self.robot.move_linear(from, down, StopWhen::NEVER)?;
-                    self.back_from(from, direction, retreat_m, l.back_off_speed_m_s)?;
+                    let landing = StopWhen::force_against(-Vector3::z(), l.landing_force_n);
+                    self.robot
+                        .move_linear(from, down, self.force_stop(landing))?;
+                    self.back_from(self.tcp(), direction, retreat_m, l.back_off_speed_m_s)?;
                 }
                 Err(e) if is_unreachable(&e) => break,
                 Err(e) => return Err(e),

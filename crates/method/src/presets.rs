@@ -12,7 +12,7 @@ use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 use crate::config::{
     AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig,
-    MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search,
+    MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search, TravelRoute,
     WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
@@ -254,12 +254,27 @@ pub fn map() -> MethodConfig {
                 retreat_m: 0.03,
                 max_retreats: 3,
             },
+            // Departure: 3 cm off a bottle's flank leaves the finger under its trigger head
+            // (4.75 cm reach), and the rise lifts the bottle by it (44 of 210 shape runs
+            // force-limit stopped, pushing it back down). Past the head, the rise meets
+            // nothing; 0.6 s more per contact.
+            back_off_m: 0.06,
             ..tuned.localization
         },
         motion: MotionConfig {
             // Departure: rising, the empty tool has nothing above it; at the carry's speed
             // each rise to the travel height takes 0.8 s instead of 2.1 s.
             rise_speed_m_s: tuned.motion.carry.speed_m_s,
+            // Departure: a joint move from the probe's tool-down pose to a grasp's lateral
+            // start swings the gripper down through the space a 27 cm bottle fills (the
+            // campaign at 081d1b5: 352 runs force-limit stopped, 328 with the Windex bottle).
+            // The tallest object and 3 cm more must stay under the gripper; 5 cm steps find
+            // the reorientation's height in a few tries.
+            travel_route: TravelRoute::AboveObjects {
+                clear_height_m: 0.30,
+                raise_step_m: 0.05,
+                max_height_m: 0.75,
+            },
             ..tuned.motion
         },
         ..tuned
@@ -368,6 +383,7 @@ pub fn tuned() -> MethodConfig {
             // The clearance check of every planned motion keeps links off the table; this
             // only filters IK solutions.
             min_arm_clearance_m: 0.0,
+            travel_route: TravelRoute::Direct,
         },
     }
 }

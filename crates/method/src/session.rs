@@ -6,14 +6,14 @@ use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
 use blindgrasp_hardware::{
     HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
-use blindgrasp_model::clearance::first_collision_along;
+use blindgrasp_model::clearance::{first_collision_along, lowest_gripper_over_table_along};
 use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 
-use crate::config::MethodConfig;
+use crate::config::{MethodConfig, TravelRoute};
 use crate::events::{Event, Observer, TimedEvent};
 use crate::map::TableMap;
 
@@ -87,15 +87,67 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// A free joint move (nothing is near), refused before it starts when the way there
     /// would take a part of the robot into the table, the basket or below the table top.
     pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
-        let path = Trajectory::joint_move(
-            self.robot.arm(),
-            self.robot.joints(),
-            target,
-            self.config.motion.travel,
-        )?;
+        let travel = self.config.motion.travel;
+        let path = Trajectory::joint_move(self.robot.arm(), self.robot.joints(), target, travel)?;
         self.check_clearance(&path)?;
-        self.robot
-            .move_joints(target, self.config.motion.travel, StopWhen::NEVER)
+        let Some(above) = self.way_above_objects(&path, target) else {
+            return self.robot.move_joints(target, travel, StopWhen::NEVER);
+        };
+        self.robot.move_joints(above, travel, StopWhen::NEVER)?;
+        let end =
+            self.robot.arm().flange_pose(&target) * self.robot.gripper_model().flange_from_tcp();
+        self.robot.move_linear(
+            Point3::from(end.translation.vector),
+            LinearMoveSettings::at_speed(self.config.motion.rise_speed_m_s),
+            StopWhen::NEVER,
+        )
+    }
+
+    /// Where `path` would take the gripper below the route's clear height over the table,
+    /// the joints of the lowest pose above `target`'s tool centre, in its orientation, that
+    /// the arm reaches with the gripper clear and comes down from in a straight line.
+    fn way_above_objects(&self, path: &Trajectory, target: Joints) -> Option<Joints> {
+        let TravelRoute::AboveObjects {
+            clear_height_m,
+            raise_step_m,
+            max_height_m,
+        } = self.config.motion.travel_route
+        else {
+            return None;
+        };
+        let (workcell, opening_m) = (self.robot.workcell(), self.robot.gripper().width_m / 2.0);
+        let dips = |path: &Trajectory| {
+            lowest_gripper_over_table_along(workcell, path, opening_m, CLEARANCE_CHECK_STEP_S)
+                .is_some_and(|z| z < clear_height_m)
+        };
+        if !dips(path) {
+            return None;
+        }
+        let flange_from_tcp = self.robot.gripper_model().flange_from_tcp();
+        let end = workcell.arm.flange_pose(&target) * flange_from_tcp;
+        let down_speed = LinearMoveSettings::at_speed(self.config.motion.rise_speed_m_s);
+        let heights = (1..).map(|k| end.translation.z + k as f64 * raise_step_m);
+        heights.take_while(|&z| z <= max_height_m).find_map(|z| {
+            let above = Point3::new(end.translation.x, end.translation.y, z);
+            let q = self.reach(above, end.rotation).ok()?;
+            let up = Trajectory::joint_move(
+                self.robot.arm(),
+                self.robot.joints(),
+                q,
+                self.config.motion.travel,
+            )
+            .ok()?;
+            let down = Trajectory::linear_move(
+                self.robot.arm(),
+                q,
+                &flange_from_tcp,
+                Point3::from(end.translation.vector),
+                down_speed,
+            )
+            .ok()?;
+            let clear = !dips(&up) && self.check_clearance(&up).is_ok();
+            (clear && self.check_clearance(&down).is_ok()).then_some(q)
+        })
     }
 
     /// An error for a planned motion that would meet the fixed workcell somewhere along it.

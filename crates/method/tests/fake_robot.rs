@@ -422,3 +422,44 @@ fn the_map_method_approaches_from_the_side_its_pan_has_swept() {
     assert!(first_approach("tuned").x > 0.5);
     assert!(first_approach("map").x < -0.5);
 }
+
+#[test]
+fn the_map_methods_joint_moves_keep_the_gripper_above_the_tallest_object() {
+    use blindgrasp_hardware::fake::FakeMotion;
+    use blindgrasp_method::config::TravelRoute;
+    use blindgrasp_model::clearance::lowest_gripper_over_table_along;
+    use blindgrasp_model::trajectory::Trajectory;
+    // The lowest the gripper came over the table in any free joint move (the scan's moves
+    // are slower and watch the skin).
+    let lowest = |method: &Method| {
+        let (robot, _, _) = run(method, vec![can(-0.26, 0.5, 0.035)]);
+        let workcell = Workcell::default();
+        let travel = method.config.motion.travel;
+        let opening_m = workcell.gripper.max_opening_m / 2.0;
+        robot
+            .log
+            .iter()
+            .filter_map(|m| match *m {
+                FakeMotion::Joints {
+                    from,
+                    to,
+                    watched_skin: false,
+                    ..
+                } => Trajectory::joint_move(&workcell.arm, from, to, travel).ok(),
+                _ => None,
+            })
+            .filter(|path| path.duration() > 0.0)
+            .filter_map(|path| lowest_gripper_over_table_along(&workcell, &path, opening_m, 0.01))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut map = Method::named("map").unwrap();
+    let TravelRoute::AboveObjects { clear_height_m, .. } = map.config.motion.travel_route else {
+        panic!("map goes above the objects");
+    };
+    let above = lowest(&map);
+    assert!(above >= clear_height_m, "{above} m");
+    // The same moves direct, turning the tool between a sweep and a grasp, dip under it.
+    map.config.motion.travel_route = TravelRoute::Direct;
+    let direct = lowest(&map);
+    assert!(direct < clear_height_m, "{direct} m");
+}

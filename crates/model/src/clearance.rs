@@ -149,19 +149,53 @@ pub fn collision(
 fn above_every_obstacle(workcell: &Workcell, frames: &LinkFrames, finger_opening_m: f64) -> bool {
     let cell = &workcell.cell;
     let top = cell.basket_rim_z_m.max(0.0).max(cell.safety_plane_z_m);
-    let flange = frames.flange();
     lowest_arm_point(&workcell.capsules, frames) > top
-        && workcell
-            .gripper
-            .boxes(finger_opening_m)
-            .iter()
-            .all(|(centre, half)| {
-                // How far the box reaches down from its centre: Σ |R_zi|·half_i.
-                let down: f64 = (0..3)
-                    .map(|i| (flange.rotation * Vector3::ith(i, half[i])).z.abs())
-                    .sum();
-                (flange * Point3::from(*centre)).z - down > top
-            })
+        && gripper_lowest_points(workcell, frames, finger_opening_m).all(|p| p.z > top)
+}
+
+/// The lowest corner of each of the gripper's boxes at `frames`, in the world.
+fn gripper_lowest_points(
+    workcell: &Workcell,
+    frames: &LinkFrames,
+    finger_opening_m: f64,
+) -> impl Iterator<Item = Point3<f64>> {
+    let flange = frames.flange();
+    workcell
+        .gripper
+        .boxes(finger_opening_m)
+        .into_iter()
+        .map(move |(centre, half)| {
+            // Each axis of the box taken to the side that points down.
+            let down: Vector3<f64> = (0..3)
+                .map(|i| {
+                    let axis = flange.rotation * Vector3::ith(i, half[i]);
+                    if axis.z > 0.0 { -axis } else { axis }
+                })
+                .sum();
+            flange * Point3::from(centre) + down
+        })
+}
+
+/// The lowest point of the gripper over the table along `trajectory`, checked every
+/// `step_s`; `None` when the gripper never passes over it. Objects stand on the table, so a
+/// free move whose gripper dips low over it can strike one.
+pub fn lowest_gripper_over_table_along(
+    workcell: &Workcell,
+    trajectory: &Trajectory,
+    finger_opening_m: f64,
+    step_s: f64,
+) -> Option<f64> {
+    let table = workcell.cell.table;
+    let steps = (trajectory.duration() / step_s).ceil() as usize;
+    (0..=steps)
+        .flat_map(|k| {
+            let t = (k as f64 * step_s).min(trajectory.duration());
+            let frames = workcell.arm.link_frames(&trajectory.joints_at(t));
+            gripper_lowest_points(workcell, &frames, finger_opening_m).collect::<Vec<_>>()
+        })
+        .filter(|p| table.contains(p.xy()))
+        .map(|p| p.z)
+        .reduce(f64::min)
 }
 
 /// Points on a box's surface about its centre: a 5 × 5 grid on each face.
@@ -258,5 +292,39 @@ mod tests {
             (-0.002..0.0).contains(&tip_z),
             "found with the tips at {tip_z} m"
         );
+    }
+    #[test]
+    fn reorienting_by_a_joint_move_dips_the_gripper_where_a_straight_line_does_not() {
+        use crate::gripper::{lateral, tool_down};
+        use crate::trajectory::{JointMoveSettings, LinearMoveSettings};
+        use nalgebra::{Translation3, Vector2};
+        let workcell = Workcell::default();
+        let (arm, rg6) = (&workcell.arm, &workcell.gripper);
+        let open = rg6.max_opening_m / 2.0;
+        let joints_at = |x: f64, y: f64, rotation, near: &crate::Joints| {
+            let tcp = crate::Pose::from_parts(Translation3::new(x, y, 0.36), rotation);
+            arm.inverse_nearest(&(tcp * rg6.flange_from_tcp().inverse()), near)
+                .unwrap()
+        };
+        // From the probe's pose at the end of a sweep to a grasp's start 2 cm away, both with
+        // the tool centre 36 cm up: the tool turns from pointing down to pointing along −x.
+        let probe = joints_at(-0.08, 0.466, tool_down(Vector2::x()), &Ur10e::HOME);
+        let grasp = joints_at(-0.10, 0.46, lateral(-Vector2::x()), &probe);
+        let turn = Trajectory::joint_move(arm, probe, grasp, JointMoveSettings::default()).unwrap();
+        let lowest = lowest_gripper_over_table_along(&workcell, &turn, open, 0.01).unwrap();
+        assert!(lowest < 0.27, "the turn keeps the gripper at {lowest} m");
+
+        // Along a straight line the fingers' tips stay 3.65 cm under the tool centre.
+        let line = Trajectory::linear_move(
+            arm,
+            probe,
+            &rg6.flange_from_tcp(),
+            Point3::new(0.1, 0.6, 0.36),
+            LinearMoveSettings::at_speed(0.2),
+        )
+        .unwrap();
+        let lowest = lowest_gripper_over_table_along(&workcell, &line, open, 0.01).unwrap();
+        let tips = 0.36 - rg6.finger_half_m.z;
+        assert!((lowest - tips).abs() < 1e-6, "{lowest} m, tips at {tips} m");
     }
 }

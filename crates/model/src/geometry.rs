@@ -84,38 +84,6 @@ pub const BASE_RADIUS_M: f64 = 0.095;
 pub const BASE_HEIGHT_M: f64 = 0.17;
 
 /// An axis-aligned rectangle on the table plane.
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::skin::arm_pads;
-
-    #[test]
-    fn every_padded_capsule_lies_inside_a_pad() {
-        let pads = arm_pads();
-        for capsule in arm_capsules().iter().filter(|c| c.link != Link::Wrist3) {
-            let inside = pads.iter().any(|pad| {
-                pad.link == capsule.link
-                    && [capsule.a, capsule.b].iter().all(|end| {
-                        (0..3).all(|i| {
-                            end[i] - capsule.radius_m >= pad.min[i] - 1e-9
-                                && end[i] + capsule.radius_m <= pad.max[i] + 1e-9
-                        })
-                    })
-            });
-            // The tubes span two half-shells: inside their union.
-            let in_shells = pads.iter().filter(|p| p.link == capsule.link).any(|pad| {
-                [capsule.a, capsule.b].iter().all(|end| {
-                    end.x - capsule.radius_m >= pad.min.x - 1e-9
-                        && end.x + capsule.radius_m <= pad.max.x + 1e-9
-                        && end.z - capsule.radius_m >= pad.min.z - 1e-9
-                        && end.z + capsule.radius_m <= pad.max.z + 1e-9
-                })
-            });
-            assert!(inside || in_shells, "{capsule:?} sticks out of its pads");
-        }
-    }
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Rect {
     pub min: Point2<f64>,
@@ -191,6 +159,38 @@ impl Default for Cell {
             fence_height_m: 1.2,
             floor_rolling_lever_m: 0.0005,
             safety_plane_z_m: 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skin::arm_pads;
+
+    #[test]
+    fn every_padded_capsule_lies_inside_a_pad() {
+        let pads = arm_pads();
+        for capsule in arm_capsules().iter().filter(|c| c.link != Link::Wrist3) {
+            let inside = pads.iter().any(|pad| {
+                pad.link == capsule.link
+                    && [capsule.a, capsule.b].iter().all(|end| {
+                        (0..3).all(|i| {
+                            end[i] - capsule.radius_m >= pad.min[i] - 1e-9
+                                && end[i] + capsule.radius_m <= pad.max[i] + 1e-9
+                        })
+                    })
+            });
+            // The tubes span two half-shells: inside their union.
+            let in_shells = pads.iter().filter(|p| p.link == capsule.link).any(|pad| {
+                [capsule.a, capsule.b].iter().all(|end| {
+                    end.x - capsule.radius_m >= pad.min.x - 1e-9
+                        && end.x + capsule.radius_m <= pad.max.x + 1e-9
+                        && end.z - capsule.radius_m >= pad.min.z - 1e-9
+                        && end.z + capsule.radius_m <= pad.max.z + 1e-9
+                })
+            });
+            assert!(inside || in_shells, "{capsule:?} sticks out of its pads");
         }
     }
 }
