@@ -106,7 +106,8 @@ pub struct FakeRobot {
     /// Objects let go over the basket, in order.
     pub cleared: Vec<usize>,
     pub log: Vec<FakeMotion>,
-    pending_skin: VecDeque<usize>,
+    /// Pads to report touched, each after letting this many skin-watched moves pass.
+    pending_skin: VecDeque<(usize, usize)>,
     pending_misses: usize,
 }
 
@@ -281,7 +282,24 @@ impl FakeRobot {
     /// Queues a pad to report touched on the next motion that watches the skin, whatever the
     /// geometry says (a false positive).
     pub fn queue_skin_touch(&mut self, pad: usize) {
-        self.pending_skin.push_back(pad);
+        self.queue_skin_touch_after(0, pad);
+    }
+
+    /// Queues a pad to report touched on the skin-watched joint move after the next
+    /// `moves_between` of them.
+    pub fn queue_skin_touch_after(&mut self, moves_between: usize, pad: usize) {
+        self.pending_skin.push_back((moves_between, pad));
+    }
+
+    /// The queued touch due on this skin-watched move, if one is.
+    fn queued_touch(&mut self) -> Option<usize> {
+        match self.pending_skin.front_mut()? {
+            (0, _) => self.pending_skin.pop_front().map(|(_, pad)| pad),
+            (wait, _) => {
+                *wait -= 1;
+                None
+            }
+        }
     }
 
     /// Makes the next closing of the gripper hold nothing, whatever is between the jaws (an
@@ -313,7 +331,7 @@ impl Robot for FakeRobot {
         let path = Trajectory::joint_move(&self.workcell.arm, self.joints, target, settings)?;
         let start_s = self.time_s;
         let found = if stop.skin_touch {
-            match self.pending_skin.pop_front() {
+            match self.queued_touch() {
                 Some(pad) => Some((
                     path.duration() / 2.0,
                     path.joints_at(path.duration() / 2.0),

@@ -331,6 +331,21 @@ pub struct MotionConfig {
     pub min_arm_clearance_m: f64,
     /// The way a free joint move takes over the table.
     pub travel_route: TravelRoute,
+    /// What the travels and the carry watch.
+    pub free_move_watch: FreeMoveWatch,
+}
+
+/// What a free move (a travel between sweeps and grasps, the carry to the basket) watches.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FreeMoveWatch {
+    /// Nothing: the robot's own force limit alone stops it (the paper is silent).
+    Blind,
+    /// Ours: every arm pad and the wrist force above `force_n`. A move that stops is an
+    /// unexplained touch on the map; the tool climbs `climb_m` straight up and the move runs
+    /// once more from there. A travel stopped again is a blocked way (the step it served is
+    /// given up as out of reach); a carry goes on, an object in hand must reach the basket.
+    SkinAndForce { force_n: f64, climb_m: f64 },
 }
 
 /// The way a free joint move (to a sweep's or a grasp's start) goes.
@@ -601,6 +616,10 @@ impl MethodConfig {
             positive("motion.travel_route.clear_height_m", clear_height_m)?;
             step("motion.travel_route.raise_step_m", raise_step_m, 2.0)?;
             positive("motion.travel_route.max_height_m", max_height_m)?;
+        }
+        if let FreeMoveWatch::SkinAndForce { force_n, climb_m } = m.free_move_watch {
+            positive("motion.free_move_watch.force_n", force_n)?;
+            non_negative("motion.free_move_watch.climb_m", climb_m)?;
         }
         Ok(())
     }

@@ -1,6 +1,8 @@
 //! What the method did, as a timeline: phases, touches, sweeps, estimates, grasps.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Point2, Point3, Vector2};
+
+use blindgrasp_hardware::StopCause;
 use serde::Serialize;
 
 use crate::algorithm1::{Blocked, SweepRole};
@@ -89,6 +91,20 @@ pub enum Event {
     },
     Released,
     GaveUp,
+    /// A watched free move stopped on something: the tool centre there, and what fired.
+    FreeMoveStopped {
+        motion: FreeMove,
+        tcp: Point3<f64>,
+        cause: StopCause,
+    },
+}
+
+/// The free moves a method watches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FreeMove {
+    Travel,
+    Carry,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -3,12 +3,12 @@
 use nalgebra::{Point3, Vector2, Vector3};
 use serde::Serialize;
 
-use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
 use crate::config::{AfterFailedGrasp, ApproachSide, ApproachStop, GraspConfig, GraspHeight};
-use crate::events::{Event, Observer, Phase};
+use crate::events::{Event, FreeMove, Observer, Phase};
 use crate::geometry::{GraspPose, OrientedRect};
 use crate::session::{Session, Step, is_unreachable};
 
@@ -289,26 +289,34 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             LinearMoveSettings::at_speed(config.motion.descend_speed_m_s),
             StopWhen::NEVER,
         )?;
-        // A straight line at the carry height keeps the object level and high (a joint move
-        // dips between its ends, and a wide object then clips the table's edge); a joint move
-        // only where the line cannot be driven.
         let drop_point = config.grasp.drop_point;
-        let carried = self
-            .robot
-            .move_linear(drop_point, config.motion.carry, StopWhen::NEVER);
-        match carried {
-            Ok(_) => {}
-            Err(e) if is_unreachable(&e) => {
-                let drop = self.reach(drop_point, Self::grasp_rotation(Vector2::x()))?;
-                self.robot
-                    .move_joints(drop, config.motion.travel, StopWhen::NEVER)?;
-            }
-            Err(e) => return Err(e),
+        let carried = self.carry_to(drop_point, self.free_move_stop())?;
+        if let Some(stopped) = carried.detection {
+            self.after_free_move_stop(FreeMove::Carry, stopped)?;
+            self.carry_to(drop_point, StopWhen::NEVER)?;
         }
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
         self.robot.wait(config.grasp.release_wait_s)?;
         self.emit(Event::Released);
         Ok(())
+    }
+
+    /// The held object to `drop_point`, stopping as `stop` says. A straight line at the
+    /// carry height keeps the object level and high (a joint move dips between its ends, and
+    /// a wide object then clips the table's edge); a joint move only where the line cannot
+    /// be driven.
+    fn carry_to(&mut self, drop_point: Point3<f64>, stop: StopWhen) -> Step<MotionOutcome> {
+        let config = self.config;
+        match self
+            .robot
+            .move_linear(drop_point, config.motion.carry, stop)
+        {
+            Err(e) if is_unreachable(&e) => {
+                let drop = self.reach(drop_point, Self::grasp_rotation(Vector2::x()))?;
+                self.robot.move_joints(drop, config.motion.travel, stop)
+            }
+            carried => carried,
+        }
     }
 }

@@ -59,8 +59,9 @@ pub struct TableMap {
     /// Surface points the probe felt.
     pub contacts: Vec<Point2<f64>>,
     pub objects: Vec<KnownObject>,
-    /// Touches whose search found nothing, and sweeps that could not start for landing on
-    /// something: evidence of an object the map does not hold.
+    /// Touches whose search found nothing, sweeps that could not start for landing on
+    /// something, and free moves that stopped on something: evidence of an object the map
+    /// does not hold.
     pub unexplained_evidence: usize,
 }
 
@@ -144,7 +145,8 @@ impl TableMap {
                 blocked: Blocked::Landing,
                 ..
             }
-            | Event::NothingFound => self.unexplained_evidence += 1,
+            | Event::NothingFound
+            | Event::FreeMoveStopped { .. } => self.unexplained_evidence += 1,
             Event::CentreEstimate { centre, .. } => self.objects.push(KnownObject {
                 centre,
                 state: ObjectState::Localized,

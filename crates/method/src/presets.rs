@@ -11,9 +11,9 @@ use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig, MethodConfig,
-    MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search, TravelRoute,
-    WithoutSecondContact,
+    ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig,
+    MethodConfig, MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search,
+    TravelRoute, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -275,6 +275,14 @@ pub fn map() -> MethodConfig {
                 raise_step_m: 0.05,
                 max_height_m: 0.75,
             },
+            // Departure: no motion blind. 40 N is far over the wrist's noise and the tool's
+            // inertia at travel speed, and over the heaviest object held (1.1 kg), and well
+            // under the robot's 150 N protective stop; 20 cm up clears the tallest object
+            // from a stop at the travel height.
+            free_move_watch: FreeMoveWatch::SkinAndForce {
+                force_n: 40.0,
+                climb_m: 0.20,
+            },
             ..tuned.motion
         },
         ..tuned
@@ -384,6 +392,7 @@ pub fn tuned() -> MethodConfig {
             // only filters IK solutions.
             min_arm_clearance_m: 0.0,
             travel_route: TravelRoute::Direct,
+            free_move_watch: FreeMoveWatch::Blind,
         },
     }
 }

@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
 
 use blindgrasp_hardware::{
-    HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
+    Detection, HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
 use blindgrasp_model::clearance::{first_collision_along, lowest_gripper_over_table_along};
 use blindgrasp_model::geometry::lowest_arm_point;
@@ -13,8 +13,8 @@ use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 
-use crate::config::{MethodConfig, TravelRoute};
-use crate::events::{Event, Observer, TimedEvent};
+use crate::config::{FreeMoveWatch, MethodConfig, TravelRoute};
+use crate::events::{Event, FreeMove, Observer, TimedEvent};
 use crate::map::TableMap;
 
 pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
@@ -85,21 +85,77 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     }
 
     /// A free joint move (nothing is near), refused before it starts when the way there
-    /// would take a part of the robot into the table, the basket or below the table top.
+    /// would take a part of the robot into the table, the basket or below the table top;
+    /// watched as the config says, and tried once more from above after a stop.
     pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
+        let watch = self.free_move_stop();
+        let outcome = self.travel_once(target, watch)?;
+        let Some(stopped) = outcome.detection else {
+            return Ok(outcome);
+        };
+        self.after_free_move_stop(FreeMove::Travel, stopped)?;
+        let outcome = self.travel_once(target, watch)?;
+        match outcome.detection {
+            None => Ok(outcome),
+            Some(stopped) => {
+                self.emit_free_move_stop(FreeMove::Travel, stopped);
+                Err(HardwareError::Plan(PlanError::Blocked))
+            }
+        }
+    }
+
+    /// What every free move watches.
+    pub fn free_move_stop(&self) -> StopWhen {
+        match self.config.motion.free_move_watch {
+            FreeMoveWatch::Blind => StopWhen::NEVER,
+            FreeMoveWatch::SkinAndForce { force_n, .. } => StopWhen {
+                skin_touch: true,
+                ..StopWhen::force_above(force_n)
+            },
+        }
+    }
+
+    /// A stopped free move on the map, and the tool straight up out of whatever stopped it.
+    pub fn after_free_move_stop(&mut self, motion: FreeMove, stopped: Detection) -> Step<()> {
+        self.emit_free_move_stop(motion, stopped);
+        let FreeMoveWatch::SkinAndForce { climb_m, .. } = self.config.motion.free_move_watch else {
+            return Ok(());
+        };
+        let tcp = self.tcp();
+        let up = Point3::new(tcp.x, tcp.y, tcp.z + climb_m);
+        let speed = LinearMoveSettings::at_speed(self.config.motion.descend_speed_m_s);
+        match self.robot.move_linear(up, speed, StopWhen::NEVER) {
+            Err(e) if !is_unreachable(&e) => Err(e),
+            _ => Ok(()),
+        }
+    }
+
+    fn emit_free_move_stop(&mut self, motion: FreeMove, stopped: Detection) {
+        self.emit(Event::FreeMoveStopped {
+            motion,
+            tcp: stopped.tcp,
+            cause: stopped.cause,
+        });
+    }
+
+    /// The travel's joint move, or its way above the objects; either stops as `watch` says.
+    fn travel_once(&mut self, target: Joints, watch: StopWhen) -> Step<MotionOutcome> {
         let travel = self.config.motion.travel;
         let path = Trajectory::joint_move(self.robot.arm(), self.robot.joints(), target, travel)?;
         self.check_clearance(&path)?;
         let Some(above) = self.way_above_objects(&path, target) else {
-            return self.robot.move_joints(target, travel, StopWhen::NEVER);
+            return self.robot.move_joints(target, travel, watch);
         };
-        self.robot.move_joints(above, travel, StopWhen::NEVER)?;
+        let outcome = self.robot.move_joints(above, travel, watch)?;
+        if outcome.detection.is_some() {
+            return Ok(outcome);
+        }
         let end =
             self.robot.arm().flange_pose(&target) * self.robot.gripper_model().flange_from_tcp();
         self.robot.move_linear(
             Point3::from(end.translation.vector),
             LinearMoveSettings::at_speed(self.config.motion.rise_speed_m_s),
-            StopWhen::NEVER,
+            watch,
         )
     }
 
@@ -212,7 +268,8 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     }
 
     /// Over the table at travel height to `at`, then straight down to `height_m`, with the
-    /// tool in `rotation`. The way down stops on a force (something under the tool).
+    /// tool in `rotation`. The way down stops on a force (something under the tool), and on a
+    /// pad where the free moves watch the skin.
     pub fn place_tool(
         &mut self,
         at: Point2<f64>,
@@ -235,10 +292,17 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         self.check_clearance(&down)?;
         self.rise()?;
         self.travel_to(q)?;
+        let landing = self.force_stop(StopWhen::force_above(config.localization.landing_force_n));
+        // Where the free moves watch the skin, so does the way down: an arm link can come
+        // down on a taller neighbour, and the wrist does not feel it.
+        let watch_skin = self.free_move_stop().skin_touch;
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
             down_speed,
-            self.force_stop(StopWhen::force_above(config.localization.landing_force_n)),
+            StopWhen {
+                skin_touch: watch_skin,
+                ..landing
+            },
         )
     }
 

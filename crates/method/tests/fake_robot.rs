@@ -429,23 +429,26 @@ fn the_map_methods_joint_moves_keep_the_gripper_above_the_tallest_object() {
     use blindgrasp_method::config::TravelRoute;
     use blindgrasp_model::clearance::lowest_gripper_over_table_along;
     use blindgrasp_model::trajectory::Trajectory;
-    // The lowest the gripper came over the table in any free joint move (the scan's moves
-    // are slower and watch the skin).
+    // The lowest the gripper came over the table in any joint move between two poses at the
+    // travel height or above (the scan's moves keep the stretched arm low on purpose).
     let lowest = |method: &Method| {
         let (robot, _, _) = run(method, vec![can(-0.26, 0.5, 0.035)]);
         let workcell = Workcell::default();
-        let travel = method.config.motion.travel;
+        let motion = &method.config.motion;
         let opening_m = workcell.gripper.max_opening_m / 2.0;
+        let tcp_z = |q: &blindgrasp_model::Joints| {
+            (workcell.arm.flange_pose(q) * workcell.gripper.flange_from_tcp())
+                .translation
+                .z
+        };
+        let high = |q: &blindgrasp_model::Joints| tcp_z(q) >= motion.travel_height_m - 1e-3;
         robot
             .log
             .iter()
-            .filter_map(|m| match *m {
-                FakeMotion::Joints {
-                    from,
-                    to,
-                    watched_skin: false,
-                    ..
-                } => Trajectory::joint_move(&workcell.arm, from, to, travel).ok(),
+            .filter_map(|m| match m {
+                FakeMotion::Joints { from, to, .. } if high(from) && high(to) => {
+                    Trajectory::joint_move(&workcell.arm, *from, *to, motion.travel).ok()
+                }
                 _ => None,
             })
             .filter(|path| path.duration() > 0.0)
@@ -462,4 +465,59 @@ fn the_map_methods_joint_moves_keep_the_gripper_above_the_tallest_object() {
     map.config.motion.travel_route = TravelRoute::Direct;
     let direct = lowest(&map);
     assert!(direct < clear_height_m, "{direct} m");
+}
+
+/// Whether a joint move stopped on a touch and the next motion climbed straight up 20 cm.
+fn climbed_after_a_stop(log: &[blindgrasp_hardware::fake::FakeMotion]) -> bool {
+    use blindgrasp_hardware::fake::FakeMotion;
+    log.windows(2).any(|pair| match pair {
+        [
+            FakeMotion::Joints {
+                touched_pad: Some(_),
+                ..
+            },
+            FakeMotion::Linear { from, to, .. },
+        ] => (to.z - from.z - 0.20).abs() < 1e-6 && (to.xy() - from.xy()).norm() < 1e-6,
+        _ => false,
+    })
+}
+
+#[test]
+fn a_travel_that_touches_stops_climbs_and_goes_on_and_the_table_is_looked_at_again() {
+    use blindgrasp_method::events::FreeMove;
+    let method = Method::named("map").unwrap();
+    // A spurious touch on each skin-watched joint move in turn, until one falls in a travel
+    // the arm can climb out of (the stretched arm's way home after the pan cannot).
+    let stopped_travel = (0..12).find_map(|moves_between| {
+        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
+        robot.queue_skin_touch_after(moves_between, 4);
+        let mut events = Events::default();
+        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+        let events: Vec<Event> = events.0.into_iter().map(|e| e.event).collect();
+        climbed_after_a_stop(&robot.log).then_some((robot, events, log.end))
+    });
+    let (robot, events, end) = stopped_travel.expect("a travel watched the skin and climbed");
+    assert!(events.iter().any(|e| matches!(
+        e,
+        Event::FreeMoveStopped {
+            motion: FreeMove::Travel,
+            ..
+        }
+    )));
+    assert_eq!(end, RunEnd::Completed);
+    assert_eq!(robot.cleared, [0]);
+    // One touch and one object make one pass (stopped at the can, then on to its end); the
+    // unexplained touch makes a second, the other way.
+    let pans = pans(&events);
+    assert_eq!(pans.len(), 3, "{pans:?}");
+    assert!(pans[2].1 < pans[2].0, "{pans:?}");
+
+    // The same touches on tuned's travels are not seen: they watch nothing.
+    let tuned = Method::named("tuned").unwrap();
+    for moves_between in 0..12 {
+        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
+        robot.queue_skin_touch_after(moves_between, 4);
+        blindgrasp_method::run(&mut robot, &tuned.config, &mut ());
+        assert!(!climbed_after_a_stop(&robot.log));
+    }
 }
