@@ -379,7 +379,7 @@ fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
 
 #[test]
 fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
-    use blindgrasp_method::config::TravelRoute;
+    use blindgrasp_method::config::{FreeMoveWatch, TravelRoute};
     // A position run at (−0.26, 0.50): from the end of the orthogonal sweep to the grasp's
     // start 20 cm along +x the tool turns from pointing down to pointing along −x, and the
     // joints' straight line swings the fingers down through the can's top.
@@ -398,9 +398,151 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     );
     assert_eq!(above.force_limit_stops, 0);
 
+    // Direct, the watched travel stops on the can's top at 40 N, too late for the can.
     let mut direct = Method::named("map").unwrap();
     direct.config.motion.travel_route = TravelRoute::Direct;
+    let stopped = run_method(&scene, &direct);
+    assert_ne!(stopped.objects[0].outcome, Outcome::Placed);
+    assert_eq!(stopped.force_limit_stops, 0);
+    let on_force = |e: &Event| {
+        matches!(
+            e,
+            Event::FreeMoveStopped {
+                cause: blindgrasp_hardware::StopCause::Force { .. },
+                ..
+            }
+        )
+    };
+    assert_eq!(count(&stopped, on_force), 1);
+
+    // Direct and blind, the robot's own force limit stops it.
+    direct.config.motion.free_move_watch = FreeMoveWatch::Blind;
     let through = run_method(&scene, &direct);
     assert_ne!(through.objects[0].outcome, Outcome::Placed);
     assert!(through.force_limit_stops > 0);
+}
+
+/// A straight move as the method commanded it and how it ended.
+#[derive(Debug)]
+struct LinearMove {
+    from: nalgebra::Point3<f64>,
+    to: nalgebra::Point3<f64>,
+    detection: Option<blindgrasp_hardware::Detection>,
+}
+
+/// The simulator, with every straight move kept.
+struct LinearMovesKept {
+    robot: blindgrasp_sim::SimRobot,
+    moves: Vec<LinearMove>,
+}
+
+impl blindgrasp_hardware::Robot for LinearMovesKept {
+    fn workcell(&self) -> &blindgrasp_model::workcell::Workcell {
+        self.robot.workcell()
+    }
+    fn time_s(&self) -> f64 {
+        self.robot.time_s()
+    }
+    fn joints(&self) -> blindgrasp_model::Joints {
+        self.robot.joints()
+    }
+    fn move_joints(
+        &mut self,
+        target: blindgrasp_model::Joints,
+        settings: blindgrasp_hardware::JointMoveSettings,
+        stop: blindgrasp_hardware::StopWhen,
+    ) -> Result<blindgrasp_hardware::MotionOutcome, blindgrasp_hardware::HardwareError> {
+        self.robot.move_joints(target, settings, stop)
+    }
+    fn move_linear(
+        &mut self,
+        target: nalgebra::Point3<f64>,
+        settings: blindgrasp_hardware::LinearMoveSettings,
+        stop: blindgrasp_hardware::StopWhen,
+    ) -> Result<blindgrasp_hardware::MotionOutcome, blindgrasp_hardware::HardwareError> {
+        let from = nalgebra::Point3::from(self.robot.tcp_pose().translation.vector);
+        let result = self.robot.move_linear(target, settings, stop);
+        if let Ok(outcome) = &result {
+            self.moves.push(LinearMove {
+                from,
+                to: target,
+                detection: outcome.detection.clone(),
+            });
+        }
+        result
+    }
+    fn wait(&mut self, duration_s: f64) -> Result<(), blindgrasp_hardware::HardwareError> {
+        self.robot.wait(duration_s)
+    }
+    fn skin(&self) -> blindgrasp_hardware::SkinReading {
+        self.robot.skin()
+    }
+    fn wrench(&self) -> blindgrasp_hardware::Wrench {
+        self.robot.wrench()
+    }
+    fn open_gripper(
+        &mut self,
+        width_m: f64,
+    ) -> Result<blindgrasp_hardware::GripperState, blindgrasp_hardware::HardwareError> {
+        self.robot.open_gripper(width_m)
+    }
+    fn close_gripper(
+        &mut self,
+        force_n: f64,
+    ) -> Result<blindgrasp_hardware::GripperState, blindgrasp_hardware::HardwareError> {
+        self.robot.close_gripper(force_n)
+    }
+    fn gripper(&self) -> blindgrasp_hardware::GripperState {
+        self.robot.gripper()
+    }
+}
+
+#[test]
+fn a_grasp_approach_that_meets_the_object_stops_on_the_palms_touch() {
+    use blindgrasp_hardware::StopCause;
+    use blindgrasp_method::config::ApproachStop;
+    use blindgrasp_method::geometry::GraspOffset;
+    // The first grasp's approach, aimed 4 cm past the estimate of the can at (0, 0.6): the
+    // palm meets the can before the approach's end. And whether the can was placed.
+    let first_approach = |approach_stop: ApproachStop| {
+        let mut method = Method::named("map").unwrap();
+        method.config.grasp.approach_stop = approach_stop;
+        method.config.grasp.offsets[0] = GraspOffset {
+            behind_m: -0.04,
+            ..GraspOffset::NONE
+        };
+        let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
+        let robot = blindgrasp_sim::SimRobot::new(
+            &Scene::default(),
+            &workcell,
+            SimConfig::default(),
+            blindgrasp_model::ur10e::Ur10e::HOME,
+        )
+        .unwrap();
+        let mut kept = LinearMovesKept {
+            robot,
+            moves: Vec::new(),
+        };
+        blindgrasp_method::run(&mut kept, &method.config, &mut ());
+        let placed = kept.robot.objects()[0].in_basket;
+        // The first level move above the probe's 4 cm: the approach at the grasp height.
+        let approach = kept
+            .moves
+            .into_iter()
+            .find(|m| m.from.z > 0.06 && (m.to.z - m.from.z).abs() < 1e-6)
+            .expect("an approach");
+        (approach, placed)
+    };
+    let (approach, placed) = first_approach(ApproachStop::ForceAgainst { force_n: 3.0 });
+    let stopped = approach.detection.as_ref().expect("the approach stopped");
+    assert!(
+        matches!(stopped.cause, StopCause::Force { .. }),
+        "{stopped:?}"
+    );
+    assert!((stopped.tcp - approach.to).norm() > 0.01, "{approach:?}");
+    assert!(placed);
+
+    // Unwatched, the same approach runs to its end through the can.
+    let (approach, _) = first_approach(ApproachStop::Never);
+    assert!(approach.detection.is_none(), "{approach:?}");
 }

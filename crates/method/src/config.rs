@@ -341,10 +341,12 @@ pub struct MotionConfig {
 pub enum FreeMoveWatch {
     /// Nothing: the robot's own force limit alone stops it (the paper is silent).
     Blind,
-    /// Ours: every arm pad and the wrist force above `force_n`. A move that stops is an
+    /// Ours: every arm pad (travels starting clear of any touch) and the wrist force above
+    /// `force_n` (travels and the carry). A move that stops is an
     /// unexplained touch on the map; the tool climbs `climb_m` straight up and the move runs
-    /// once more from there. A travel stopped again is a blocked way (the step it served is
-    /// given up as out of reach); a carry goes on, an object in hand must reach the basket.
+    /// once more from there. Stopped again, it goes on unwatched, guarded by the robot's own
+    /// force limit: the cans beside the base touch the stretched arm's way home wherever it
+    /// climbs, and a run must not end for it.
     SkinAndForce { force_n: f64, climb_m: f64 },
 }
 

@@ -290,11 +290,9 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             StopWhen::NEVER,
         )?;
         let drop_point = config.grasp.drop_point;
-        let carried = self.carry_to(drop_point, self.free_move_stop())?;
-        if let Some(stopped) = carried.detection {
-            self.after_free_move_stop(FreeMove::Carry, stopped)?;
-            self.carry_to(drop_point, StopWhen::NEVER)?;
-        }
+        self.free_move(FreeMove::Carry, |session, watch| {
+            session.carry_to(drop_point, watch)
+        })?;
         let max_opening = self.robot.gripper_model().max_opening_m;
         self.robot.open_gripper(max_opening)?;
         self.robot.wait(config.grasp.release_wait_s)?;

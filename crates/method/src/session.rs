@@ -86,37 +86,49 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
 
     /// A free joint move (nothing is near), refused before it starts when the way there
     /// would take a part of the robot into the table, the basket or below the table top;
-    /// watched as the config says, and tried once more from above after a stop.
+    /// watched as the config says.
     pub fn travel_to(&mut self, target: Joints) -> Step<MotionOutcome> {
-        let watch = self.free_move_stop();
-        let outcome = self.travel_once(target, watch)?;
+        self.free_move(FreeMove::Travel, |session, watch| {
+            session.travel_once(target, watch)
+        })
+    }
+
+    /// A free move `go`, watched as the config says. After a stop, the event, a climb, and
+    /// the move once more from there; stopped again, the move goes on unwatched (the robot's
+    /// own force limit still guards it): a run must not end for a way it cannot see.
+    pub fn free_move(
+        &mut self,
+        motion: FreeMove,
+        go: impl Fn(&mut Self, StopWhen) -> Step<MotionOutcome>,
+    ) -> Step<MotionOutcome> {
+        let outcome = go(self, self.free_move_stop(motion))?;
         let Some(stopped) = outcome.detection else {
             return Ok(outcome);
         };
-        self.after_free_move_stop(FreeMove::Travel, stopped)?;
-        let outcome = self.travel_once(target, watch)?;
-        match outcome.detection {
-            None => Ok(outcome),
-            Some(stopped) => {
-                self.emit_free_move_stop(FreeMove::Travel, stopped);
-                Err(HardwareError::Plan(PlanError::Blocked))
-            }
-        }
+        self.after_free_move_stop(motion, stopped)?;
+        let outcome = go(self, self.free_move_stop(motion))?;
+        let Some(stopped) = outcome.detection else {
+            return Ok(outcome);
+        };
+        self.emit_free_move_stop(motion, stopped);
+        go(self, StopWhen::NEVER)
     }
 
-    /// What every free move watches.
-    pub fn free_move_stop(&self) -> StopWhen {
-        match self.config.motion.free_move_watch {
-            FreeMoveWatch::Blind => StopWhen::NEVER,
-            FreeMoveWatch::SkinAndForce { force_n, .. } => StopWhen {
-                skin_touch: true,
-                ..StopWhen::force_above(force_n)
-            },
+    /// What a free move of kind `motion` watches, starting now. The pads only in travels
+    /// that start clear of every touch: a move off a touch would stop at once, and a held
+    /// object can rest against the arm's own pads.
+    pub fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
+        let FreeMoveWatch::SkinAndForce { force_n, .. } = self.config.motion.free_move_watch else {
+            return StopWhen::NEVER;
+        };
+        StopWhen {
+            skin_touch: motion == FreeMove::Travel && self.robot.skin().touched_pads().is_empty(),
+            ..StopWhen::force_above(force_n)
         }
     }
 
     /// A stopped free move on the map, and the tool straight up out of whatever stopped it.
-    pub fn after_free_move_stop(&mut self, motion: FreeMove, stopped: Detection) -> Step<()> {
+    fn after_free_move_stop(&mut self, motion: FreeMove, stopped: Detection) -> Step<()> {
         self.emit_free_move_stop(motion, stopped);
         let FreeMoveWatch::SkinAndForce { climb_m, .. } = self.config.motion.free_move_watch else {
             return Ok(());
@@ -295,7 +307,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let landing = self.force_stop(StopWhen::force_above(config.localization.landing_force_n));
         // Where the free moves watch the skin, so does the way down: an arm link can come
         // down on a taller neighbour, and the wrist does not feel it.
-        let watch_skin = self.free_move_stop().skin_touch;
+        let watch_skin = self.free_move_stop(FreeMove::Travel).skin_touch;
         self.robot.move_linear(
             Point3::new(at.x, at.y, height_m),
             down_speed,

@@ -63,9 +63,6 @@ pub enum PlanError {
         at_s: f64,
         collision: crate::clearance::Collision,
     },
-    /// A move that watched its way stopped on something, and again from above it.
-    #[error("the way is blocked: the move stopped on something, and again from above")]
-    Blocked,
 }
 
 /// State along the path: parameter, its rate and its acceleration.
