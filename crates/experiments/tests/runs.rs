@@ -342,26 +342,36 @@ fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_
     assert_ne!(unadapted.objects[0].outcome, Outcome::Placed);
 }
 
+/// One object of a campaign's run, exactly: its seed, kind and `[x_m, y_m, yaw_deg]` as the
+/// run record gives them.
+fn campaign_scene(seed: u64, kind: &str, [x_m, y_m, yaw_deg]: [f64; 3]) -> Scene {
+    Scene::from_toml(
+        &format!(
+            "seed = {seed}\n[[object]]\nkind = \"{kind}\"\nx = {x_m}\ny = {y_m}\nyaw_deg = {yaw_deg}\n"
+        ),
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap()
+}
+
+fn placed_without_a_force_limit_stop(result: &RunResult) {
+    let object = &result.objects[0];
+    assert_eq!(object.outcome, Outcome::Placed, "{object:?}");
+    assert_eq!(result.force_limit_stops, 0);
+}
+
 #[test]
 fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
     use blindgrasp_experiments::judge::Cause;
     use blindgrasp_method::config::RiseAfterContact;
     // Repetition 0 of the shape experiment's Windex bottle at −90°: the span-check sweep
     // grazes the body's flank, and 3 cm back the finger is under the trigger head.
-    let scene = Scene::from_toml(
-        "seed = 8009857971780381460\n\
-         [[object]]\nkind = \"windex_bottle\"\nx = 0.0025619117445841327\ny = 0.6000492296776452\nyaw_deg = -91.8621643653275\n",
-        &blindgrasp_model::geometry::Cell::default(),
-    )
-    .unwrap();
-    let cleared = run(&scene, "map");
-    assert_eq!(
-        cleared.objects[0].outcome,
-        Outcome::Placed,
-        "{:?}",
-        cleared.objects[0]
+    let scene = campaign_scene(
+        8009857971780381460,
+        "windex_bottle",
+        [0.0025619117445841327, 0.6000492296776452, -91.8621643653275],
     );
-    assert_eq!(cleared.force_limit_stops, 0);
+    placed_without_a_force_limit_stop(&run(&scene, "map"));
 
     // Backed off 3 cm and risen blind, the finger lifts the head and tips the bottle over.
     let mut near = Method::named("map").unwrap();
@@ -383,20 +393,12 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     // A position run at (−0.26, 0.50): from the end of the orthogonal sweep to the grasp's
     // start 20 cm along +x the tool turns from pointing down to pointing along −x, and the
     // joints' straight line swings the fingers down through the can's top.
-    let scene = Scene::from_toml(
-        "seed = 13074580196699416886\n\
-         [[object]]\nkind = \"chips_can\"\nx = -0.2614103859266004\ny = 0.5025485596457195\nyaw_deg = -0.7399646130148607\n",
-        &blindgrasp_model::geometry::Cell::default(),
-    )
-    .unwrap();
-    let above = run(&scene, "map");
-    assert_eq!(
-        above.objects[0].outcome,
-        Outcome::Placed,
-        "{:?}",
-        above.objects[0]
+    let scene = campaign_scene(
+        13074580196699416886,
+        "chips_can",
+        [-0.2614103859266004, 0.5025485596457195, -0.7399646130148607],
     );
-    assert_eq!(above.force_limit_stops, 0);
+    placed_without_a_force_limit_stop(&run(&scene, "map"));
 
     // Direct, the watched travel stops on the can's top at 40 N, too late for the can.
     let mut direct = Method::named("map").unwrap();
@@ -545,4 +547,22 @@ fn a_grasp_approach_that_meets_the_object_stops_on_the_palms_touch() {
     // Unwatched, the same approach runs to its end through the can.
     let (approach, _) = first_approach(ApproachStop::Never);
     assert!(approach.detection.is_none(), "{approach:?}");
+}
+
+#[test]
+fn tuned_goes_on_from_its_own_force_limit_stop_without_retrying_the_move() {
+    // Repetition 0 of a triple: `tuned`'s carry of the can force-limit stops.
+    let scene = Scene::from_toml(
+        "seed = 16185468463523211504\n\
+         [[object]]\nkind = \"bleach_cleanser\"\nx = 0.24921432813505887\ny = 0.7508717155929129\nyaw_deg = 1.8195948753993263\n\
+         [[object]]\nkind = \"mustard_bottle\"\nx = 0.0005586765291391616\ny = 0.6020902816466092\nyaw_deg = -1.0238408423373886\n\
+         [[object]]\nkind = \"chips_can\"\nx = -0.1985727346420098\ny = 0.5486974923750545\nyaw_deg = -1.5788516495003253\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let result = run(&scene, "tuned");
+    assert!(result.force_limit_stops > 0);
+    // Its free moves watch nothing, so no stop is theirs to react to.
+    let watched_stops = count(&result, |e| matches!(e, Event::FreeMoveStopped { .. }));
+    assert_eq!(watched_stops, 0);
 }

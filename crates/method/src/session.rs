@@ -101,8 +101,10 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         motion: FreeMove,
         go: impl Fn(&mut Self, StopWhen) -> Step<MotionOutcome>,
     ) -> Step<MotionOutcome> {
+        // Unwatched, a stop is the robot's own, and the method goes on from there as it did.
+        let watched = self.config.motion.free_move_watch != FreeMoveWatch::Blind;
         let outcome = go(self, self.free_move_stop(motion))?;
-        let Some(stopped) = outcome.detection else {
+        let Some(stopped) = outcome.detection.clone().filter(|_| watched) else {
             return Ok(outcome);
         };
         self.after_free_move_stop(motion, stopped)?;
