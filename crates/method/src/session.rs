@@ -119,7 +119,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// What a free move of kind `motion` watches, starting now. The pads only in travels
     /// that start clear of every touch: a move off a touch would stop at once, and a held
     /// object can rest against the arm's own pads.
-    pub fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
+    fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
         let FreeMoveWatch::SkinAndForce { force_n, .. } = self.config.motion.free_move_watch else {
             return StopWhen::NEVER;
         };
