@@ -342,11 +342,11 @@ pub enum FreeMoveWatch {
     /// Nothing: the robot's own force limit alone stops it (the paper is silent).
     Blind,
     /// Ours: every arm pad (travels starting clear of any touch) and the wrist force above
-    /// `force_n` (travels and the carry). A move that stops is an
-    /// unexplained touch on the map; the tool climbs `climb_m` straight up and the move runs
-    /// once more from there. Stopped again, it goes on unwatched, guarded by the robot's own
-    /// force limit: the cans beside the base touch the stretched arm's way home wherever it
-    /// climbs, and a run must not end for it.
+    /// `force_n` (travels and the carry). A move that stops is an unexplained touch on the
+    /// map; the tool climbs `climb_m` straight up and the move runs once more from there.
+    /// Stopped again, it goes on unwatched, guarded by the robot's own force limit: the cans
+    /// beside the base touch the stretched arm's way home wherever it climbs, and a run must
+    /// not end for it.
     SkinAndForce { force_n: f64, climb_m: f64 },
 }
 

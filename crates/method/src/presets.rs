@@ -276,7 +276,7 @@ pub fn map() -> MethodConfig {
                 max_height_m: 0.75,
             },
             // Departure: no motion blind. 40 N is far over the wrist's noise and the tool's
-            // inertia at travel speed, and over the heaviest object held (1.1 kg), and well
+            // inertia at travel speed, and over the heaviest object held (1.0 kg), and well
             // under the robot's 150 N protective stop; 20 cm up clears the tallest object
             // from a stop at the travel height.
             free_move_watch: FreeMoveWatch::SkinAndForce {

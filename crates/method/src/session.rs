@@ -101,13 +101,16 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         motion: FreeMove,
         go: impl Fn(&mut Self, StopWhen) -> Step<MotionOutcome>,
     ) -> Step<MotionOutcome> {
-        // Unwatched, a stop is the robot's own, and the method goes on from there as it did.
-        let watched = self.config.motion.free_move_watch != FreeMoveWatch::Blind;
+        let FreeMoveWatch::SkinAndForce { climb_m, .. } = self.config.motion.free_move_watch else {
+            // Unwatched, a stop is the robot's own, and the method goes on from there.
+            return go(self, StopWhen::NEVER);
+        };
         let outcome = go(self, self.free_move_stop(motion))?;
-        let Some(stopped) = outcome.detection.clone().filter(|_| watched) else {
+        let Some(stopped) = outcome.detection else {
             return Ok(outcome);
         };
-        self.after_free_move_stop(motion, stopped)?;
+        self.emit_free_move_stop(motion, stopped);
+        self.climb(climb_m)?;
         let outcome = go(self, self.free_move_stop(motion))?;
         let Some(stopped) = outcome.detection else {
             return Ok(outcome);
@@ -129,12 +132,9 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         }
     }
 
-    /// A stopped free move on the map, and the tool straight up out of whatever stopped it.
-    fn after_free_move_stop(&mut self, motion: FreeMove, stopped: Detection) -> Step<()> {
-        self.emit_free_move_stop(motion, stopped);
-        let FreeMoveWatch::SkinAndForce { climb_m, .. } = self.config.motion.free_move_watch else {
-            return Ok(());
-        };
+    /// The tool `climb_m` straight up, out of whatever stopped it; skipped where the arm
+    /// cannot drive it.
+    fn climb(&mut self, climb_m: f64) -> Step<()> {
         let tcp = self.tcp();
         let up = Point3::new(tcp.x, tcp.y, tcp.z + climb_m);
         let speed = LinearMoveSettings::at_speed(self.config.motion.descend_speed_m_s);

@@ -150,7 +150,9 @@ fn above_every_obstacle(workcell: &Workcell, frames: &LinkFrames, finger_opening
     let cell = &workcell.cell;
     let top = cell.basket_rim_z_m.max(0.0).max(cell.safety_plane_z_m);
     lowest_arm_point(&workcell.capsules, frames) > top
-        && gripper_lowest_points(workcell, frames, finger_opening_m).all(|p| p.z > top)
+        && gripper_lowest_points(workcell, frames, finger_opening_m)
+            .iter()
+            .all(|p| p.z > top)
 }
 
 /// The lowest corner of each of the gripper's boxes at `frames`, in the world.
@@ -158,13 +160,12 @@ fn gripper_lowest_points(
     workcell: &Workcell,
     frames: &LinkFrames,
     finger_opening_m: f64,
-) -> impl Iterator<Item = Point3<f64>> {
+) -> [Point3<f64>; 3] {
     let flange = frames.flange();
     workcell
         .gripper
         .boxes(finger_opening_m)
-        .into_iter()
-        .map(move |(centre, half)| {
+        .map(|(centre, half)| {
             // Each axis of the box taken to the side that points down.
             let down: Vector3<f64> = (0..3)
                 .map(|i| {
@@ -191,7 +192,7 @@ pub fn lowest_gripper_over_table_along(
         .flat_map(|k| {
             let t = (k as f64 * step_s).min(trajectory.duration());
             let frames = workcell.arm.link_frames(&trajectory.joints_at(t));
-            gripper_lowest_points(workcell, &frames, finger_opening_m).collect::<Vec<_>>()
+            gripper_lowest_points(workcell, &frames, finger_opening_m)
         })
         .filter(|p| table.contains(p.xy()))
         .map(|p| p.z)
