@@ -286,22 +286,23 @@ impl SimRobot {
 
             let pending_stop = stop_tick.filter(|_| !stopped);
             let end_s = start_s + trajectory.duration().max(min_duration_s);
-            let ticks = self.free_jump_ticks(pending_stop, end_s);
             let frames_now = self.workcell.arm.link_frames(&self.joints);
-            let q_far = trajectory.joints_at((self.ticks + ticks) as f64 * self.tick_s() - start_s);
-            let frames_far = self.workcell.arm.link_frames(&q_far);
-            let fast = !wait_for_gripper
-                && self.in_free_space(&frames_now, &frames_far)
-                && !(watch_clearance && self.collision_at(&frames_far).is_some());
-            let ticks = if fast { ticks } else { 1 };
-
-            let t_rel = (self.ticks + ticks) as f64 * self.tick_s() - start_s;
-            let q_next = trajectory.joints_at(t_rel);
-            let frames_next = if fast {
-                frames_far
-            } else {
-                self.workcell.arm.link_frames(&q_next)
+            let object_aabbs = self.world.object_aabbs();
+            let jump = FreeJump {
+                ticks: self.free_jump_ticks(pending_stop, end_s),
+                start_s,
+                watch_clearance,
             };
+            let far = (!wait_for_gripper)
+                .then(|| self.free_space_jump(&frames_now, &object_aabbs, &trajectory, &jump))
+                .flatten();
+            let fast = far.is_some();
+            let ticks = if fast { jump.ticks } else { 1 };
+            let t_rel = (self.ticks + ticks) as f64 * self.tick_s() - start_s;
+            let (q_next, frames_next) = far.unwrap_or_else(|| {
+                let q_next = trajectory.joints_at(t_rel);
+                (q_next, self.workcell.arm.link_frames(&q_next))
+            });
             if watch_clearance && let Some(collision) = self.collision_at(&frames_next) {
                 // The table stops the link where it strikes: the arm halts at its last clear
                 // pose.
@@ -317,7 +318,7 @@ impl SimRobot {
                 self.world.place_robot(&frames_next, &linear, &angular);
                 self.stats.free_space_ticks += ticks;
             } else {
-                self.solver_step(&frames_now, &frames_next)?;
+                self.solver_step(&frames_now, &frames_next, &object_aabbs)?;
             }
             self.joints = q_next;
             self.note_pose(&frames_next);
@@ -406,12 +407,13 @@ impl SimRobot {
         &mut self,
         frames_now: &LinkFrames,
         frames_next: &LinkFrames,
+        object_aabbs: &[Aabb],
     ) -> Result<(), HardwareError> {
         let dt = self.tick_s();
         self.gripper.drive(&mut self.world, dt, &self.config);
         self.world.drive_arm(frames_next);
         let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
-            || !self.gripper_clear_of_objects(frames_now, frames_next);
+            || !self.gripper_clear_of_objects(frames_now, frames_next, object_aabbs);
         let iterations = if gripper_busy {
             self.config.solver_iterations
         } else {
@@ -473,44 +475,71 @@ impl SimRobot {
         }
     }
 
-    /// Nothing can touch anything before the robot reaches `frames_next`: every object rests,
-    /// the gripper holds still, and no arm capsule or the gripper's envelope comes within the
-    /// margin of an object. The pads do not count: the skin is read from the geometry at its
-    /// own rate on either path, and a pad touching a resting object moves nothing.
-    fn in_free_space(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
+    /// Where the fast path carries the robot in one jump (`jump.ticks` on), or `None` when this
+    /// stretch needs the solver. Free space: every object rests, the gripper holds still, and
+    /// no arm capsule or the gripper's envelope comes within the margin of an object before
+    /// the jump's end. The pads do not count: the skin is read from the geometry at its own
+    /// rate on either path, and a pad touching a resting object moves nothing. The conditions
+    /// that need no look ahead come first, so a solver step does not pay for the jump's pose.
+    fn free_space_jump(
+        &self,
+        frames_now: &LinkFrames,
+        object_aabbs: &[Aabb],
+        trajectory: &Trajectory,
+        jump: &FreeJump,
+    ) -> Option<(Joints, LinkFrames)> {
         if !self.config.free_space_fast_path
             || self.settling
             || !self.world.objects_at_rest(&self.config)
             || !self.gripper.idle(&self.world)
+            || !self.robot_clear_of_objects(frames_now, object_aabbs, 0.0)
         {
-            return false;
+            return None;
         }
+        let t_rel = (self.ticks + jump.ticks) as f64 * self.tick_s() - jump.start_s;
+        let q_far = trajectory.joints_at(t_rel);
+        let frames_far = self.workcell.arm.link_frames(&q_far);
         let sweep_m = Link::ALL
             .iter()
             .map(|&link| {
-                let (a, b) = (frames_now.pose(link), frames_next.pose(link));
+                let (a, b) = (frames_now.pose(link), frames_far.pose(link));
                 (a.translation.vector - b.translation.vector).norm()
                     + a.rotation.angle_to(&b.rotation) * MAX_LINK_LEVER_M
             })
             .fold(0.0, f64::max);
-        let objects = self
-            .world
-            .object_bounds(self.config.free_space_margin_m + sweep_m);
-        let gripper = self.world.gripper_part_bounds(frames_now);
+        let clear = self.robot_clear_of_objects(frames_now, object_aabbs, sweep_m)
+            && !(jump.watch_clearance && self.collision_at(&frames_far).is_some());
+        clear.then_some((q_far, frames_far))
+    }
+
+    /// No arm capsule or gripper box at `frames` within the free-space margin plus `sweep_m`
+    /// of any object. Looser bounds only ever meet more, so a pose that fails with no sweep
+    /// fails with any.
+    fn robot_clear_of_objects(
+        &self,
+        frames: &LinkFrames,
+        object_aabbs: &[Aabb],
+        sweep_m: f64,
+    ) -> bool {
+        let objects = loosened(object_aabbs, self.config.free_space_margin_m + sweep_m);
+        let gripper = self.world.gripper_part_bounds(frames);
         objects.is_empty()
             || !(gripper_meets(&gripper, &objects)
-                || capsules_meet(frames_now, &self.workcell.capsules, &objects))
+                || capsules_meet(frames, &self.workcell.capsules, &objects))
     }
 
     /// The gripper's envelope cannot come within the free-space margin of any object between
     /// the two poses.
-    fn gripper_clear_of_objects(&self, frames_now: &LinkFrames, frames_next: &LinkFrames) -> bool {
+    fn gripper_clear_of_objects(
+        &self,
+        frames_now: &LinkFrames,
+        frames_next: &LinkFrames,
+        object_aabbs: &[Aabb],
+    ) -> bool {
         let (a, b) = (frames_now.flange(), frames_next.flange());
         let sweep_m = (a.translation.vector - b.translation.vector).norm()
             + a.rotation.angle_to(&b.rotation) * self.workcell.gripper.finger_centre_z_m;
-        let objects = self
-            .world
-            .object_bounds(self.config.free_space_margin_m + sweep_m);
+        let objects = loosened(object_aabbs, self.config.free_space_margin_m + sweep_m);
         !gripper_meets(&self.world.gripper_part_bounds(frames_now), &objects)
     }
 
@@ -658,6 +687,18 @@ impl SimRobot {
         self.execute(hold, StopWhen::NEVER, 0.0, true, true)?;
         Ok(self.gripper_state())
     }
+}
+
+fn loosened(aabbs: &[Aabb], margin_m: f64) -> Vec<Aabb> {
+    aabbs.iter().map(|a| a.loosened(margin_m as f32)).collect()
+}
+
+/// One look ahead of the fast path: how far, from which motion start, and whether the
+/// motion watches the table's clearance.
+struct FreeJump {
+    ticks: u64,
+    start_s: f64,
+    watch_clearance: bool,
 }
 
 fn gripper_meets(parts: &[Aabb], objects: &[Aabb]) -> bool {

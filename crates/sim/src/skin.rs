@@ -97,11 +97,17 @@ impl SkinSensor {
     /// zero where nothing touches.
     pub fn compression_m(&self, frames: &LinkFrames, world: &World) -> [f64; PAD_COUNT] {
         let mut compression = [0.0f64; PAD_COUNT];
+        // Each object shape's bounds once per sample, not once per pad.
+        let objects: Vec<(&Collider, Aabb)> = world
+            .object_shapes()
+            .map(|(_, collider)| (collider, collider.compute_aabb()))
+            .collect();
         for (pad, depth) in self.pads.iter().zip(compression.iter_mut()) {
             let pose = to_engine_pose(&(frames.pose(pad.layout.link) * pad.local));
             let bounds = pad.shape.aabb(&pose);
-            for (_, collider) in world.object_shapes() {
-                if let Some(d) = penetration(&pose, &pad.shape, &bounds, collider, 0.0) {
+            for (collider, collider_bounds) in &objects {
+                let object = (*collider, collider_bounds);
+                if let Some(d) = penetration(&pose, &pad.shape, &bounds, object, 0.0) {
                     *depth = depth.max(d);
                 }
             }
@@ -109,8 +115,9 @@ impl SkinSensor {
         // The gripper channel: contact within a thin band of the gripper's rigid surface.
         for (pose, shape) in world.gripper_shapes() {
             let bounds = shape.compute_aabb(&pose);
-            for (_, collider) in world.object_shapes() {
-                if let Some(d) = penetration(&pose, shape, &bounds, collider, self.gripper_band_m) {
+            for (collider, collider_bounds) in &objects {
+                let object = (*collider, collider_bounds);
+                if let Some(d) = penetration(&pose, shape, &bounds, object, self.gripper_band_m) {
                     let depth = &mut compression[GRIPPER_PAD];
                     *depth = depth.max(d + self.gripper_band_m);
                 }
@@ -120,18 +127,18 @@ impl SkinSensor {
     }
 }
 
-/// How deep `collider` reaches into the shape at `pose` (negative: a gap smaller than
-/// `prediction_m`); `None` if farther.
+/// How deep `collider` (with its bounds) reaches into the shape at `pose` with `bounds`
+/// (negative: a gap smaller than `prediction_m`); `None` if farther.
 fn penetration(
     pose: &rapier3d::math::Pose,
     shape: &dyn rapier3d::parry::shape::Shape,
     bounds: &Aabb,
-    collider: &Collider,
+    (collider, collider_bounds): (&Collider, &Aabb),
     prediction_m: f64,
 ) -> Option<f64> {
     if !bounds
         .loosened(prediction_m as f32)
-        .intersects(&collider.compute_aabb())
+        .intersects(collider_bounds)
     {
         return None;
     }

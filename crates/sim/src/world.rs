@@ -11,7 +11,7 @@
 //! wrench.
 
 use nalgebra::{Point3, Vector3};
-use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::prelude::*;
 
 use blindgrasp_model::Pose;
@@ -564,10 +564,10 @@ impl World {
         gap
     }
 
-    /// Bounds of every object, loosened by `margin_m`.
-    pub fn object_bounds(&self, margin_m: f64) -> Vec<Aabb> {
+    /// Bounds of every object's shapes, in the order of `object_shapes`.
+    pub fn object_aabbs(&self) -> Vec<Aabb> {
         self.object_shapes()
-            .map(|(_, c)| c.compute_aabb().loosened(margin_m as f32))
+            .map(|(_, c)| c.compute_aabb())
             .collect()
     }
 
