@@ -216,18 +216,28 @@ fn a_can_near_the_base_never_drives_the_arm_into_the_table() {
 }
 
 /// The paper's method as published, in our world: its probe, as high as the touched pad's
-/// lowest point, tips the can over before the wrist feels it (docs/fidelity.md), and the judge
-/// says so.
+/// lowest point, pushes the can away before the wrist feels it (docs/fidelity.md), and the
+/// judge says so: the can is tipped over, or localized where it no longer stands.
 #[test]
-fn the_papers_high_probe_tips_the_can_over_and_the_judge_says_so() {
+fn the_papers_high_probe_pushes_the_can_away_and_the_judge_says_so() {
     use blindgrasp_experiments::judge::Cause;
     use blindgrasp_method::Phase;
     let result = run(&Scene::default(), "paper");
     let can = &result.objects[0];
-    assert_eq!(can.outcome, Outcome::LyingOnTable);
+    assert_eq!(can.outcome, Outcome::LyingOnTable, "{can:?}");
     let problem = can.problem.expect("a cause");
-    assert_eq!(problem.cause, Cause::KnockedOverByItsOwnHandling);
+    assert!(
+        matches!(
+            problem.cause,
+            Cause::KnockedOverByItsOwnHandling | Cause::LocalizedOff
+        ),
+        "{problem:?}"
+    );
     assert_eq!(problem.phase, Phase::Localization);
+    if let Some([x, y]) = can.true_centre_at_estimate {
+        let pushed_m = (x - can.x).hypot(y - can.y);
+        assert!(pushed_m > 0.05, "pushed only {pushed_m:.3} m");
+    }
     assert_eq!(result.objects_placed, 0);
 }
 
@@ -389,6 +399,7 @@ fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
 
 #[test]
 fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
+    use blindgrasp_experiments::judge::{Cause, Motion};
     use blindgrasp_method::config::{FreeMoveWatch, TravelRoute};
     // A position run at (−0.26, 0.50): from the end of the orthogonal sweep to the grasp's
     // start 20 cm along +x the tool turns from pointing down to pointing along −x, and the
@@ -417,11 +428,17 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     };
     assert_eq!(count(&stopped, on_force), 1);
 
-    // Direct and blind, the robot's own force limit stops it.
+    // Direct and blind, the swing goes through the can's top and knocks it over.
     direct.config.motion.free_move_watch = FreeMoveWatch::Blind;
     let through = run_method(&scene, &direct);
-    assert_ne!(through.objects[0].outcome, Outcome::Placed);
-    assert!(through.force_limit_stops > 0);
+    let can = &through.objects[0];
+    assert_eq!(can.outcome, Outcome::LyingOnTable, "{can:?}");
+    assert_eq!(
+        can.problem.as_ref().map(|p| (p.cause, p.motion)),
+        Some((Cause::KnockedOverByItsOwnHandling, Some(Motion::JointMove))),
+        "{can:?}"
+    );
+    assert_eq!(count(&through, |e| matches!(e, Event::FreeMoveStopped { .. })), 0);
 }
 
 /// A straight move as the method commanded it and how it ended.

@@ -5,7 +5,7 @@
 //! lifts 0.2 m and carries 0.5 m at 0.5 m/s. Slip is the motion of the object's grasp point
 //! relative to the gripper body during the carry.
 //!
-//! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,12,40,coulomb 30,8,40,simple
+//! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,4,3,40,coulomb 60,12,1,40,coulomb
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::Pose;
@@ -19,16 +19,20 @@ use nalgebra::{Point3, Translation3, Vector2, Vector3};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings: Vec<String> = std::env::args().skip(1).collect();
     if settings.is_empty() {
-        return Err("give settings as HZ,ITERATIONS,FORCE_N,coulomb|simple".into());
+        return Err("give settings as HZ,SUBSTEPS,PASSES,FORCE_N,coulomb|simple".into());
     }
     for setting in settings {
         let fields: Vec<&str> = setting.split(',').collect();
-        let [hz, iterations, force, friction] = fields[..] else {
+        let [hz, substeps, passes, force, friction] = fields[..] else {
             return Err(format!("bad setting `{setting}`").into());
         };
+        let substeps: usize = substeps.parse()?;
+        // Clear of the objects, half the substeps, as in `SimConfig::default`.
         let config = SimConfig {
             contact_natural_frequency_hz: hz.parse()?,
-            solver_iterations: iterations.parse()?,
+            solver_substeps: substeps,
+            solver_substeps_free_gripper: substeps.div_ceil(2),
+            solver_pgs_iterations: passes.parse()?,
             coulomb_friction: friction == "coulomb",
             ..SimConfig::default()
         };

@@ -8,16 +8,22 @@ pub struct SimConfig {
     /// welded palm and 12 iterations; the grasp sweep in BENCHMARKS.md), and it divides the
     /// skin's 30 Hz exactly.
     pub physics_rate_hz: f64,
-    /// Solver iterations per step, and the stiffness of contacts between moving bodies (the
-    /// natural frequency of the solver's contact spring; rapier's default is 30 Hz, twice that
-    /// against fixed bodies). Chosen by a sweep of lateral 40 N grasps on the five objects,
-    /// lifted and carried 0.5 m at 0.5 m/s (BENCHMARKS.md): at 30 Hz the fingers sink up to
-    /// 7 mm into the block; 60 Hz with 12 iterations kept every object with under 4 mm of slip
-    /// and about 1.5 mm of penetration, at 20 % more cost per step than 8 iterations.
-    pub solver_iterations: usize,
-    /// Iterations while the gripper neither squeezes nor is near any object: the arm's pushes
+    /// Solver substeps per physics step (rapier's `num_solver_iterations`: each substep
+    /// rebuilds the constraints, solves and integrates), the solver passes within each
+    /// substep, and the stiffness of contacts between moving bodies (the natural frequency of
+    /// the solver's contact spring; rapier's default is 30 Hz, twice that against fixed
+    /// bodies). Chosen by a sweep of lateral 40 N grasps on the five objects, lifted and
+    /// carried 0.5 m at 0.5 m/s, and of the probe's finger pushed into each (`grasp_sweep`,
+    /// `probe_push`; BENCHMARKS.md): at 30 Hz the fingers sink up to 7 mm into the block;
+    /// 60 Hz held every object with under 1.5 mm of slip. 4 substeps of 3 passes hold and
+    /// feel as 12 substeps of 1 did (the earlier setting), at two thirds of the cost: the
+    /// substeps' constraint rebuilds, the RG6's three joints most of all, were a third of
+    /// each step.
+    pub solver_substeps: usize,
+    pub solver_pgs_iterations: usize,
+    /// Substeps while the gripper neither squeezes nor is near any object: the arm's pushes
     /// need fewer (the gripper's three joints are most of the solver's work).
-    pub solver_iterations_free_gripper: usize,
+    pub solver_substeps_free_gripper: usize,
     pub contact_natural_frequency_hz: f64,
     /// One Coulomb friction constraint per contact point, solved in the stabilization pass
     /// too, instead of rapier's default simplified model (one per four contacts plus a twist):
@@ -53,8 +59,9 @@ impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             physics_rate_hz: 240.0,
-            solver_iterations: 12,
-            solver_iterations_free_gripper: 6,
+            solver_substeps: 4,
+            solver_pgs_iterations: 3,
+            solver_substeps_free_gripper: 2,
             contact_natural_frequency_hz: 60.0,
             coulomb_friction: true,
             contact_recycle_distance_m: 5e-4,

@@ -414,12 +414,12 @@ impl SimRobot {
         self.world.drive_arm(frames_next);
         let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
             || !self.gripper_clear_of_objects(frames_now, frames_next, object_aabbs);
-        let iterations = if gripper_busy {
-            self.config.solver_iterations
+        let substeps = if gripper_busy {
+            self.config.solver_substeps
         } else {
-            self.config.solver_iterations_free_gripper
+            self.config.solver_substeps_free_gripper
         };
-        self.world.step(iterations);
+        self.world.step(substeps);
         self.stats.physics_steps += 1;
         match self.world.implausible_state() {
             Some(reason) => Err(HardwareError::Physics(format!(

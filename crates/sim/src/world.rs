@@ -88,7 +88,8 @@ impl World {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::new(0.0, 0.0, -9.81);
         physics.integration_parameters.dt = config.physics_dt_s() as f32;
-        physics.integration_parameters.num_solver_iterations = config.solver_iterations;
+        physics.integration_parameters.num_solver_iterations = config.solver_substeps;
+        physics.integration_parameters.num_internal_pgs_iterations = config.solver_pgs_iterations;
         let hz = config.contact_natural_frequency_hz as f32;
         physics
             .integration_parameters
@@ -249,8 +250,9 @@ impl World {
         }
     }
 
-    pub fn step(&mut self, solver_iterations: usize) {
-        self.physics.integration_parameters.num_solver_iterations = solver_iterations;
+    /// One physics step in `substeps` solver substeps (rapier's `num_solver_iterations`).
+    pub fn step(&mut self, substeps: usize) {
+        self.physics.integration_parameters.num_solver_iterations = substeps;
         self.resist_rolling();
         self.physics.step();
     }
@@ -433,7 +435,7 @@ impl World {
         };
         let params = &self.physics.integration_parameters;
         // The joint's impulses act on its first body (the flange); the gripper feels the
-        // opposite.
+        // opposite. They are the last substep's, so the force is impulse / substep length.
         let scale = -(params.num_solver_iterations as f64) / params.dt as f64;
         let i = joint.impulses.map(|v| v as f64 * scale);
         let rotation = from_engine_pose(flange.position()).rotation;
