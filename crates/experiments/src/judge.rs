@@ -468,9 +468,11 @@ pub fn attribute(
         let (before, after) = (pair[0].objects[i], pair[1].objects[i]);
         let (t, motion) = (pair[1].time_s, Some(pair[1].motion));
         let context = context_at(pair[0].time_s);
+        // Held: truly between the fingers at a grasp that held, whatever the method aimed at.
+        let held = story.held_s[i].is_some_and(|h| h <= t);
         if !before.lying && after.lying && !after.in_basket {
             let cause = match (context.phase, context.target) {
-                (Phase::Placing, Some(j)) if j == i => Cause::LostFromGripper,
+                (Phase::Placing, _) if held => Cause::LostFromGripper,
                 (Phase::Placing, _) => Cause::KnockedOverDuringCarry,
                 (_, Some(j)) if j == i => Cause::KnockedOverByItsOwnHandling,
                 (_, Some(_)) => Cause::KnockedOverHandlingAnother,
@@ -495,8 +497,7 @@ pub fn attribute(
             problems.push(problem(Cause::PushedOffTable, t, motion));
         }
         if !before.off_table && after.off_table {
-            let held = story.held_s[i].is_some_and(|h| h <= t);
-            let cause = if held && context.target == Some(i) {
+            let cause = if held && context.phase == Phase::Placing {
                 Cause::LostFromGripper
             } else {
                 Cause::PushedOffTable
@@ -644,6 +645,35 @@ mod tests {
         let (outcome, problem) = attribute(0, &samples, &story, false);
         assert_eq!(outcome, Outcome::LyingOnTable);
         assert_eq!(problem.unwrap().cause, Cause::LostFromGripper);
+    }
+
+    /// The method aims at object 0, its grasp closes on object 1 (a neighbour that stood in
+    /// the jaws' way), and object 0 falls over during the carry: knocked over, never held.
+    #[test]
+    fn the_aimed_at_object_falling_during_a_carry_of_another_was_never_in_the_gripper() {
+        let (aimed, taken) = (standing(0.0), standing(-0.2));
+        let up = ObjectState { z_m: 0.3, ..taken };
+        let fallen = ObjectState {
+            lying: true,
+            z_m: 0.04,
+            ..aimed
+        };
+        let samples = vec![
+            sample(0.0, Motion::Wait, vec![aimed, taken]),
+            sample(20.0, Motion::LinearMove, vec![aimed, up]),
+            sample(24.0, Motion::LinearMove, vec![fallen, up]),
+        ];
+        let mut story = story(vec![
+            context(0.0, Phase::RoughScan, None),
+            context(15.0, Phase::Grasping, Some(0)),
+            context(19.0, Phase::Placing, Some(0)),
+        ]);
+        story.held_s[1] = Some(19.0);
+        let (outcome, problem) = attribute(0, &samples, &story, false);
+        assert_eq!(outcome, Outcome::LyingOnTable);
+        let problem = problem.unwrap();
+        assert_eq!(problem.cause, Cause::KnockedOverDuringCarry);
+        assert_eq!(problem.handling, Some(0));
     }
 
     #[test]

@@ -290,16 +290,17 @@ fn a_shadowed_object_is_found_by_descending_again_where_one_was_cleared() {
 
 #[test]
 fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_at() {
-    // A triple of the tuned campaign (repetition 0 of chips can + mustard + Windex): the
-    // approach to the mustard bottle starts on the Windex bottle, the open fingers come down
-    // around it, and the grasp closes on the Windex, which is carried and let go over the
-    // basket. The judge once called it pushed in, because the method was aiming at the
-    // mustard.
+    // A triple of the tuned campaign (repetition 0 of chips can + bleach + Windex): the
+    // approach to the bleach bottle starts 20 cm out on −x, on the Windex bottle; the open
+    // fingers come down around it and the grasp closes with the Windex between them, which is
+    // carried and let go over the basket; the bleach falls over during the carry. The judge
+    // once called the Windex pushed in, and the bleach lost from the gripper, because the
+    // method was aiming at the bottle in the middle.
     let scene = Scene::from_toml(
-        "seed = 4184440282627414671\n\
-         [[object]]\nkind = \"chips_can\"\nx = 0.2483548120572343\ny = 0.7501139079010425\nyaw_deg = -1.5123650840113845\n\
-         [[object]]\nkind = \"mustard_bottle\"\nx = -0.002285669073732747\ny = 0.6011801217375563\nyaw_deg = 0.3294270938349184\n\
-         [[object]]\nkind = \"windex_bottle\"\nx = -0.19945263624973056\ny = 0.5495470834223215\nyaw_deg = -1.3335067456634686\n",
+        "seed = 6157725879959488329\n\
+         [[object]]\nkind = \"chips_can\"\nx = 0.2472560395991471\ny = 0.7503524251207645\nyaw_deg = 0.17867832074334933\n\
+         [[object]]\nkind = \"bleach_cleanser\"\nx = 0.0012475986416546224\ny = 0.601553814605715\nyaw_deg = -1.6148798859100069\n\
+         [[object]]\nkind = \"windex_bottle\"\nx = -0.19799138982667283\ny = 0.5524228508300906\nyaw_deg = 1.6085838561720411\n",
         &blindgrasp_model::geometry::Cell::default(),
     )
     .unwrap();
@@ -312,6 +313,13 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
     );
     assert_eq!(windex.outcome, Outcome::Placed, "{windex:?}");
     assert!(!windex.pushed_in);
+    // The bleach was aimed at but never held: knocked over, not lost from the gripper.
+    let bleach = &result.objects[1];
+    assert_eq!(
+        bleach.problem.as_ref().map(|p| p.cause),
+        Some(blindgrasp_experiments::judge::Cause::KnockedOverDuringCarry),
+        "{bleach:?}"
+    );
 }
 
 #[test]
@@ -438,7 +446,10 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
         Some((Cause::KnockedOverByItsOwnHandling, Some(Motion::JointMove))),
         "{can:?}"
     );
-    assert_eq!(count(&through, |e| matches!(e, Event::FreeMoveStopped { .. })), 0);
+    assert_eq!(
+        count(&through, |e| matches!(e, Event::FreeMoveStopped { .. })),
+        0
+    );
 }
 
 /// A straight move as the method commanded it and how it ended.

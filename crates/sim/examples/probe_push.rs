@@ -13,12 +13,12 @@
 //! cargo run --release -p blindgrasp-sim --example probe_push -- 4,3 12,1
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_model::Pose;
 use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
-use blindgrasp_model::Pose;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use std::sync::Arc;
@@ -108,7 +108,11 @@ fn push(kind: ObjectKind, config: SimConfig, threshold_n: f64) -> Result<Option<
     let mut robot = robot(kind, PUSHED_AT, config)?;
     robot.open_gripper(0.15)?;
     let start = Point3::new(PUSHED_AT[0], PUSHED_AT[1] + 0.18, 0.045);
-    go_to(&mut robot, start + Vector3::z() * 0.2, tool_down(Vector2::y()))?;
+    go_to(
+        &mut robot,
+        start + Vector3::z() * 0.2,
+        tool_down(Vector2::y()),
+    )?;
     let slow = LinearMoveSettings::at_speed(0.1);
     robot.move_linear(start, slow, StopWhen::NEVER)?;
     let gap_m = robot.gripper_object_gap_m();
@@ -131,7 +135,11 @@ fn hold(kind: ObjectKind, config: SimConfig) -> Result<(f64, f64)> {
     let mut robot = robot(kind, HELD_AT, config)?;
     robot.open_gripper(0.15)?;
     let centre = Point3::new(HELD_AT[0], HELD_AT[1], 0.10);
-    go_to(&mut robot, centre - Vector3::x() * 0.25, lateral(Vector2::x()))?;
+    go_to(
+        &mut robot,
+        centre - Vector3::x() * 0.25,
+        lateral(Vector2::x()),
+    )?;
     let slow = LinearMoveSettings::at_speed(0.1);
     robot.move_linear(centre, slow, StopWhen::NEVER)?;
     robot.close_gripper(40.0)?;
