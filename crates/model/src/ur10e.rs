@@ -215,27 +215,52 @@ impl Ur10e {
     /// limits, each joint taken at the 2π-equivalent nearest to `reference`; cheapest to reach
     /// from `reference` first ([`Joints::motion_cost`]).
     pub fn inverse_all(&self, flange: &Pose, reference: &Joints) -> Result<Vec<Joints>, IkError> {
-        let raw = self.raw_solutions(&(world_from_dh_base().inverse() * flange), reference[5])?;
-        let mut solutions: Vec<Joints> = raw
+        let mut solutions: Vec<Joints> = self
+            .candidates_by_cost(flange, reference)?
             .into_iter()
-            .filter_map(|q| self.wrap_into_limits(&q, reference))
-            .filter(|q| pose_distance(&self.flange_pose(q), flange) < 1e-7)
+            .filter(|q| self.reaches(q, flange))
             .collect();
         if solutions.is_empty() {
             return Err(IkError::OutsideJointLimits);
         }
-        solutions.sort_by(|a, b| {
-            a.motion_cost(reference)
-                .partial_cmp(&b.motion_cost(reference))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
         solutions.dedup_by(|a, b| a.distance(b) < 1e-9);
         Ok(solutions)
     }
 
-    /// The inverse-kinematics solution cheapest to reach from `reference`.
+    /// The inverse-kinematics solution cheapest to reach from `reference`: the first of
+    /// [`Self::inverse_all`], checked by forward kinematics one candidate at a time (a linear
+    /// move solves this at every tick).
     pub fn inverse_nearest(&self, flange: &Pose, reference: &Joints) -> Result<Joints, IkError> {
-        Ok(self.inverse_all(flange, reference)?[0])
+        self.candidates_by_cost(flange, reference)?
+            .into_iter()
+            .find(|q| self.reaches(q, flange))
+            .ok_or(IkError::OutsideJointLimits)
+    }
+
+    /// The closed-form solutions wrapped into the limits, cheapest from `reference` first
+    /// (a stable sort: equal costs keep the closed form's order), not yet checked.
+    fn candidates_by_cost(
+        &self,
+        flange: &Pose,
+        reference: &Joints,
+    ) -> Result<Vec<Joints>, IkError> {
+        let raw = self.raw_solutions(&(world_from_dh_base().inverse() * flange), reference[5])?;
+        let mut candidates: Vec<Joints> = raw
+            .into_iter()
+            .filter_map(|q| self.wrap_into_limits(&q, reference))
+            .collect();
+        candidates.sort_by(|a, b| {
+            a.motion_cost(reference)
+                .partial_cmp(&b.motion_cost(reference))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        Ok(candidates)
+    }
+
+    /// Whether `q` really puts the flange at `flange` (a closed-form branch can be spurious
+    /// at a singularity).
+    fn reaches(&self, q: &Joints, flange: &Pose) -> bool {
+        pose_distance(&self.flange_pose(q), flange) < 1e-7
     }
 
     /// The eight closed-form solutions (Hawkins, "Analytic inverse kinematics for the Universal

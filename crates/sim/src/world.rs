@@ -75,6 +75,8 @@ pub(crate) struct World {
     rolling_surfaces: Vec<(ColliderHandle, f64)>,
     cell: Cell,
     rg6: Rg6,
+    /// Each object shape's bounds with the pose they were computed at (`object_aabbs`).
+    aabb_cache: Vec<Option<(rapier3d::math::Pose, Aabb)>>,
 }
 
 impl World {
@@ -247,6 +249,7 @@ impl World {
             rolling_surfaces,
             cell: workcell.cell,
             rg6: *rg6,
+            aabb_cache: Vec::new(),
         }
     }
 
@@ -567,10 +570,29 @@ impl World {
     }
 
     /// Bounds of every object's shapes, in the order of `object_shapes`.
-    pub fn object_aabbs(&self) -> Vec<Aabb> {
-        self.object_shapes()
-            .map(|(_, c)| c.compute_aabb())
-            .collect()
+    /// Recomputed only for shapes that moved since the last call: resting objects keep theirs.
+    pub fn object_aabbs(&mut self) -> Vec<Aabb> {
+        let mut cache = std::mem::take(&mut self.aabb_cache);
+        let aabbs: Vec<Aabb> = self
+            .object_shapes()
+            .enumerate()
+            .map(|(k, (_, collider))| {
+                let pose = *collider.position();
+                if k >= cache.len() {
+                    cache.resize(k + 1, None);
+                }
+                match cache[k] {
+                    Some((at, aabb)) if at == pose => aabb,
+                    _ => {
+                        let aabb = collider.compute_aabb();
+                        cache[k] = Some((pose, aabb));
+                        aabb
+                    }
+                }
+            })
+            .collect();
+        self.aabb_cache = cache;
+        aabbs
     }
 
     /// Why the solver's state cannot be real, if it cannot: a non-finite value, or an object
