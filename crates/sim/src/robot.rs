@@ -260,10 +260,8 @@ impl SimRobot {
         let start_s = self.now();
         let mut detectors = Detectors::new(&stop, safety, &self.workcell);
         // Only a motion that starts clear can collide: one that starts in contact may leave it.
-        let watch_clearance = safety
-            && self
-                .collision_at(&self.workcell.arm.link_frames(&self.joints))
-                .is_none();
+        let mut frames_now = self.workcell.arm.link_frames(&self.joints);
+        let watch_clearance = safety && self.collision_at(&frames_now).is_none();
         let mut detection: Option<Detection> = None;
         let mut stop_tick: Option<u64> = None;
         let mut stopped = false;
@@ -286,7 +284,6 @@ impl SimRobot {
 
             let pending_stop = stop_tick.filter(|_| !stopped);
             let end_s = start_s + trajectory.duration().max(min_duration_s);
-            let frames_now = self.workcell.arm.link_frames(&self.joints);
             let object_aabbs = self.world.object_aabbs();
             let jump = FreeJump {
                 ticks: self.free_jump_ticks(pending_stop, end_s),
@@ -322,6 +319,7 @@ impl SimRobot {
             }
             self.joints = q_next;
             self.note_pose(&frames_next);
+            frames_now = frames_next;
 
             let fired = self
                 .sample_sensors(fast, &trajectory, start_s, &stop, &mut detectors)
