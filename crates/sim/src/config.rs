@@ -5,8 +5,8 @@
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
     /// Physics step rate. At 240 Hz a 40 N lateral squeeze holds every object (with the
-    /// welded palm and 12 iterations; the grasp sweep in BENCHMARKS.md), and it divides the
-    /// skin's 30 Hz exactly.
+    /// welded palm; the grasp sweep in BENCHMARKS.md), and it divides the skin's 30 Hz
+    /// exactly.
     pub physics_rate_hz: f64,
     /// Solver substeps per physics step (rapier's `num_solver_iterations`: each substep
     /// rebuilds the constraints, solves and integrates), the solver passes within each
@@ -15,10 +15,10 @@ pub struct SimConfig {
     /// bodies). Chosen by a sweep of lateral 40 N grasps on the five objects, lifted and
     /// carried 0.5 m at 0.5 m/s, and of the probe's finger pushed into each (`grasp_sweep`,
     /// `probe_push`; BENCHMARKS.md): at 30 Hz the fingers sink up to 7 mm into the block;
-    /// 60 Hz held every object with under 1.5 mm of slip. 4 substeps of 3 passes hold and
-    /// feel as 12 substeps of 1 did (the earlier setting), at two thirds of the cost: the
-    /// substeps' constraint rebuilds, the RG6's three joints most of all, were a third of
-    /// each step.
+    /// at 60 Hz every object slips under 1.5 mm. 4 substeps of 3 passes hold as firmly
+    /// (worst slip 0.6 mm) and feel a push as promptly as 12 substeps of 1 (the setting
+    /// before), in two thirds of the time: the substeps' constraint rebuilds, the RG6's
+    /// three joints most of all, were a third of the solver's work.
     pub solver_substeps: usize,
     pub solver_pgs_iterations: usize,
     /// Substeps while the gripper neither squeezes nor is near any object: the arm's pushes
