@@ -40,10 +40,14 @@ impl Joints {
     /// How much moving to `other` costs: squared differences weighted towards the big joints,
     /// so that among IK solutions the arm prefers turning its wrist to swinging its shoulder.
     pub fn motion_cost(&self, other: &Joints) -> f64 {
-        const WEIGHTS: [f64; 6] = [9.0, 9.0, 4.0, 1.0, 1.0, 1.0];
         (0..6)
-            .map(|i| WEIGHTS[i] * (self.0[i] - other.0[i]).powi(2))
+            .map(|i| Self::motion_cost_term(i, self.0[i], other.0[i]))
             .sum()
+    }
+    /// Joint `i`'s share of [`Self::motion_cost`].
+    pub fn motion_cost_term(i: usize, from_rad: f64, to_rad: f64) -> f64 {
+        const WEIGHTS: [f64; 6] = [9.0, 9.0, 4.0, 1.0, 1.0, 1.0];
+        WEIGHTS[i] * (from_rad - to_rad).powi(2)
     }
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|v| v.is_finite())

@@ -13,6 +13,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::{Joints, Pose};
 
+mod ik;
+
 /// One standard-DH row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DhRow {
@@ -89,7 +91,12 @@ pub enum IkError {
 /// The UR10e: geometry and limits. Immutable; share it freely.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ur10e {
-    pub dh: [DhRow; 6],
+    dh: [DhRow; 6],
+    /// Each DH row's joint-independent half, `Trans(a, 0, 0) · Rot(x, α)`, computed once:
+    /// forward kinematics runs several times per control tick.
+    dh_fixed: [Isometry3<f64>; 6],
+    world_from_dh_base: Isometry3<f64>,
+    dh_base_from_world: Isometry3<f64>,
     pub limits: JointLimits,
 }
 
@@ -102,8 +109,8 @@ impl Default for Ur10e {
             d_m,
             alpha_rad,
         };
-        Ur10e {
-            dh: [
+        Ur10e::new(
+            [
                 row(0.0, 0.1807, PI / 2.0),
                 row(-0.6127, 0.0, 0.0),
                 row(-0.57155, 0.0, 0.0),
@@ -111,7 +118,7 @@ impl Default for Ur10e {
                 row(0.0, 0.11985, -PI / 2.0),
                 row(0.0, 0.11655, 0.0),
             ],
-            limits: JointLimits {
+            JointLimits {
                 // The authors' lab limits (pyUR).
                 min_rad: [
                     -2.0 * PI,
@@ -143,15 +150,20 @@ impl Default for Ur10e {
                 // motors reach comfortably at our payload (1 kg gripper + ≤ 1 kg object).
                 accel_rad_s2: [2.8, 2.8, 2.8, 5.6, 5.6, 5.6],
             },
-        }
+        )
     }
 }
 
-fn dh_transform(row: &DhRow, theta: f64) -> Isometry3<f64> {
+/// `Trans(0, 0, d) · Rot(z, θ) · fixed`, `fixed` being the row's [`dh_fixed_part`].
+fn dh_transform(row: &DhRow, fixed: &Isometry3<f64>, theta: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(0.0, 0.0, row.d_m),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta),
-    ) * Isometry3::from_parts(
+    ) * fixed
+}
+
+fn dh_fixed_part(row: &DhRow) -> Isometry3<f64> {
+    Isometry3::from_parts(
         Translation3::new(row.a_m, 0.0, 0.0),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), row.alpha_rad),
     )
@@ -171,6 +183,16 @@ fn world_from_dh_base() -> Isometry3<f64> {
 }
 
 impl Ur10e {
+    pub fn new(dh: [DhRow; 6], limits: JointLimits) -> Self {
+        Ur10e {
+            dh,
+            dh_fixed: dh.map(|row| dh_fixed_part(&row)),
+            world_from_dh_base: world_from_dh_base(),
+            dh_base_from_world: world_from_dh_base().inverse(),
+            limits,
+        }
+    }
+
     /// Upper arm up, forearm forward, tool pointing down over the table (pyUR's start pose
     /// with the wrist turned down).
     pub const HOME: Joints = Joints([PI / 2.0, -PI / 2.0, PI / 2.0, -PI / 2.0, -PI / 2.0, 0.0]);
@@ -184,10 +206,10 @@ impl Ur10e {
 
     /// Poses of every link frame (`ur_description` conventions) in the world frame.
     pub fn link_frames(&self, q: &Joints) -> LinkFrames {
-        let base = world_from_dh_base();
+        let base = self.world_from_dh_base;
         let mut dh_frames = [base; 7];
         for i in 0..6 {
-            dh_frames[i + 1] = dh_frames[i] * dh_transform(&self.dh[i], q[i]);
+            dh_frames[i + 1] = dh_frames[i] * dh_transform(&self.dh[i], &self.dh_fixed[i], q[i]);
         }
         // Each ur_description link frame is a DH frame turned about its own x, or the previous
         // DH frame turned by the joint angle (see the derivation in ARCHITECTURE.md).
@@ -204,9 +226,9 @@ impl Ur10e {
 
     /// World pose of the flange (`tool0`).
     pub fn flange_pose(&self, q: &Joints) -> Pose {
-        let mut pose = world_from_dh_base();
+        let mut pose = self.world_from_dh_base;
         for i in 0..6 {
-            pose *= dh_transform(&self.dh[i], q[i]);
+            pose *= dh_transform(&self.dh[i], &self.dh_fixed[i], q[i]);
         }
         pose
     }
@@ -228,9 +250,22 @@ impl Ur10e {
     }
 
     /// The inverse-kinematics solution cheapest to reach from `reference`: the first of
-    /// [`Self::inverse_all`], checked by forward kinematics one candidate at a time (a linear
-    /// move solves this at every tick).
+    /// [`Self::inverse_all`], found without solving the branches that cannot be it (a linear
+    /// move solves this at every tick; see `ik.rs`).
     pub fn inverse_nearest(&self, flange: &Pose, reference: &Joints) -> Result<Joints, IkError> {
+        let mut nearest = ik::Nearest {
+            arm: self,
+            flange,
+            reference,
+            best: None,
+        };
+        let t = self.dh_base_from_world * flange;
+        if self.closed_form(&t, reference[5], &mut nearest).is_ok()
+            && let Some((_, _, q)) = nearest.best
+        {
+            return Ok(q);
+        }
+        // No solution: the full enumeration says why.
         self.candidates_by_cost(flange, reference)?
             .into_iter()
             .find(|q| self.reaches(q, flange))
@@ -244,129 +279,19 @@ impl Ur10e {
         flange: &Pose,
         reference: &Joints,
     ) -> Result<Vec<Joints>, IkError> {
-        let raw = self.raw_solutions(&(world_from_dh_base().inverse() * flange), reference[5])?;
-        let mut candidates: Vec<Joints> = raw
-            .into_iter()
-            .filter_map(|q| self.wrap_into_limits(&q, reference))
-            .collect();
-        candidates.sort_by(|a, b| {
-            a.motion_cost(reference)
-                .partial_cmp(&b.motion_cost(reference))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        Ok(candidates)
-    }
-
-    /// Whether `q` really puts the flange at `flange` (a closed-form branch can be spurious
-    /// at a singularity).
-    fn reaches(&self, q: &Joints, flange: &Pose) -> bool {
-        pose_distance(&self.flange_pose(q), flange) < 1e-7
-    }
-
-    /// The eight closed-form solutions (Hawkins, "Analytic inverse kinematics for the Universal
-    /// Robots UR-5/UR-10 arms", 2013) of a flange pose in the DH base frame, angles in (−π, π].
-    fn raw_solutions(&self, t: &Pose, q6_reference: f64) -> Result<Vec<[f64; 6]>, IkError> {
-        let m = t.to_homogeneous();
-        let (d1, a2, a3, d4, d5, d6) = (
-            self.dh[0].d_m,
-            self.dh[1].a_m,
-            self.dh[2].a_m,
-            self.dh[3].d_m,
-            self.dh[4].d_m,
-            self.dh[5].d_m,
-        );
-        let e = |r: usize, c: usize| m[(r, c)];
-        // Wrist centre (origin of frame 5).
-        let a = d6 * e(1, 2) - e(1, 3);
-        let b = d6 * e(0, 2) - e(0, 3);
-        let r = a * a + b * b;
-        if r < d4 * d4 - 1e-12 {
+        let mut all = ik::All::default();
+        self.closed_form(&(self.dh_base_from_world * flange), reference[5], &mut all)?;
+        if all.0.is_empty() {
             return Err(IkError::OutOfReach);
         }
-        let acos_1 = clamped_acos(d4 / r.sqrt()).ok_or(IkError::OutOfReach)?;
-        let atan_1 = (-b).atan2(a);
-        let q1_options = [acos_1 + atan_1, -acos_1 + atan_1];
-        let mut out = Vec::with_capacity(8);
-        for q1 in q1_options {
-            let (s1, c1) = q1.sin_cos();
-            let cos5 = (e(0, 3) * s1 - e(1, 3) * c1 - d4) / d6;
-            let Some(acos_5) = clamped_acos(cos5) else {
-                continue;
-            };
-            for q5 in [acos_5, -acos_5] {
-                let (s5, c5) = q5.sin_cos();
-                let q6 = if s5.abs() < 1e-10 {
-                    // Wrist singularity: q6 is free; keep the caller's.
-                    q6_reference
-                } else {
-                    (s5.signum() * -(e(0, 1) * s1 - e(1, 1) * c1))
-                        .atan2(s5.signum() * (e(0, 0) * s1 - e(1, 0) * c1))
-                };
-                let (s6, c6) = q6.sin_cos();
-                let x04x = -s5 * (e(0, 2) * c1 + e(1, 2) * s1)
-                    - c5 * (s6 * (e(0, 1) * c1 + e(1, 1) * s1)
-                        - c6 * (e(0, 0) * c1 + e(1, 0) * s1));
-                let x04y = c5 * (e(2, 0) * c6 - e(2, 1) * s6) - e(2, 2) * s5;
-                let p13x = d5
-                    * (s6 * (e(0, 0) * c1 + e(1, 0) * s1) + c6 * (e(0, 1) * c1 + e(1, 1) * s1))
-                    - d6 * (e(0, 2) * c1 + e(1, 2) * s1)
-                    + e(0, 3) * c1
-                    + e(1, 3) * s1;
-                let p13y = e(2, 3) - d1 - d6 * e(2, 2) + d5 * (e(2, 1) * c6 + e(2, 0) * s6);
-                let c3 = (p13x * p13x + p13y * p13y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
-                let Some(acos_3) = clamped_acos(c3) else {
-                    continue;
-                };
-                for q3 in [acos_3, -acos_3] {
-                    let s3 = q3.sin();
-                    let big_a = a2 + a3 * c3;
-                    let big_b = a3 * s3;
-                    let q2 = (big_a * p13y - big_b * p13x).atan2(big_a * p13x + big_b * p13y);
-                    let (s23, c23) = (q2 + q3).sin_cos();
-                    let q4 = (c23 * x04y - s23 * x04x).atan2(x04x * c23 + x04y * s23);
-                    out.push([q1, q2, q3, q4, q5, q6].map(wrap_pi));
-                }
-            }
-        }
-        if out.is_empty() {
-            Err(IkError::OutOfReach)
-        } else {
-            Ok(out)
-        }
-    }
-
-    /// Each joint moved by whole turns to the value nearest `reference` that lies inside the
-    /// limits; `None` if some joint has no such value.
-    fn wrap_into_limits(&self, q: &[f64; 6], reference: &Joints) -> Option<Joints> {
-        let mut out = [0.0; 6];
-        for i in 0..6 {
-            let (lo, hi) = (self.limits.min_rad[i], self.limits.max_rad[i]);
-            let base = q[i] + (2.0 * PI) * ((reference[i] - q[i]) / (2.0 * PI)).round();
-            out[i] = [
-                base,
-                base - 2.0 * PI,
-                base + 2.0 * PI,
-                base - 4.0 * PI,
-                base + 4.0 * PI,
-            ]
+        let mut candidates: Vec<(f64, Joints)> = all
+            .0
             .into_iter()
-            .filter(|v| *v >= lo - 1e-9 && *v <= hi + 1e-9)
-            .min_by(|a, b| {
-                (a - reference[i])
-                    .abs()
-                    .partial_cmp(&(b - reference[i]).abs())
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            })?;
-        }
-        Some(Joints(out))
-    }
-}
-
-fn clamped_acos(x: f64) -> Option<f64> {
-    if !x.is_finite() || x.abs() > 1.0 + 1e-9 {
-        None
-    } else {
-        Some(x.clamp(-1.0, 1.0).acos())
+            .filter_map(|q| self.wrap_into_limits(&q, reference))
+            .map(|q| (q.motion_cost(reference), q))
+            .collect();
+        candidates.sort_by(|(a, _), (b, _)| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        Ok(candidates.into_iter().map(|(_, q)| q).collect())
     }
 }
 
@@ -471,6 +396,41 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 2000);
+    }
+
+    /// The pruned search must pick exactly what sorting all eight branches picks, whatever the
+    /// reference: near the answer (a linear move's tick), anywhere (a fresh plan), or at the
+    /// wrist singularity, where q6 comes from the reference.
+    #[test]
+    fn the_nearest_solution_is_the_cheapest_of_all_eight_bit_for_bit() {
+        let arm = Ur10e::default();
+        let mut rng = Lcg(11);
+        let random_joints = |rng: &mut Lcg| {
+            Joints(std::array::from_fn(|i| {
+                let (lo, hi) = (arm.limits.min_rad[i], arm.limits.max_rad[i]);
+                lo + (hi - lo) * rng.unit()
+            }))
+        };
+        for k in 0..3000 {
+            let mut q = random_joints(&mut rng);
+            if k % 10 == 0 {
+                q[4] = 0.0;
+            }
+            let target = arm.flange_pose(&q);
+            let reference = match k % 3 {
+                0 => Joints(std::array::from_fn(|i| q[i] + 0.01 * (rng.unit() - 0.5))),
+                1 => random_joints(&mut rng),
+                _ => q,
+            };
+            let all = arm.inverse_all(&target, &reference);
+            let nearest = arm.inverse_nearest(&target, &reference);
+            match (&all, &nearest) {
+                (Ok(all), Ok(nearest)) => {
+                    assert_eq!(all[0].0.map(f64::to_bits), nearest.0.map(f64::to_bits))
+                }
+                _ => assert_eq!(all.map(|s| s[0]), nearest, "{q:?} from {reference:?}"),
+            }
+        }
     }
 
     #[test]
