@@ -352,6 +352,25 @@ fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_
         "{:?}",
         adapted.objects[0]
     );
+    // The lifted can (450 g: 4.4 N) weighed through the doubled noise over more samples than
+    // at the sensor's own (86 each side), its 2.2 N clear of the verdict's line by 4σ or so.
+    let weighed: Vec<(f64, f64, bool)> = adapted
+        .timeline
+        .iter()
+        .filter_map(|e| match e.event {
+            Event::Weighed {
+                load_n,
+                noise_n,
+                held,
+            } => Some((load_n, noise_n, held)),
+            _ => None,
+        })
+        .collect();
+    let [(load_n, noise_n, true)] = weighed[..] else {
+        panic!("one weighing, held: {weighed:?}");
+    };
+    assert!((3.4..5.4).contains(&load_n), "{load_n} N");
+    assert!((0.4..0.8).contains(&noise_n), "σ {noise_n} N");
 
     // Through the sensor's own filter the fixed thresholds fire on the noise.
     let mut fixed = Method::named("map").unwrap();

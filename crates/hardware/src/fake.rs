@@ -61,6 +61,8 @@ pub struct FakeObject {
     pub centre: Point2<f64>,
     pub radius_m: f64,
     pub height_m: f64,
+    /// Read by the wrist while held.
+    pub mass_kg: f64,
 }
 
 /// One motion as the fake executed it.
@@ -109,6 +111,7 @@ pub struct FakeRobot {
     /// Pads to report touched, each after letting this many skin-watched moves pass.
     pending_skin: VecDeque<(usize, usize)>,
     pending_misses: usize,
+    pending_slips: usize,
 }
 
 /// The time steps at which the fake looks for contacts along a motion.
@@ -140,6 +143,7 @@ impl FakeRobot {
             log: Vec::new(),
             pending_skin: VecDeque::new(),
             pending_misses: 0,
+            pending_slips: 0,
         }
     }
 
@@ -307,6 +311,12 @@ impl FakeRobot {
     pub fn queue_grasp_miss(&mut self) {
         self.pending_misses += 1;
     }
+
+    /// Makes the next closing on an object report it gripped (its width, the grip bit) while
+    /// the object stays on the table: fingers on an edge it slips out of as it is lifted.
+    pub fn queue_grasp_slip(&mut self) {
+        self.pending_slips += 1;
+    }
 }
 
 impl Robot for FakeRobot {
@@ -427,10 +437,12 @@ impl Robot for FakeRobot {
         self.last_skin
     }
 
+    /// Gravity-compensated for the gripper, noise-free: the held object's weight alone.
     fn wrench(&self) -> Wrench {
+        let held_kg = self.held.map_or(0.0, |i| self.objects[i].mass_kg);
         Wrench {
             time_s: self.time_s,
-            force_n: Vector3::zeros(),
+            force_n: Vector3::new(0.0, 0.0, -9.81 * held_kg),
             torque_nm: Vector3::zeros(),
         }
     }
@@ -479,7 +491,11 @@ impl Robot for FakeRobot {
                 && (d - across * d.dot(&across)).norm() < o.radius_m
         });
         let between = between.filter(|_| !missed);
-        self.held = between;
+        let slipped = between.is_some() && self.pending_slips > 0;
+        if slipped {
+            self.pending_slips -= 1;
+        }
+        self.held = between.filter(|_| !slipped);
         self.grip = GripperState {
             width_m: between.map_or(0.0, |i| 2.0 * self.objects[i].radius_m),
             grip_detected: between.is_some(),
@@ -487,7 +503,7 @@ impl Robot for FakeRobot {
         self.opening_m = self.grip.width_m;
         self.log.push(FakeMotion::Gripper {
             closed: true,
-            held: between,
+            held: self.held,
         });
         self.advance(1.0)?;
         Ok(self.grip)

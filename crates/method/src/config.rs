@@ -286,6 +286,28 @@ pub enum AfterFailedGrasp {
     Relocalize { half_size_m: f64, max_times: usize },
 }
 
+/// Whether a grasp that closed on something is trusted, or weighed once lifted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum HoldCheck {
+    /// The paper (II-D): the width and the grip bit at the close decide.
+    #[default]
+    Trust,
+    /// Ours: the wrist's mean vertical force at rest (after `settle_s`), at the approach's
+    /// start and again after the lift, each over as many samples as put `min_weight_n` at
+    /// `sigmas` times the noise of the two means' difference, at the noise measured at rest
+    /// (at most `max_window_s`; all of it when the noise was not measured). Held if the load
+    /// rose by at least `min_weight_n` (midway between nothing and the lightest object, so
+    /// that both mistakes are equally far); otherwise the gripper opens where it is and the
+    /// grasp counts as not held.
+    Weigh {
+        settle_s: f64,
+        max_window_s: f64,
+        min_weight_n: f64,
+        sigmas: f64,
+    },
+}
+
 /// Grasping with retries and placing in the basket (paper II-D).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -305,6 +327,10 @@ pub struct GraspConfig {
     pub after_failure: AfterFailedGrasp,
     /// Which way the grasps approach.
     pub approach_side: ApproachSide,
+    /// Whether the lifted grasp is weighed before the carry (absent in older records:
+    /// trusted).
+    #[serde(default)]
+    pub hold_check: HoldCheck,
     /// Lift after a successful grasp (to the travel height at least); the held object is then
     /// carried in a straight line to `drop_point` and let go there (above the basket, tool
     /// horizontal along +x).
@@ -585,6 +611,18 @@ impl MethodConfig {
         }
         if let AfterFailedGrasp::Relocalize { half_size_m, .. } = g.after_failure {
             positive("grasp.after_failure.half_size_m", half_size_m)?;
+        }
+        if let HoldCheck::Weigh {
+            settle_s,
+            max_window_s,
+            min_weight_n,
+            sigmas,
+        } = g.hold_check
+        {
+            non_negative("grasp.hold_check.settle_s", settle_s)?;
+            positive("grasp.hold_check.max_window_s", max_window_s)?;
+            positive("grasp.hold_check.min_weight_n", min_weight_n)?;
+            non_negative("grasp.hold_check.sigmas", sigmas)?;
         }
         if g.offsets.is_empty() {
             return Err(ConfigError::new(

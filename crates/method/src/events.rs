@@ -84,6 +84,13 @@ pub enum Event {
         width_m: f64,
         success: bool,
     },
+    /// The lifted grasp weighed: the load the wrist gained since the approach's start, the
+    /// noise (σ) of that difference, and the verdict.
+    Weighed {
+        load_n: f64,
+        noise_n: f64,
+        held: bool,
+    },
     /// A grasp pose the arm cannot reach; skipped.
     GraspUnreachable {
         attempt: usize,

@@ -39,6 +39,43 @@ pub fn window_samples(sigma_n: f64, sigmas: f64, threshold_n: f64, sensor_window
     }
 }
 
+/// Samples on each side of a weighing for `sigmas` times the noise of the difference of two
+/// means to be `min_weight_n`, at `sigma_n` per sample.
+pub fn weighing_samples(sigma_n: f64, sigmas: f64, min_weight_n: f64) -> usize {
+    let needed = 2.0 * (sigmas * sigma_n / min_weight_n).powi(2);
+    if needed.is_finite() {
+        needed.ceil().max(1.0) as usize
+    } else {
+        usize::MAX
+    }
+}
+
+/// A lifted grasp weighed: the vertical load gained between the samples at rest before it
+/// (`empty`) and after the lift, and the noise of that difference (each side's σ from its own
+/// spread, its noisiest axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weighing {
+    pub load_n: f64,
+    pub noise_n: f64,
+}
+
+impl Weighing {
+    pub fn of(empty: &[Vector3<f64>], lifted: &[Vector3<f64>]) -> Weighing {
+        let mean_z = |s: &[Vector3<f64>]| s.iter().map(|f| f.z).sum::<f64>() / s.len() as f64;
+        let variance_of_mean = |s: &[Vector3<f64>]| noise_sigma_n(s).powi(2) / s.len() as f64;
+        Weighing {
+            // The sensor reads the held weight as a force down.
+            load_n: mean_z(empty) - mean_z(lifted),
+            noise_n: (variance_of_mean(empty) + variance_of_mean(lifted)).sqrt(),
+        }
+    }
+
+    /// Whether at least `min_weight_n` came along (no samples on a side: no evidence of it).
+    pub fn holds(&self, min_weight_n: f64) -> bool {
+        self.load_n >= min_weight_n
+    }
+}
+
 impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     /// Measures the wrist's noise at rest and sets the force mean every later force stop
     /// uses, when the method asks for it.
@@ -48,18 +85,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             return Ok(());
         };
         let ft = self.robot.workcell().ft;
-        let period_s = 1.0 / ft.rate_hz;
-        let mut samples = Vec::new();
-        let mut last_time_s = f64::NEG_INFINITY;
-        let end_s = self.robot.time_s() + rest_s;
-        while self.robot.time_s() < end_s {
-            self.robot.wait(period_s)?;
-            let wrench = self.robot.wrench();
-            if wrench.time_s > last_time_s {
-                last_time_s = wrench.time_s;
-                samples.push(wrench.force_n);
-            }
-        }
+        let samples = self.forces_at_rest(rest_s)?;
         let sigma_n = noise_sigma_n(&samples);
         let window = window_samples(
             sigma_n,
@@ -68,12 +94,35 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             ft.filter_window_samples,
         );
         self.force_window_samples = Some(window);
+        self.force_sigma_n = Some(sigma_n);
         self.emit(Event::ForceNoise {
             sigma_n,
             samples: samples.len(),
             window_samples: window,
         });
         Ok(())
+    }
+
+    /// Every new wrist force sample over `duration_s`, the arm still.
+    pub fn forces_at_rest(&mut self, duration_s: f64) -> Step<Vec<Vector3<f64>>> {
+        self.forces_at_rest_until(duration_s, usize::MAX)
+    }
+
+    /// New wrist force samples, the arm still, until there are `count` or `max_s` has passed.
+    pub fn forces_at_rest_until(&mut self, max_s: f64, count: usize) -> Step<Vec<Vector3<f64>>> {
+        let period_s = 1.0 / self.robot.workcell().ft.rate_hz;
+        let mut samples = Vec::new();
+        let mut last_time_s = f64::NEG_INFINITY;
+        let end_s = self.robot.time_s() + max_s;
+        while self.robot.time_s() < end_s && samples.len() < count {
+            self.robot.wait(period_s)?;
+            let wrench = self.robot.wrench();
+            if wrench.time_s > last_time_s {
+                last_time_s = wrench.time_s;
+                samples.push(wrench.force_n);
+            }
+        }
+        Ok(samples)
     }
 
     /// `stop` with the force mean this run chose.
@@ -85,6 +134,38 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn samples_around(z_n: f64, spread_n: f64, n: usize) -> Vec<Vector3<f64>> {
+        (0..n)
+            .map(|k| {
+                let wobble = if k % 2 == 0 { spread_n } else { -spread_n };
+                Vector3::new(wobble, -wobble, z_n + wobble)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_lifted_object_is_weighed_against_the_empty_gripper() {
+        let empty = samples_around(0.5, 3.6, 86);
+        // A 450 g can held: 4.4 N down.
+        let can = Weighing::of(&empty, &samples_around(0.5 - 4.4, 3.6, 86));
+        assert!((can.load_n - 4.4).abs() < 1e-9);
+        assert!(can.holds(2.2));
+        // 86 samples each side at 3.6 N: the difference known to 0.55 N.
+        assert!((can.noise_n - 0.55).abs() < 0.01, "{can:?}");
+        // Nothing came along: the same force as before.
+        assert!(!Weighing::of(&empty, &samples_around(0.5, 3.6, 86)).holds(2.2));
+        // No samples at all: no load.
+        assert!(!Weighing::of(&[], &[]).holds(2.2));
+    }
+
+    #[test]
+    fn a_noisier_wrist_is_weighed_over_more_samples() {
+        // The UR10e's 3.6 N: 86 samples keep 4σ of the two means' difference at 2.2 N.
+        assert_eq!(weighing_samples(3.6, 4.0, 2.2), 86);
+        assert_eq!(weighing_samples(7.2, 4.0, 2.2), 343);
+        assert_eq!(weighing_samples(0.0, 4.0, 2.2), 1);
+    }
 
     #[test]
     fn the_noise_is_the_noisiest_axis_spread() {

@@ -7,8 +7,11 @@ use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
-use crate::config::{AfterFailedGrasp, ApproachSide, ApproachStop, GraspConfig, GraspHeight};
+use crate::config::{
+    AfterFailedGrasp, ApproachSide, ApproachStop, GraspConfig, GraspHeight, HoldCheck,
+};
 use crate::events::{Event, FreeMove, Observer, Phase};
+use crate::force_filter::{Weighing, weighing_samples};
 use crate::geometry::{GraspPose, OrientedRect};
 use crate::session::{Session, Step, is_unreachable};
 
@@ -51,6 +54,13 @@ impl GraspPlan {
 pub struct Reprobe {
     pub height_m: f64,
     pub objects_top_m: f64,
+}
+
+/// Where the fingers stopped, and the wrist's forces at rest before the approach when the
+/// grasp is to be weighed.
+struct Closed {
+    width_m: f64,
+    empty_forces: Option<Vec<Vector3<f64>>>,
 }
 
 /// How a turn through the grasp list ended.
@@ -147,20 +157,22 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         for (attempt, offset) in config.offsets.iter().enumerate() {
             let pose = offset.apply(&plan.initial);
             match self.try_grasp(pose, plan.height_m) {
-                Ok(Some(width_m)) => {
-                    let success =
-                        width_m >= config.min_grip_width_m && self.robot.gripper().grip_detected;
+                Ok(Some(closed)) => {
+                    let success = closed.width_m >= config.min_grip_width_m
+                        && self.robot.gripper().grip_detected;
                     self.emit(Event::GraspAttempt {
                         attempt,
                         pose,
-                        width_m,
+                        width_m: closed.width_m,
                         success,
                     });
-                    if success {
-                        self.place()?;
+                    if success && self.lift(closed.empty_forces.as_deref())? {
+                        self.carry_and_release()?;
                         return Ok(Tried::Placed);
                     }
-                    self.withdraw(pose)?;
+                    if !success {
+                        self.withdraw(pose)?;
+                    }
                     if stop_when_not_held {
                         return Ok(Tried::NotHeld);
                     }
@@ -211,8 +223,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         Ok(Some(fresh))
     }
 
-    /// Approach and close; the width the fingers stopped at, or `None` if out of reach.
-    fn try_grasp(&mut self, pose: GraspPose, height_m: f64) -> Step<Option<f64>> {
+    /// Approach and close; where the fingers stopped, or `None` if out of reach.
+    fn try_grasp(&mut self, pose: GraspPose, height_m: f64) -> Step<Option<Closed>> {
         let config = self.config;
         let config = &config.grasp;
         let rotation = Self::grasp_rotation(pose.approach);
@@ -245,6 +257,13 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             self.rise()?;
             return Ok(None);
         }
+        let empty_forces = match config.hold_check {
+            HoldCheck::Trust => None,
+            HoldCheck::Weigh { settle_s, .. } => {
+                self.robot.wait(settle_s)?;
+                Some(self.forces_to_weigh()?)
+            }
+        };
         let stop = match config.approach_stop {
             ApproachStop::Never => StopWhen::NEVER,
             ApproachStop::ForceAgainst { force_n } => StopWhen::force_against(
@@ -254,7 +273,11 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         };
         self.robot
             .move_linear(centre, approach_speed, self.force_stop(stop))?;
-        Ok(Some(self.robot.close_gripper(config.force_n)?.width_m))
+        let width_m = self.robot.close_gripper(config.force_n)?.width_m;
+        Ok(Some(Closed {
+            width_m,
+            empty_forces,
+        }))
     }
 
     /// Open, back out along the approach and rise.
@@ -272,8 +295,9 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         self.rise()
     }
 
-    /// Lift, carry over the basket, let go.
-    fn place(&mut self) -> Step<()> {
+    /// Lift what the fingers closed on; weighed against `empty_forces` (the wrist at the
+    /// approach's start) when given. Whether it holds: if not, the gripper opened there.
+    fn lift(&mut self, empty_forces: Option<&[Vector3<f64>]>) -> Step<bool> {
         self.emit(Event::Phase {
             phase: Phase::Placing,
         });
@@ -289,6 +313,56 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             LinearMoveSettings::at_speed(config.motion.descend_speed_m_s),
             StopWhen::NEVER,
         )?;
+        let (
+            Some(empty),
+            HoldCheck::Weigh {
+                settle_s,
+                min_weight_n,
+                ..
+            },
+        ) = (empty_forces, config.grasp.hold_check)
+        else {
+            return Ok(true);
+        };
+        self.robot.wait(settle_s)?;
+        let lifted_forces = self.forces_to_weigh()?;
+        let weighing = Weighing::of(empty, &lifted_forces);
+        let held = weighing.holds(min_weight_n);
+        self.emit(Event::Weighed {
+            load_n: weighing.load_n,
+            noise_n: weighing.noise_n,
+            held,
+        });
+        if !held {
+            let max_opening = self.robot.gripper_model().max_opening_m;
+            self.robot.open_gripper(max_opening)?;
+            self.emit(Event::Phase {
+                phase: Phase::Grasping,
+            });
+        }
+        Ok(held)
+    }
+
+    /// The wrist's forces at rest over one side of a weighing.
+    fn forces_to_weigh(&mut self) -> Step<Vec<Vector3<f64>>> {
+        let HoldCheck::Weigh {
+            max_window_s,
+            min_weight_n,
+            sigmas,
+            ..
+        } = self.config.grasp.hold_check
+        else {
+            return Ok(Vec::new());
+        };
+        let count = self.force_sigma_n.map_or(usize::MAX, |sigma_n| {
+            weighing_samples(sigma_n, sigmas, min_weight_n)
+        });
+        self.forces_at_rest_until(max_window_s, count)
+    }
+
+    /// The held object carried over the basket and let go.
+    fn carry_and_release(&mut self) -> Step<()> {
+        let config = self.config;
         let drop_point = config.grasp.drop_point;
         self.free_move(FreeMove::Carry, |session, watch| {
             session.carry_to(drop_point, watch)

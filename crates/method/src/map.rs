@@ -152,6 +152,8 @@ impl TableMap {
                 state: ObjectState::Localized,
             }),
             Event::GraspAttempt { success: true, .. } => self.set_latest(ObjectState::Held),
+            // Lifted without its weight: it stayed on the table.
+            Event::Weighed { held: false, .. } => self.set_latest(ObjectState::Localized),
             Event::Released => self.set_latest(ObjectState::Placed),
             Event::GaveUp => self.set_latest(ObjectState::LeftBehind),
             _ => {}

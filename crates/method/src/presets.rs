@@ -11,9 +11,9 @@ use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, LineSpacing, LocalizationConfig,
-    MethodConfig, MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern, Search,
-    TravelRoute, WithoutSecondContact,
+    ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck, LineSpacing,
+    LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig,
+    ScanPattern, Search, TravelRoute, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -232,6 +232,19 @@ pub fn map() -> MethodConfig {
             // Departure: v2 runs from the side the pan has not reached yet, where a neighbour
             // may stand; the swept side is known clear of anything as tall as the pads' floor.
             approach_side: ApproachSide::Explored,
+            // Departure: the width and the grip bit say the fingers stopped on something, not
+            // that it comes along: fingers closed on an edge let it slip out as it is lifted.
+            // The least load that counts is half the lightest object the cell handles (the
+            // paper's are filled to 450–1000 g: 4.4 N), 4σ of the two means' difference at
+            // the noise measured: at the UR10e's 3.6 N, 86 samples (a third of a second at
+            // the control rate) each side; at twice that noise 343, capped at 1.5 s. 0.2 s
+            // lets a stop's ringing die.
+            hold_check: HoldCheck::Weigh {
+                settle_s: 0.2,
+                max_window_s: 1.5,
+                min_weight_n: 2.2,
+                sigmas: 4.0,
+            },
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -370,6 +383,8 @@ pub fn tuned() -> MethodConfig {
             after_failure: AfterFailedGrasp::NextOffset,
             // II-D: "the initial approach vector is identical to v2".
             approach_side: ApproachSide::AlongV2,
+            // II-D: the grasp "succeeds" on the width and the grip signal at the close.
+            hold_check: HoldCheck::Trust,
             lift_m: 0.15,
             // Over the basket's middle, 0.45 m up: the carry line keeps the tallest object
             // (27 cm) held at 10 cm clear of the robot's base and the other objects.

@@ -24,6 +24,8 @@ pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
     pub timeline: Vec<TimedEvent>,
     /// The force mean every force stop uses; `None`: the sensor's own.
     pub force_window_samples: Option<usize>,
+    /// The wrist's noise per sample measured at rest, when the method measures it.
+    pub force_sigma_n: Option<f64>,
     /// What the run has learnt of the table, from every event so far.
     pub map: TableMap,
 }
@@ -50,6 +52,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             observer,
             timeline: Vec::new(),
             force_window_samples: None,
+            force_sigma_n: None,
         }
     }
 

@@ -15,6 +15,7 @@ fn can(x: f64, y: f64, radius_m: f64) -> FakeObject {
         centre: Point2::new(x, y),
         radius_m,
         height_m: 0.25,
+        mass_kg: 0.45,
     }
 }
 
@@ -406,6 +407,48 @@ fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_on
         after_a_miss("map"),
         ["estimate", "grasp 0 false", "estimate", "grasp 0 true"]
     );
+}
+
+#[test]
+fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again() {
+    let after_a_slip = |name: &str| {
+        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
+        robot.queue_grasp_slip();
+        let mut events = Events::default();
+        let method = Method::named(name).unwrap();
+        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+        assert_eq!(log.end, RunEnd::Completed);
+        let story: Vec<String> = events
+            .0
+            .iter()
+            .filter_map(|e| match &e.event {
+                Event::CentreEstimate { .. } => Some("estimate".to_string()),
+                Event::GraspAttempt { success, .. } => Some(format!("grasp {success}")),
+                Event::Weighed { load_n, held, .. } => Some(format!("weighed {load_n:.1} {held}")),
+                Event::Released => Some("released".to_string()),
+                _ => None,
+            })
+            .collect();
+        (story, robot.cleared)
+    };
+    // The paper trusts the close and lets go of nothing over the basket; ours feels no
+    // weight after the lift, probes the can again and clears it (4.4 N: 450 g).
+    let (tuned, _) = after_a_slip("tuned");
+    assert_eq!(tuned[..3], ["estimate", "grasp true", "released"]);
+    let (map, cleared) = after_a_slip("map");
+    assert_eq!(
+        map,
+        [
+            "estimate",
+            "grasp true",
+            "weighed 0.0 false",
+            "estimate",
+            "grasp true",
+            "weighed 4.4 true",
+            "released"
+        ]
+    );
+    assert_eq!(cleared, [0]);
 }
 
 #[test]
