@@ -122,7 +122,8 @@ enum MethodName {
     /// Ours: the paper's pipeline with measured departures (`method show tuned`).
     Tuned,
     /// Ours, going past the paper: one low pan of the skin, a map of the table, noise-aware
-    /// detection, a fresh localization after a failed grasp (`method show map`).
+    /// detection, a weighed lift, a fresh localization after a failed grasp (`method show
+    /// map`).
     Map,
     /// The paper's baseline: Algorithm 1 over the whole table, no skin.
     Baseline,

@@ -112,7 +112,11 @@ pub struct FakeRobot {
     pending_skin: VecDeque<(usize, usize)>,
     pending_misses: usize,
     pending_slips: usize,
+    pending_topples: usize,
 }
+
+/// A chips can lying down: its diameter.
+const LYING_CAN_HEIGHT_M: f64 = 0.075;
 
 /// The time steps at which the fake looks for contacts along a motion.
 const SAMPLE_S: f64 = 0.005;
@@ -144,6 +148,7 @@ impl FakeRobot {
             pending_skin: VecDeque::new(),
             pending_misses: 0,
             pending_slips: 0,
+            pending_topples: 0,
         }
     }
 
@@ -310,6 +315,12 @@ impl FakeRobot {
     /// object that slipped out as the fingers closed).
     pub fn queue_grasp_miss(&mut self) {
         self.pending_misses += 1;
+    }
+
+    /// Makes the next closing on an object knock it over instead: it holds nothing, and the
+    /// object lies where it stood, as tall as a chips can lying down (7.5 cm).
+    pub fn queue_topple(&mut self) {
+        self.pending_topples += 1;
     }
 
     /// Makes the next closing on an object report it gripped (its width, the grip bit) while
@@ -491,6 +502,12 @@ impl Robot for FakeRobot {
                 && (d - across * d.dot(&across)).norm() < o.radius_m
         });
         let between = between.filter(|_| !missed);
+        let toppled = between.filter(|_| self.pending_topples > 0);
+        if let Some(i) = toppled {
+            self.pending_topples -= 1;
+            self.objects[i].height_m = LYING_CAN_HEIGHT_M;
+        }
+        let between = between.filter(|_| toppled.is_none());
         let slipped = between.is_some() && self.pending_slips > 0;
         if slipped {
             self.pending_slips -= 1;

@@ -308,6 +308,23 @@ pub enum HoldCheck {
     },
 }
 
+/// What the method does where it gave up on an object.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AfterGivingUp {
+    /// The paper: nothing; the scan goes on.
+    #[default]
+    MoveOn,
+    /// Ours: the probe, fingers closed and pointing down, comes down on the last estimate
+    /// until it lands (or its fingertips are `fingertip_clearance_m` over the table), which
+    /// gives the object's top; a top under `lying_below_m` is an object lying down, which no
+    /// lateral grasp holds, and it is reported as such instead of looked for again.
+    ProbeTop {
+        lying_below_m: f64,
+        fingertip_clearance_m: f64,
+    },
+}
+
 /// Grasping with retries and placing in the basket (paper II-D).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -331,6 +348,9 @@ pub struct GraspConfig {
     /// trusted).
     #[serde(default)]
     pub hold_check: HoldCheck,
+    /// What follows giving up on an object (absent in older records: moving on).
+    #[serde(default)]
+    pub after_giving_up: AfterGivingUp,
     /// Lift after a successful grasp (to the travel height at least); the held object is then
     /// carried in a straight line to `drop_point` and let go there (above the basket, tool
     /// horizontal along +x).
@@ -623,6 +643,17 @@ impl MethodConfig {
             positive("grasp.hold_check.max_window_s", max_window_s)?;
             positive("grasp.hold_check.min_weight_n", min_weight_n)?;
             non_negative("grasp.hold_check.sigmas", sigmas)?;
+        }
+        if let AfterGivingUp::ProbeTop {
+            lying_below_m,
+            fingertip_clearance_m,
+        } = g.after_giving_up
+        {
+            positive("grasp.after_giving_up.lying_below_m", lying_below_m)?;
+            positive(
+                "grasp.after_giving_up.fingertip_clearance_m",
+                fingertip_clearance_m,
+            )?;
         }
         if g.offsets.is_empty() {
             return Err(ConfigError::new(

@@ -98,6 +98,14 @@ pub enum Event {
     },
     Released,
     GaveUp,
+    /// Where the method gave up on an object, the probe came down on it: the top it landed
+    /// on (`None`: nothing there any more), and whether that is an object lying down, which
+    /// no lateral grasp holds and which is left there.
+    ObjectTop {
+        centre: Point2<f64>,
+        top_m: Option<f64>,
+        lying: bool,
+    },
     /// A watched free move stopped on something: the tool centre there, and what fired.
     FreeMoveStopped {
         motion: FreeMove,

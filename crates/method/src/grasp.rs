@@ -1,14 +1,15 @@
 //! Grasping with retries and placing in the basket (paper II-D).
 
-use nalgebra::{Point3, Vector2, Vector3};
+use nalgebra::{Point2, Point3, Vector2, Vector3};
 use serde::Serialize;
 
-use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
+use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopCause, StopWhen};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
 use crate::config::{
-    AfterFailedGrasp, ApproachSide, ApproachStop, GraspConfig, GraspHeight, HoldCheck,
+    AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, GraspConfig, GraspHeight,
+    HoldCheck,
 };
 use crate::events::{Event, FreeMove, Observer, Phase};
 use crate::force_filter::{Weighing, weighing_samples};
@@ -119,7 +120,50 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             }
         }
         self.emit(Event::GaveUp);
+        self.probe_top(plan.initial.centre)?;
         Ok(GraspOutcome::GaveUp)
+    }
+
+    /// Where the method gave up on an object: the closed probe comes down on `centre` for the
+    /// object's top, when the method asks for it (`AfterGivingUp::ProbeTop`).
+    fn probe_top(&mut self, centre: Point2<f64>) -> Step<()> {
+        let AfterGivingUp::ProbeTop {
+            lying_below_m,
+            fingertip_clearance_m,
+        } = self.config.grasp.after_giving_up
+        else {
+            return Ok(());
+        };
+        let gripper = self.robot.gripper_model();
+        let (tips_below_tcp_m, max_opening) = (gripper.finger_half_m.z, gripper.max_opening_m);
+        self.rise()?;
+        self.robot.open_gripper(0.0)?;
+        let down = self.place_tool(
+            centre,
+            tips_below_tcp_m + fingertip_clearance_m,
+            Self::probe_rotation(Vector2::x()),
+        );
+        let landed = match down.map(|outcome| outcome.detection) {
+            Ok(None) => Some(None),
+            Ok(Some(d)) if matches!(d.cause, StopCause::Force { .. }) => {
+                Some(Some(d.tcp.z - tips_below_tcp_m))
+            }
+            // A pad met something on the way down, or the probe cannot reach there: nothing
+            // learnt of this object's top.
+            Ok(Some(_)) => None,
+            Err(e) if is_unreachable(&e) => None,
+            Err(e) => return Err(e),
+        };
+        self.rise()?;
+        self.robot.open_gripper(max_opening)?;
+        if let Some(top_m) = landed {
+            self.emit(Event::ObjectTop {
+                centre,
+                top_m,
+                lying: top_m.is_some_and(|z| z < lying_below_m),
+            });
+        }
+        Ok(())
     }
 
     /// The initial grasp turned to come from the side the rule wants.

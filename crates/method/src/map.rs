@@ -31,6 +31,9 @@ pub enum ObjectState {
     Placed,
     /// Every grasp failed: it is still there, an obstacle.
     LeftBehind,
+    /// Every grasp failed, and the probe found it lying down: out of reach of a lateral
+    /// grasp and under the pads' floor, nothing another look could change.
+    Lying,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,6 +159,7 @@ impl TableMap {
             Event::Weighed { held: false, .. } => self.set_latest(ObjectState::Localized),
             Event::Released => self.set_latest(ObjectState::Placed),
             Event::GaveUp => self.set_latest(ObjectState::LeftBehind),
+            Event::ObjectTop { lying: true, .. } => self.set_latest(ObjectState::Lying),
             _ => {}
         }
     }

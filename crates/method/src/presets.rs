@@ -10,8 +10,8 @@ use serde::Serialize;
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 
 use crate::config::{
-    AfterClearing, AfterFailedGrasp, ApproachSide, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck, LineSpacing,
+    AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, CentreEstimate,
+    ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck, LineSpacing,
     LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig,
     ScanPattern, Search, TravelRoute, WithoutSecondContact,
 };
@@ -245,6 +245,16 @@ pub fn map() -> MethodConfig {
                 min_weight_n: 2.2,
                 sigmas: 4.0,
             },
+            // Departure: an object given up on has most often been knocked over. Lying, every
+            // YCB object's top is at most 9.5 cm up (the Windex on its side) and its middle
+            // under 5 cm, below the lowest lateral grasp the arm reaches clear of the table
+            // (7 cm), and under the pads' floor (10.3 cm), so neither a grasp nor another pan
+            // can deal with it; standing, the shortest is 19.1 cm (mustard). Midway between
+            // them, 14 cm, tells the two apart; 1 cm keeps the fingertips off the mat.
+            after_giving_up: AfterGivingUp::ProbeTop {
+                lying_below_m: 0.14,
+                fingertip_clearance_m: 0.01,
+            },
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -385,6 +395,8 @@ pub fn tuned() -> MethodConfig {
             approach_side: ApproachSide::AlongV2,
             // II-D: the grasp "succeeds" on the width and the grip signal at the close.
             hold_check: HoldCheck::Trust,
+            // II-D is silent on an object every grasp failed on: the scan goes on.
+            after_giving_up: AfterGivingUp::MoveOn,
             lift_m: 0.15,
             // Over the basket's middle, 0.45 m up: the carry line keeps the tallest object
             // (27 cm) held at 10 cm clear of the robot's base and the other objects.

@@ -452,6 +452,43 @@ fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again()
 }
 
 #[test]
+fn a_can_knocked_over_by_its_grasp_is_found_lying_and_left_with_the_reason() {
+    let after_a_topple = |name: &str| {
+        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
+        robot.queue_topple();
+        let mut events = Events::default();
+        let method = Method::named(name).unwrap();
+        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
+        assert_eq!(log.end, RunEnd::Completed);
+        assert!(robot.cleared.is_empty(), "{name}");
+        let tops: Vec<(Option<f64>, bool)> = events
+            .0
+            .iter()
+            .filter_map(|e| match e.event {
+                Event::ObjectTop { top_m, lying, .. } => Some((top_m, lying)),
+                _ => None,
+            })
+            .collect();
+        let gave_up = events
+            .0
+            .iter()
+            .filter(|e| matches!(e.event, Event::GaveUp))
+            .count();
+        (tops, gave_up)
+    };
+    // Ours probes the lying can again, gives up on it once (its top is below every lateral
+    // grasp), finds its top at 7.5 cm from above and says it lies there.
+    let (tops, gave_up) = after_a_topple("map");
+    let [(Some(top_m), true)] = tops[..] else {
+        panic!("{tops:?}");
+    };
+    assert!((top_m - 0.075).abs() < 0.01, "{top_m}");
+    assert_eq!(gave_up, 1);
+    // The paper's method moves on without looking.
+    assert_eq!(after_a_topple("tuned").0, []);
+}
+
+#[test]
 fn the_map_method_approaches_from_the_side_its_pan_has_swept() {
     let first_approach = |name: &str| {
         let (_, events, _) = run(&Method::named(name).unwrap(), vec![can(0.0, 0.6, 0.035)]);
