@@ -322,7 +322,14 @@ impl SimRobot {
             frames_now = frames_next;
 
             let fired = self
-                .sample_sensors(fast, &trajectory, start_s, &stop, &mut detectors)
+                .sample_sensors(
+                    fast,
+                    frames_now.flange(),
+                    &trajectory,
+                    start_s,
+                    &stop,
+                    &mut detectors,
+                )
                 .or_else(|| self.arm_force_limit(fast, &mut detectors));
             if detection.is_none()
                 && let Some(found) = fired
@@ -545,6 +552,7 @@ impl SimRobot {
     fn sample_sensors(
         &mut self,
         fast: bool,
+        flange: &Pose,
         trajectory: &Trajectory,
         start_s: f64,
         stop: &StopWhen,
@@ -555,11 +563,10 @@ impl SimRobot {
         let gripper_mass = self.workcell.gripper.total_mass_kg();
         // The weld's load, held over the samples of this step: from the solver, or, when no
         // solver step carried the gripper, its weight and inertia at the step's end.
-        let flange = self.workcell.arm.flange_pose(&self.joints);
         let com_lever = flange.rotation * Vector3::new(0.0, 0.0, self.rg6_com_from_flange_m());
         let gravity_torque = com_lever.cross(&(gripper_mass * GRAVITY_M_S2));
         let (force, torque) = if fast {
-            let accel = flange_accel(&self.workcell.arm, trajectory, now - start_s);
+            let accel = flange_accel(&self.workcell.arm, trajectory, now - start_s, flange);
             let load = gripper_mass * (accel - GRAVITY_M_S2);
             (load, com_lever.cross(&load))
         } else {
@@ -767,8 +774,8 @@ fn flange_twist(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> (Vector3<f64>, 
     (linear, angular)
 }
 
-/// Linear acceleration of the flange at `t`.
-fn flange_accel(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> Vector3<f64> {
+/// Linear acceleration of the flange at `t`, where it is at `flange_at_t`.
+fn flange_accel(arm: &Ur10e, trajectory: &Trajectory, t: f64, flange_at_t: &Pose) -> Vector3<f64> {
     let h = 2e-3;
     if t < h {
         return Vector3::zeros();
@@ -778,7 +785,7 @@ fn flange_accel(arm: &Ur10e, trajectory: &Trajectory, t: f64) -> Vector3<f64> {
             .translation
             .vector
     };
-    (p(t + h) - 2.0 * p(t) + p(t - h)) / (h * h)
+    (p(t + h) - 2.0 * flange_at_t.translation.vector + p(t - h)) / (h * h)
 }
 
 impl Robot for SimRobot {
