@@ -325,6 +325,41 @@ pub enum AfterGivingUp {
     },
 }
 
+impl HoldCheck {
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let HoldCheck::Weigh {
+            settle_s,
+            max_window_s,
+            min_weight_n,
+            sigmas,
+        } = *self
+        {
+            non_negative("grasp.hold_check.settle_s", settle_s)?;
+            positive("grasp.hold_check.max_window_s", max_window_s)?;
+            positive("grasp.hold_check.min_weight_n", min_weight_n)?;
+            non_negative("grasp.hold_check.sigmas", sigmas)?;
+        }
+        Ok(())
+    }
+}
+
+impl AfterGivingUp {
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let AfterGivingUp::ProbeTop {
+            lying_below_m,
+            fingertip_clearance_m,
+        } = *self
+        {
+            positive("grasp.after_giving_up.lying_below_m", lying_below_m)?;
+            positive(
+                "grasp.after_giving_up.fingertip_clearance_m",
+                fingertip_clearance_m,
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// Grasping with retries and placing in the basket (paper II-D).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -632,29 +667,8 @@ impl MethodConfig {
         if let AfterFailedGrasp::Relocalize { half_size_m, .. } = g.after_failure {
             positive("grasp.after_failure.half_size_m", half_size_m)?;
         }
-        if let HoldCheck::Weigh {
-            settle_s,
-            max_window_s,
-            min_weight_n,
-            sigmas,
-        } = g.hold_check
-        {
-            non_negative("grasp.hold_check.settle_s", settle_s)?;
-            positive("grasp.hold_check.max_window_s", max_window_s)?;
-            positive("grasp.hold_check.min_weight_n", min_weight_n)?;
-            non_negative("grasp.hold_check.sigmas", sigmas)?;
-        }
-        if let AfterGivingUp::ProbeTop {
-            lying_below_m,
-            fingertip_clearance_m,
-        } = g.after_giving_up
-        {
-            positive("grasp.after_giving_up.lying_below_m", lying_below_m)?;
-            positive(
-                "grasp.after_giving_up.fingertip_clearance_m",
-                fingertip_clearance_m,
-            )?;
-        }
+        g.hold_check.validate()?;
+        g.after_giving_up.validate()?;
         if g.offsets.is_empty() {
             return Err(ConfigError::new(
                 "grasp.offsets",

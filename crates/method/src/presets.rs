@@ -562,6 +562,16 @@ mod tests {
             "{unknown_rule}"
         );
         assert!(error("[grasp\nforce_n = 1").starts_with("line 1: "));
+        let map = Method::named("map").unwrap();
+        let map_error = |text: &str| map.with_overrides(text).unwrap_err().to_string();
+        assert!(
+            map_error("[grasp.hold_check]\nmax_window_s = 0.0")
+                .starts_with("grasp.hold_check.max_window_s: must be positive")
+        );
+        assert!(
+            map_error("[grasp.after_giving_up]\nlying_below_m = -0.1")
+                .starts_with("grasp.after_giving_up.lying_below_m: must be positive")
+        );
         for message in [
             error("[grasp]\nforse_n = 3.0"),
             error("[grasp\nforce_n = 1"),
