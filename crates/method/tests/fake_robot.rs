@@ -30,7 +30,17 @@ impl<R> blindgrasp_method::Observer<R> for Events {
 }
 
 fn run(method: &Method, objects: Vec<FakeObject>) -> (FakeRobot, Vec<Event>, RunEnd) {
+    run_scripted(method, objects, |_| {})
+}
+
+/// `run`, the fake told first what is to go wrong (`script`).
+fn run_scripted(
+    method: &Method,
+    objects: Vec<FakeObject>,
+    script: impl FnOnce(&mut FakeRobot),
+) -> (FakeRobot, Vec<Event>, RunEnd) {
     let mut robot = FakeRobot::new(Workcell::default(), objects, 3600.0);
+    script(&mut robot);
     let mut events = Events::default();
     let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
     (
@@ -377,17 +387,17 @@ fn after_a_pass_that_touched_two_objects_a_second_pass_runs_the_other_way() {
 #[test]
 fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_only() {
     let after_a_miss = |name: &str| {
-        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
-        robot.queue_grasp_miss();
-        let mut events = Events::default();
         let method = Method::named(name).unwrap();
-        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
-        assert_eq!(log.end, RunEnd::Completed);
+        let (robot, events, end) = run_scripted(
+            &method,
+            vec![can(0.0, 0.6, 0.035)],
+            FakeRobot::queue_grasp_miss,
+        );
+        assert_eq!(end, RunEnd::Completed);
         assert_eq!(robot.cleared, [0], "{name}");
         let story: Vec<String> = events
-            .0
             .iter()
-            .filter_map(|e| match &e.event {
+            .filter_map(|e| match e {
                 Event::CentreEstimate { .. } => Some("estimate".to_string()),
                 Event::GraspAttempt {
                     attempt, success, ..
@@ -412,16 +422,16 @@ fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_on
 #[test]
 fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again() {
     let after_a_slip = |name: &str| {
-        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
-        robot.queue_grasp_slip();
-        let mut events = Events::default();
         let method = Method::named(name).unwrap();
-        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
-        assert_eq!(log.end, RunEnd::Completed);
+        let (robot, events, end) = run_scripted(
+            &method,
+            vec![can(0.0, 0.6, 0.035)],
+            FakeRobot::queue_grasp_slip,
+        );
+        assert_eq!(end, RunEnd::Completed);
         let story: Vec<String> = events
-            .0
             .iter()
-            .filter_map(|e| match &e.event {
+            .filter_map(|e| match e {
                 Event::CentreEstimate { .. } => Some("estimate".to_string()),
                 Event::GraspAttempt { success, .. } => Some(format!("grasp {success}")),
                 Event::Weighed { load_n, held, .. } => Some(format!("weighed {load_n:.1} {held}")),
@@ -454,26 +464,19 @@ fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again()
 #[test]
 fn a_can_knocked_over_by_its_grasp_is_found_lying_and_left_with_the_reason() {
     let after_a_topple = |name: &str| {
-        let mut robot = FakeRobot::new(Workcell::default(), vec![can(0.0, 0.6, 0.035)], 3600.0);
-        robot.queue_topple();
-        let mut events = Events::default();
         let method = Method::named(name).unwrap();
-        let log = blindgrasp_method::run(&mut robot, &method.config, &mut events);
-        assert_eq!(log.end, RunEnd::Completed);
+        let (robot, events, end) =
+            run_scripted(&method, vec![can(0.0, 0.6, 0.035)], FakeRobot::queue_topple);
+        assert_eq!(end, RunEnd::Completed);
         assert!(robot.cleared.is_empty(), "{name}");
         let tops: Vec<(Option<f64>, bool)> = events
-            .0
             .iter()
-            .filter_map(|e| match e.event {
+            .filter_map(|e| match *e {
                 Event::ObjectTop { top_m, lying, .. } => Some((top_m, lying)),
                 _ => None,
             })
             .collect();
-        let gave_up = events
-            .0
-            .iter()
-            .filter(|e| matches!(e.event, Event::GaveUp))
-            .count();
+        let gave_up = events.iter().filter(|e| matches!(e, Event::GaveUp)).count();
         (tops, gave_up)
     };
     // Ours probes the lying can again, gives up on it once (its top is below every lateral
