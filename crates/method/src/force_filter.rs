@@ -85,7 +85,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             return Ok(());
         };
         let ft = self.robot.workcell().ft;
-        let samples = self.forces_at_rest(rest_s)?;
+        let samples = self.forces_at_rest(rest_s, usize::MAX)?;
         let sigma_n = noise_sigma_n(&samples);
         let window = window_samples(
             sigma_n,
@@ -103,13 +103,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         Ok(())
     }
 
-    /// Every new wrist force sample over `duration_s`, the arm still.
-    pub fn forces_at_rest(&mut self, duration_s: f64) -> Step<Vec<Vector3<f64>>> {
-        self.forces_at_rest_until(duration_s, usize::MAX)
-    }
-
     /// New wrist force samples, the arm still, until there are `count` or `max_s` has passed.
-    pub fn forces_at_rest_until(&mut self, max_s: f64, count: usize) -> Step<Vec<Vector3<f64>>> {
+    pub fn forces_at_rest(&mut self, max_s: f64, count: usize) -> Step<Vec<Vector3<f64>>> {
         let period_s = 1.0 / self.robot.workcell().ft.rate_hz;
         let mut samples = Vec::new();
         let mut last_time_s = f64::NEG_INFINITY;

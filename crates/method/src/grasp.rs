@@ -401,7 +401,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let count = self.force_sigma_n.map_or(usize::MAX, |sigma_n| {
             weighing_samples(sigma_n, sigmas, min_weight_n)
         });
-        self.forces_at_rest_until(max_window_s, count)
+        self.forces_at_rest(max_window_s, count)
     }
 
     /// The held object carried over the basket and let go.

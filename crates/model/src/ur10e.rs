@@ -184,11 +184,12 @@ fn world_from_dh_base() -> Isometry3<f64> {
 
 impl Ur10e {
     pub fn new(dh: [DhRow; 6], limits: JointLimits) -> Self {
+        let base = world_from_dh_base();
         Ur10e {
             dh,
             dh_fixed: dh.map(|row| dh_fixed_part(&row)),
-            world_from_dh_base: world_from_dh_base(),
-            dh_base_from_world: world_from_dh_base().inverse(),
+            world_from_dh_base: base,
+            dh_base_from_world: base.inverse(),
             limits,
         }
     }
