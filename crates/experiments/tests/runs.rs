@@ -397,6 +397,45 @@ fn placed_without_a_force_limit_stop(result: &RunResult) {
     assert_eq!(result.force_limit_stops, 0);
 }
 
+/// A can in the row nearest the base: both lines touch it, but the sweep across its middle
+/// needs the elbow past its limit. The map takes the lines' circle as the can and grasps it
+/// coming along them; as if the sweep had found nothing, the can is never localized.
+#[test]
+fn a_can_whose_middle_the_probe_cannot_reach_is_placed_from_the_lines_that_touched_it() {
+    use blindgrasp_experiments::judge::Cause;
+    use blindgrasp_method::config::OrthogonalOutOfReach;
+    // Repetition 1 of the position experiment at (−0.10, 0.30).
+    let scene = campaign_scene(
+        4937501225499789501,
+        "chips_can",
+        [-0.10279658114149953, 0.2985533822323644, 1.3865035677924724],
+    );
+    let placed = run(&scene, "map");
+    placed_without_a_force_limit_stop(&placed);
+    assert_eq!(placed.collision_stops, 0);
+
+    let mut discarding = Method::named("map").unwrap();
+    discarding.config.localization.orthogonal_out_of_reach = OrthogonalOutOfReach::AsNothingFound;
+    let lost = run_method(&scene, &discarding);
+    let can = &lost.objects[0];
+    assert_eq!(
+        can.problem.as_ref().map(|p| p.cause),
+        Some(Cause::TouchedNotLocalized),
+        "{can:?}"
+    );
+    // A line the arm could not drive far enough from its start is reported blocked, not as
+    // a sweep that felt nothing (it once was, 4 cm long, and the map took it as probed).
+    let min_m = discarding.config.localization.min_sweep_length_m;
+    for result in [&placed, &lost] {
+        assert!(count(result, |e| matches!(e, Event::SweepBlocked { .. })) > 0);
+        let short = count(
+            result,
+            |e| matches!(e, Event::Sweep { sweep, .. } if (sweep.end - sweep.start).norm() < min_m),
+        );
+        assert_eq!(short, 0);
+    }
+}
+
 #[test]
 fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
     use blindgrasp_experiments::judge::Cause;

@@ -10,7 +10,9 @@
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
-use crate::config::{CentreEstimate, LocalizationConfig, WithoutSecondContact};
+use crate::config::{
+    CentreEstimate, LocalizationConfig, OrthogonalOutOfReach, SpanFit, WithoutSecondContact,
+};
 use crate::geometry::{
     OrientedRect, Sweep, circle_through, orthogonal_sweep, ray_intersection, surfaces_plus_radius,
     sweep,
@@ -24,7 +26,9 @@ pub struct Contact {
     pub direction: Vector2<f64>,
 }
 
-/// Algorithm 1's output: the two contacts, and the centre they give.
+/// Algorithm 1's output: the two contacts, and the centre they give. `p2` is the orthogonal
+/// sweep's contact, or where that sweep was out of reach (`OrthogonalOutOfReach::
+/// CentreFromLines`) the span check's, or p1 again; the grasp approaches along its direction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Localization {
     pub p1: Contact,
@@ -58,6 +62,34 @@ pub enum Next {
     Exhausted,
 }
 
+/// What a sweep the planner asked for came to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SweepOutcome {
+    /// The force rose, the tool centre here.
+    Touched(Point2<f64>),
+    /// It ran to its end and felt nothing.
+    Clear,
+    /// It could not run.
+    Blocked(Blocked),
+}
+
+impl SweepOutcome {
+    pub fn contact(self) -> Option<Point2<f64>> {
+        match self {
+            SweepOutcome::Touched(at) => Some(at),
+            SweepOutcome::Clear | SweepOutcome::Blocked(_) => None,
+        }
+    }
+}
+
+/// Two neighbouring lines both touched: the circle through their contacts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Span {
+    centre: Point2<f64>,
+    /// The second line's contact.
+    second: Point2<f64>,
+}
+
 /// The geometry every sweep of one area shares.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SweepGeometry {
@@ -82,8 +114,7 @@ enum State {
     Orthogonal {
         index: usize,
         p1: Point2<f64>,
-        /// The centre of the circle through two neighbouring lines' contacts, if both touched.
-        spanned: Option<Point2<f64>>,
+        spanned: Option<Span>,
     },
     Refining {
         index: usize,
@@ -105,7 +136,9 @@ pub struct Algorithm1 {
     area: OrientedRect,
     geometry: SweepGeometry,
     without_second_contact: WithoutSecondContact,
+    orthogonal_out_of_reach: OrthogonalOutOfReach,
     estimate: CentreEstimate,
+    span_fit: SpanFit,
     state: State,
     /// Times the current line ran again after an unconfirmed p1.
     repeats: usize,
@@ -119,7 +152,9 @@ impl Algorithm1 {
             area,
             geometry,
             without_second_contact: config.without_second_contact,
+            orthogonal_out_of_reach: config.orthogonal_out_of_reach,
             estimate: config.centre_estimate,
+            span_fit: config.span_fit,
             state: State::Exhausted,
             repeats: 0,
             finds: 0,
@@ -162,7 +197,8 @@ impl Algorithm1 {
             ),
             State::Orthogonal { index, p1, spanned } => {
                 let v1 = self.line(index).expect("entered").direction();
-                let depth = spanned.map_or(g.orthogonal_depth_m, |c| (c - p1).dot(&v1));
+                let depth =
+                    spanned.map_or(g.orthogonal_depth_m, |span| (span.centre - p1).dot(&v1));
                 sweep(
                     SweepRole::Orthogonal,
                     orthogonal_sweep(&self.area, p1, depth, g.lead_m, g.clearance_m),
@@ -209,9 +245,13 @@ impl Algorithm1 {
         }
     }
 
-    /// The outcome of the sweep `next` asked for: where the probe felt something, if it did.
-    pub fn report(&mut self, contact: Option<Point2<f64>>) {
-        self.state = match (self.state, contact) {
+    /// The outcome of the sweep `next` asked for.
+    pub fn report(&mut self, outcome: SweepOutcome) {
+        if let Some(found) = self.centre_from_lines(outcome) {
+            self.state = found;
+            return;
+        }
+        self.state = match (self.state, outcome.contact()) {
             (State::Line { index }, None) => {
                 self.next_line(index);
                 return;
@@ -230,9 +270,14 @@ impl Algorithm1 {
                 let v1 = self.line(index).expect("entered").direction();
                 let lead = self.geometry.lead_m;
                 let spanned = match (self.estimate, second) {
-                    (CentreEstimate::SurfacesPlusRadius { radius_m, .. }, Some(p1b)) => Some(
-                        circle_through(p1 + v1 * lead, p1b + v1 * lead, radius_m, v1),
-                    ),
+                    (CentreEstimate::SurfacesPlusRadius { radius_m, .. }, Some(p1b))
+                        if self.one_object(p1, p1b, v1, radius_m) =>
+                    {
+                        Some(Span {
+                            centre: circle_through(p1 + v1 * lead, p1b + v1 * lead, radius_m, v1),
+                            second: p1b,
+                        })
+                    }
                     _ => None,
                 };
                 State::Orthogonal { index, p1, spanned }
@@ -254,12 +299,52 @@ impl Algorithm1 {
                         point: p2,
                         direction: v2,
                     },
-                    spanned,
+                    spanned.map(|span| span.centre),
                 )
             }
             (state @ State::Refining { .. }, found) => self.refined(state, found),
             (state @ (State::Found { .. } | State::Exhausted), _) => state,
         };
+    }
+
+    /// Whether the fronts of two neighbouring lines' contacts can be one circle's.
+    fn one_object(&self, a: Point2<f64>, b: Point2<f64>, v1: Vector2<f64>, radius_m: f64) -> bool {
+        match self.span_fit {
+            SpanFit::AnyTwo => true,
+            SpanFit::WithinDiameter => (b - a).dot(&v1).abs() <= 2.0 * radius_m,
+        }
+    }
+
+    /// The object placed from the lines' contacts alone, when the orthogonal sweep could not
+    /// be driven and the rule says so: the span's circle, or one line's front plus the radius.
+    fn centre_from_lines(&self, outcome: SweepOutcome) -> Option<State> {
+        let State::Orthogonal { index, p1, spanned } = self.state else {
+            return None;
+        };
+        let CentreEstimate::SurfacesPlusRadius { radius_m, .. } = self.estimate else {
+            return None;
+        };
+        let out_of_reach = outcome == SweepOutcome::Blocked(Blocked::OutOfReach);
+        if !out_of_reach || self.orthogonal_out_of_reach != OrthogonalOutOfReach::CentreFromLines {
+            return None;
+        }
+        let v1 = self.line(index).expect("entered").direction();
+        let contact = |point| Contact {
+            point,
+            direction: v1,
+        };
+        let (second, centre) = match spanned {
+            Some(span) => (span.second, span.centre),
+            None => (p1, p1 + v1 * (self.geometry.lead_m + radius_m)),
+        };
+        Some(State::Found {
+            index,
+            localization: Localization {
+                p1: contact(p1),
+                p2: contact(second),
+                centre,
+            },
+        })
     }
 
     /// After refinement sweep `step`: the contact replaces the coordinate its direction fixes;
@@ -479,7 +564,7 @@ impl StartSearch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::presets::{paper, tuned};
+    use crate::presets::{map, paper, tuned};
 
     fn area() -> OrientedRect {
         OrientedRect {
@@ -507,7 +592,7 @@ mod tests {
             match planner.next() {
                 Next::Sweep { role, .. } => {
                     roles.push(role);
-                    planner.report(*outcome);
+                    planner.report(outcome.map_or(SweepOutcome::Clear, SweepOutcome::Touched));
                 }
                 done => return (roles, done),
             }
@@ -531,7 +616,7 @@ mod tests {
                 "towards the base"
             );
             starts.push(sweep.start.x);
-            planner.report(None);
+            planner.report(SweepOutcome::Clear);
         }
         assert_eq!(planner.next(), Next::Exhausted);
         // Across 0.2 m at 0.08 m: x = −0.1, −0.02, 0.06 (left is −x facing +y).
@@ -542,9 +627,9 @@ mod tests {
     #[test]
     fn the_paper_sweeps_across_after_p1_and_intersects_the_rays() {
         let mut planner = Algorithm1::new(area(), geometry(), &paper().localization);
-        planner.report(None);
+        planner.report(SweepOutcome::Clear);
         let p1 = Point2::new(-0.02, 0.72);
-        planner.report(Some(p1));
+        planner.report(SweepOutcome::Touched(p1));
         let Next::Sweep { role, sweep } = planner.next() else {
             panic!("the orthogonal sweep")
         };
@@ -556,7 +641,7 @@ mod tests {
         // `orthogonal_depth_m` nearer the base than p1.
         assert!((sweep.start.y - (0.72 - 0.14)).abs() < 1e-12);
         let p2 = Point2::new(-0.09, 0.58);
-        planner.report(Some(p2));
+        planner.report(SweepOutcome::Touched(p2));
         let Next::Found(found) = planner.next() else {
             panic!("two contacts")
         };
@@ -626,7 +711,7 @@ mod tests {
             (sweep.start.y - 0.6).abs() < 1e-9,
             "through the fitted centre: {sweep:?}"
         );
-        planner.report(Some(Point2::new(-0.06 - 0.04 - 0.1, 0.6)));
+        planner.report(SweepOutcome::Touched(Point2::new(-0.06 - 0.04 - 0.1, 0.6)));
         let Next::Found(found) = planner.next() else {
             panic!()
         };
@@ -654,8 +739,87 @@ mod tests {
             (sweep.direction() + Vector2::y()).norm() < 1e-12,
             "along v1"
         );
-        planner.report(Some(Point2::new(-0.1, 0.75)));
+        planner.report(SweepOutcome::Touched(Point2::new(-0.1, 0.75)));
         assert!(matches!(planner.next(), Next::Found(_)));
+    }
+
+    #[test]
+    fn the_map_fits_no_circle_through_two_lines_that_touched_two_objects() {
+        // Line 0 meets a block's face at y = 0.64, line 1 a bottle 20 cm further out.
+        let lead = Vector2::new(0.0, 0.1);
+        let touches = [
+            Some(Point2::new(-0.1, 0.64) + lead),
+            Some(Point2::new(-0.02, 0.84) + lead),
+        ];
+        let orthogonal_start_y = |config: &LocalizationConfig| {
+            let mut planner = Algorithm1::new(area(), geometry(), config);
+            let (roles, _) = drive(&mut planner, &touches);
+            assert_eq!(roles[1], SweepRole::SpanCheck { index: 1 });
+            match planner.next() {
+                Next::Sweep {
+                    role: SweepRole::Orthogonal,
+                    sweep,
+                } => sweep.start.y,
+                other => panic!("the orthogonal sweep: {other:?}"),
+            }
+        };
+        // `orthogonal_depth_m` nearer the base than p1's tool centre: across the block.
+        let map_y = orthogonal_start_y(&map().localization);
+        assert!((map_y - (0.74 - 0.14)).abs() < 1e-9, "{map_y}");
+        // `tuned` fits the circle anyway, and crosses between the two.
+        let tuned_y = orthogonal_start_y(&tuned().localization);
+        assert!(tuned_y > 0.7, "{tuned_y}");
+    }
+
+    #[test]
+    fn an_orthogonal_sweep_out_of_reach_leaves_the_lines_to_place_the_object_for_the_map_only() {
+        // Both lines touch a can of radius 4 cm at (−0.06, 0.6); the line across its middle
+        // cannot be driven.
+        let front = |x: f64| Point2::new(x, 0.6 + (0.04f64.powi(2) - (x + 0.06).powi(2)).sqrt());
+        let lead = Vector2::new(0.0, 0.1);
+        let (first, second) = (front(-0.09) + lead, front(-0.03) + lead);
+        let touches = [Some(first), Some(second)];
+        let out_of_reach = SweepOutcome::Blocked(Blocked::OutOfReach);
+
+        let mut planner = Algorithm1::new(area(), geometry(), &map().localization);
+        drive(&mut planner, &touches);
+        planner.report(out_of_reach);
+        let Next::Found(found) = planner.next() else {
+            panic!("the span's circle: {:?}", planner.next())
+        };
+        assert!(
+            (found.centre - Point2::new(-0.06, 0.6)).norm() < 1e-9,
+            "{found:?}"
+        );
+        assert_eq!(found.p2.point, second);
+        assert!(
+            (found.p2.direction + Vector2::y()).norm() < 1e-12,
+            "the grasp comes along the lines, the way the probe reached"
+        );
+
+        // One line touched: its front plus the radius.
+        let mut planner = Algorithm1::new(area(), geometry(), &map().localization);
+        drive(&mut planner, &[Some(first), None]);
+        planner.report(out_of_reach);
+        let Next::Found(found) = planner.next() else {
+            panic!("the line's front: {:?}", planner.next())
+        };
+        assert!(
+            (found.centre - (first - Vector2::new(0.0, 0.1 + 0.04))).norm() < 1e-9,
+            "{found:?}"
+        );
+
+        // Nothing found across is not out of reach: the map discards p1 as before.
+        let mut planner = Algorithm1::new(area(), geometry(), &map().localization);
+        drive(&mut planner, &touches);
+        planner.report(SweepOutcome::Clear);
+        assert!(!matches!(planner.next(), Next::Found(_)));
+
+        // `tuned` keeps the paper's one case.
+        let mut planner = Algorithm1::new(area(), geometry(), &tuned().localization);
+        drive(&mut planner, &touches);
+        planner.report(out_of_reach);
+        assert!(!matches!(planner.next(), Next::Found(_)));
     }
 
     #[test]

@@ -144,6 +144,30 @@ pub enum WithoutSecondContact {
     NextLine,
 }
 
+/// What Algorithm 1 does when the arm cannot drive the orthogonal sweep at all (an object
+/// near the base: the line through its middle needs the elbow past its limit).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum OrthogonalOutOfReach {
+    /// As if it had found nothing (`without_second_contact`): the paper has no other case.
+    AsNothingFound,
+    /// Ours (with `SurfacesPlusRadius`): the centre from the lines alone — the span's circle
+    /// when both touched, else the touching line's front plus `radius_m` — and the grasp
+    /// approaches along the lines, the way the probe could reach.
+    CentreFromLines,
+}
+
+/// Which two contacts of neighbouring lines `SurfacesPlusRadius` fits one circle through.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SpanFit {
+    /// Any two (measured on single objects).
+    AnyTwo,
+    /// Ours: only two whose fronts lie within the circle's diameter along the lines; farther
+    /// apart they are two objects, and the first line's contact goes on alone.
+    WithinDiameter,
+}
+
 /// How the centre of an object follows from the contacts of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -182,7 +206,9 @@ pub struct LocalizationConfig {
     /// p1's tool centre.
     pub orthogonal_depth_beyond_lead_m: f64,
     pub without_second_contact: WithoutSecondContact,
+    pub orthogonal_out_of_reach: OrthogonalOutOfReach,
     pub centre_estimate: CentreEstimate,
+    pub span_fit: SpanFit,
     /// A descent to a sweep's start stops on this force: the probe landed on something.
     pub landing_force_n: f64,
     /// After a landing the start moves this far back along the line, and at most

@@ -6,7 +6,8 @@ use nalgebra::{Point2, Point3, Vector2, Vector3};
 use blindgrasp_hardware::{LinearMoveSettings, Robot, StopWhen};
 
 use crate::algorithm1::{
-    Algorithm1, Localization, Next, Placement, StartSearch, SweepGeometry, SweepRole,
+    Algorithm1, Blocked, Localization, Next, Placement, StartSearch, SweepGeometry, SweepOutcome,
+    SweepRole,
 };
 use crate::config::{LineSpacing, ProbeHeight, RiseAfterContact};
 use crate::events::{Event, Observer};
@@ -65,8 +66,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         loop {
             match planner.next() {
                 Next::Sweep { role, sweep } => {
-                    let contact = self.probe_sweep(role, sweep, height_m)?;
-                    planner.report(contact);
+                    let outcome = self.probe_sweep(role, sweep, height_m)?;
+                    planner.report(outcome);
                 }
                 Next::Found(found) => return Ok(Some(found)),
                 Next::Exhausted => {
@@ -77,15 +78,16 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         }
     }
 
-    /// Runs one sweep at `height_m`; the tool centre where the force rose, if it did.
+    /// Runs one sweep at `height_m`.
     pub fn probe_sweep(
         &mut self,
         role: SweepRole,
         line: Sweep,
         height_m: f64,
-    ) -> Step<Option<Point2<f64>>> {
-        let Some(start) = self.start_sweep(role, line, height_m)? else {
-            return Ok(None);
+    ) -> Step<SweepOutcome> {
+        let start = match self.start_sweep(role, line, height_m)? {
+            Ok(start) => start,
+            Err(blocked) => return Ok(SweepOutcome::Blocked(blocked)),
         };
         let l = &self.config.localization;
         let direction = line.direction();
@@ -100,7 +102,14 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let mut end = line.end;
         let contact = loop {
             if (end - start).norm() < min_length_m {
-                break None;
+                // Nothing of the line can be driven from this start: it did not run.
+                self.emit(Event::SweepBlocked {
+                    role,
+                    sweep: line,
+                    blocked: Blocked::OutOfReach,
+                });
+                self.rise()?;
+                return Ok(SweepOutcome::Blocked(Blocked::OutOfReach));
             }
             match self
                 .robot
@@ -128,7 +137,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         } else {
             self.rise()?;
         }
-        Ok(contact)
+        Ok(contact.map_or(SweepOutcome::Clear, SweepOutcome::Touched))
     }
 
     /// Up from beside what a sweep along `direction` touched, as the rule says.
@@ -171,14 +180,14 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         self.rise()
     }
 
-    /// Puts the probe down at the first start along `line` that is reachable and clear; `None`
-    /// (and an event saying why) when there is none.
+    /// Puts the probe down at the first start along `line` that is reachable and clear; why
+    /// not (and an event saying it) when there is none.
     fn start_sweep(
         &mut self,
         role: SweepRole,
         line: Sweep,
         height_m: f64,
-    ) -> Step<Option<Point2<f64>>> {
+    ) -> Step<Result<Point2<f64>, Blocked>> {
         let direction = line.direction();
         let rotation = Self::probe_rotation(direction);
         let mut search =
@@ -186,7 +195,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let mut at = line.start;
         loop {
             let placement = match self.place_tool(at, height_m, rotation) {
-                Ok(outcome) if outcome.detection.is_none() => return Ok(Some(at)),
+                Ok(outcome) if outcome.detection.is_none() => return Ok(Ok(at)),
                 Ok(_) => {
                     self.rise()?;
                     Placement::Landed
@@ -203,7 +212,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                         blocked,
                     });
                     self.rise()?;
-                    return Ok(None);
+                    return Ok(Err(blocked));
                 }
             }
         }

@@ -12,8 +12,8 @@ use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, CentreEstimate,
     ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck, LineSpacing,
-    LocalizationConfig, MethodConfig, MotionConfig, ProbeHeight, RiseAfterContact, ScanConfig,
-    ScanPattern, Search, TravelRoute, WithoutSecondContact,
+    LocalizationConfig, MethodConfig, MotionConfig, OrthogonalOutOfReach, ProbeHeight,
+    RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -282,6 +282,15 @@ pub fn map() -> MethodConfig {
             // force-limit stopped, pushing it back down). Past the head, the rise meets
             // nothing; 0.6 s more per contact.
             back_off_m: 0.06,
+            // Departure: a can in the row nearest the base (y = 0.3 m, x from −0.1 to 0.14 m)
+            // has its middle out of the probe's reach (the elbow past its ±150° limit), and
+            // the orthogonal sweep cannot run: 29 of the 31 position losses. The lines,
+            // coming towards the base, did reach it; approached along them, so does the grasp.
+            orthogonal_out_of_reach: OrthogonalOutOfReach::CentreFromLines,
+            // Departure: in triples the two lines often touch two neighbours (fronts up to
+            // 30 cm apart along the lines), and a 4 cm circle through them lies between the
+            // two: the grasp then closes on an edge.
+            span_fit: SpanFit::WithinDiameter,
             ..tuned.localization
         },
         motion: MotionConfig {
@@ -344,6 +353,7 @@ pub fn tuned() -> MethodConfig {
             // Departure: a p1 the orthogonal sweep cannot confirm was a graze on the object's
             // flank; the next line runs nearer its middle.
             without_second_contact: WithoutSecondContact::NextLine,
+            orthogonal_out_of_reach: OrthogonalOutOfReach::AsNothingFound,
             // Departure, measured on the five objects at (0, 0.6): the ray intersection was
             // 58–86 mm off and cleared 4 of 10 runs; this 8–27 mm, 40 of 40.
             centre_estimate: CentreEstimate::SurfacesPlusRadius {
@@ -352,6 +362,7 @@ pub fn tuned() -> MethodConfig {
                 // Past a centre that is off by up to the radius plus the finger's half width.
                 refinement_overrun_m: 0.10,
             },
+            span_fit: SpanFit::AnyTwo,
             // Twice the contact force: coming down, the tool's own deceleration reads on the
             // same axis.
             landing_force_n: 6.0,
