@@ -353,6 +353,8 @@ pub fn tuned() -> MethodConfig {
             // Departure: a p1 the orthogonal sweep cannot confirm was a graze on the object's
             // flank; the next line runs nearer its middle.
             without_second_contact: WithoutSecondContact::NextLine,
+            // The paper has no other case: an orthogonal sweep it cannot drive is one that
+            // found nothing.
             orthogonal_out_of_reach: OrthogonalOutOfReach::AsNothingFound,
             // Departure, measured on the five objects at (0, 0.6): the ray intersection was
             // 58–86 mm off and cleared 4 of 10 runs; this 8–27 mm, 40 of 40.
@@ -362,6 +364,7 @@ pub fn tuned() -> MethodConfig {
                 // Past a centre that is off by up to the radius plus the finger's half width.
                 refinement_overrun_m: 0.10,
             },
+            // Measured on single objects, where two lines' contacts are one object's.
             span_fit: SpanFit::AnyTwo,
             // Twice the contact force: coming down, the tool's own deceleration reads on the
             // same axis.
