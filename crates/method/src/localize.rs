@@ -103,13 +103,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let contact = loop {
             if (end - start).norm() < min_length_m {
                 // Nothing of the line can be driven from this start: it did not run.
-                self.emit(Event::SweepBlocked {
-                    role,
-                    sweep: line,
-                    blocked: Blocked::OutOfReach,
-                });
-                self.rise()?;
-                return Ok(SweepOutcome::Blocked(Blocked::OutOfReach));
+                let blocked = self.give_up_line(role, line, Blocked::OutOfReach)?;
+                return Ok(SweepOutcome::Blocked(blocked));
             }
             match self
                 .robot
@@ -180,6 +175,17 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         self.rise()
     }
 
+    /// `line` given up before it ran, and why (an event says it); the probe rises.
+    fn give_up_line(&mut self, role: SweepRole, line: Sweep, blocked: Blocked) -> Step<Blocked> {
+        self.emit(Event::SweepBlocked {
+            role,
+            sweep: line,
+            blocked,
+        });
+        self.rise()?;
+        Ok(blocked)
+    }
+
     /// Puts the probe down at the first start along `line` that is reachable and clear; why
     /// not (and an event saying it) when there is none.
     fn start_sweep(
@@ -205,15 +211,7 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             };
             match search.after(placement) {
                 Ok(step_m) => at += direction * step_m,
-                Err(blocked) => {
-                    self.emit(Event::SweepBlocked {
-                        role,
-                        sweep: line,
-                        blocked,
-                    });
-                    self.rise()?;
-                    return Ok(Err(blocked));
-                }
+                Err(blocked) => return Ok(Err(self.give_up_line(role, line, blocked)?)),
             }
         }
     }
