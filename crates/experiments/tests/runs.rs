@@ -652,3 +652,68 @@ fn tuned_goes_on_from_its_own_force_limit_stop_without_retrying_the_move() {
     let watched_stops = count(&result, |e| matches!(e, Event::FreeMoveStopped { .. }));
     assert_eq!(watched_stops, 0);
 }
+
+/// Repetition 6 of the triples `wood_block+windex_bottle+mustard_bottle`: the block, first
+/// to be grasped, is met 36-39° off its faces and closes 11.1 cm wide, across a corner. Held
+/// on two edges it tilts in the fingers from the lift on and flies out on the carry; turned
+/// by 30°, the grasp closes on two faces and the block reaches the basket.
+#[test]
+fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_basket() {
+    use blindgrasp_experiments::judge::Cause;
+    use blindgrasp_method::config::WideGrasp;
+    let scene = Scene::from_toml(
+        "seed = 13149111631232465162
+         [[object]]
+         kind = \"wood_block\"
+         x = 0.24783761745922783
+         y = 0.7528310939205894
+         yaw_deg = -0.8066946668554142
+         [[object]]
+         kind = \"windex_bottle\"
+         x = -0.0018085617270208174
+         y = 0.6020644012858575
+         yaw_deg = 1.2384271696359894
+         [[object]]
+         kind = \"mustard_bottle\"
+         x = -0.1980839141377084
+         y = 0.5502817976051524
+         yaw_deg = -1.9331388441145207",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let widths_m = |result: &RunResult| -> Vec<f64> {
+        let widths = result.timeline.iter().filter_map(|e| match e.event {
+            Event::GraspAttempt { width_m, .. } => Some(width_m),
+            _ => None,
+        });
+        widths.collect()
+    };
+    let turned = run(&scene, "map");
+    assert_eq!(
+        turned.objects[0].outcome,
+        Outcome::Placed,
+        "{:?}",
+        turned.objects[0]
+    );
+    assert_eq!(
+        count(&turned, |e| matches!(e, Event::GraspTooWide { .. })),
+        1
+    );
+    // The block closed across the corner, then across two faces (the block is 8.5 cm).
+    let turned_widths_m = widths_m(&turned);
+    assert!(
+        turned_widths_m[0] > 0.105 && turned_widths_m[1] < 0.09,
+        "{turned_widths_m:?}"
+    );
+
+    let mut lifting = Method::named("map").unwrap();
+    lifting.config.grasp.wide_grasp = WideGrasp::Lift;
+    let lost = run_method(&scene, &lifting);
+    assert!(widths_m(&lost)[0] > 0.105);
+    let block = &lost.objects[0];
+    assert_eq!(
+        block.problem.as_ref().map(|p| p.cause),
+        Some(Cause::LostFromGripper),
+        "{block:?}"
+    );
+}

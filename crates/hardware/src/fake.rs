@@ -113,6 +113,8 @@ pub struct FakeRobot {
     pending_misses: usize,
     pending_slips: usize,
     pending_topples: usize,
+    /// Widths the next closings on an object report instead of its diameter.
+    pending_widths: VecDeque<f64>,
 }
 
 /// A chips can lying down: its diameter.
@@ -149,6 +151,7 @@ impl FakeRobot {
             pending_misses: 0,
             pending_slips: 0,
             pending_topples: 0,
+            pending_widths: VecDeque::new(),
         }
     }
 
@@ -321,6 +324,12 @@ impl FakeRobot {
     /// object lies where it stood, as tall as a chips can lying down (7.5 cm).
     pub fn queue_topple(&mut self) {
         self.pending_topples += 1;
+    }
+
+    /// Makes the next closings on an object report these widths, in order: a box the fingers
+    /// meet at a different angle each time.
+    pub fn queue_grasp_widths(&mut self, widths_m: &[f64]) {
+        self.pending_widths.extend(widths_m);
     }
 
     /// Makes the next closing on an object report it gripped (its width, the grip bit) while
@@ -513,8 +522,11 @@ impl Robot for FakeRobot {
             self.pending_slips -= 1;
         }
         self.held = between.filter(|_| !slipped);
+        let scripted_m = between.and_then(|_| self.pending_widths.pop_front());
         self.grip = GripperState {
-            width_m: between.map_or(0.0, |i| 2.0 * self.objects[i].radius_m),
+            width_m: between.map_or(0.0, |i| {
+                scripted_m.unwrap_or(2.0 * self.objects[i].radius_m)
+            }),
             grip_detected: between.is_some(),
         };
         self.opening_m = self.grip.width_m;

@@ -334,6 +334,35 @@ pub enum HoldCheck {
     },
 }
 
+/// What follows a grasp that closed wider than any object's face.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WideGrasp {
+    /// The paper (II-D): a grasp that closed on something is lifted, whatever its width.
+    #[default]
+    Lift,
+    /// Ours: a grasp closed wider than `wider_than_m` is taken as across a box's corner
+    /// (held on two edges, the box pivots between them and falls out on the carry). The grasp
+    /// is tried again turned by `turn_rad` each way about the same centre; the first turned
+    /// one at most `wider_than_m` wide is lifted, else the narrowest of the three (closed
+    /// again if it was not the last).
+    TryTurned { wider_than_m: f64, turn_rad: f64 },
+}
+
+impl WideGrasp {
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let WideGrasp::TryTurned {
+            wider_than_m,
+            turn_rad,
+        } = *self
+        {
+            positive("grasp.wide_grasp.wider_than_m", wider_than_m)?;
+            positive("grasp.wide_grasp.turn_rad", turn_rad)?;
+        }
+        Ok(())
+    }
+}
+
 /// What the method does where it gave up on an object.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -409,6 +438,9 @@ pub struct GraspConfig {
     /// trusted).
     #[serde(default)]
     pub hold_check: HoldCheck,
+    /// What follows a grasp that closed wider than a face (absent in older records: lifted).
+    #[serde(default)]
+    pub wide_grasp: WideGrasp,
     /// What follows giving up on an object (absent in older records: moving on).
     #[serde(default)]
     pub after_giving_up: AfterGivingUp,
@@ -694,6 +726,7 @@ impl MethodConfig {
             positive("grasp.after_failure.half_size_m", half_size_m)?;
         }
         g.hold_check.validate()?;
+        g.wide_grasp.validate()?;
         g.after_giving_up.validate()?;
         if g.offsets.is_empty() {
             return Err(ConfigError::new(

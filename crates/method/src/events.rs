@@ -84,6 +84,11 @@ pub enum Event {
         width_m: f64,
         success: bool,
     },
+    /// The grasp closed wider than a face, taken as across a corner: turned grasps follow.
+    GraspTooWide {
+        width_m: f64,
+        wider_than_m: f64,
+    },
     /// The lifted grasp weighed: the load the wrist gained since the approach's start, the
     /// noise (σ) of that difference, and the verdict.
     Weighed {

@@ -9,11 +9,11 @@ use blindgrasp_model::trajectory::Trajectory;
 use crate::algorithm1::Localization;
 use crate::config::{
     AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, GraspConfig, GraspHeight,
-    HoldCheck,
+    HoldCheck, WideGrasp,
 };
 use crate::events::{Event, FreeMove, Observer, Phase};
 use crate::force_filter::{Weighing, weighing_samples};
-use crate::geometry::{GraspPose, OrientedRect};
+use crate::geometry::{GraspOffset, GraspPose, OrientedRect};
 use crate::session::{Session, Step, is_unreachable};
 
 /// The initial grasp: jaws centred on the estimate, approaching along v2 (II-D), at a height.
@@ -62,6 +62,13 @@ pub struct Reprobe {
 struct Closed {
     width_m: f64,
     empty_forces: Option<Vec<Vector3<f64>>>,
+}
+
+/// How one driven grasp closed.
+enum Closing {
+    OnSomething(Closed),
+    OnNothing,
+    Unreachable,
 }
 
 /// How a turn through the grasp list ended.
@@ -196,40 +203,115 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     /// The grasps of the offset list around `plan`'s estimate, in order, until one holds (and
     /// is placed), or, when `stop_when_not_held`, until the first driven one did not hold.
     fn grasps_in_turn(&mut self, plan: &GraspPlan, stop_when_not_held: bool) -> Step<Tried> {
-        let config = self.config;
-        let config = &config.grasp;
-        for (attempt, offset) in config.offsets.iter().enumerate() {
+        for (attempt, offset) in self.config.grasp.offsets.iter().enumerate() {
             let pose = offset.apply(&plan.initial);
-            match self.try_grasp(pose, plan.height_m) {
-                Ok(Some(closed)) => {
-                    let success = closed.width_m >= config.min_grip_width_m
-                        && self.robot.gripper().grip_detected;
-                    self.emit(Event::GraspAttempt {
-                        attempt,
-                        pose,
-                        width_m: closed.width_m,
-                        success,
-                    });
-                    if success && self.lift(closed.empty_forces.as_deref())? {
+            match self.close_at(attempt, pose, plan.height_m)? {
+                Closing::Unreachable => continue,
+                Closing::OnNothing => {}
+                Closing::OnSomething(closed) => {
+                    if let Some(closed) =
+                        self.narrowest_turn(attempt, pose, plan.height_m, closed)?
+                        && self.lift(closed.empty_forces.as_deref())?
+                    {
                         self.carry_and_release()?;
                         return Ok(Tried::Placed);
                     }
-                    if !success {
-                        self.withdraw(pose)?;
-                    }
-                    if stop_when_not_held {
-                        return Ok(Tried::NotHeld);
-                    }
                 }
-                Ok(None) => self.emit(Event::GraspUnreachable { attempt, pose }),
-                Err(e) if is_unreachable(&e) => {
-                    self.emit(Event::GraspUnreachable { attempt, pose });
-                    self.rise()?;
-                }
-                Err(e) => return Err(e),
+            }
+            if stop_when_not_held {
+                return Ok(Tried::NotHeld);
             }
         }
         Ok(Tried::Exhausted)
+    }
+
+    /// One grasp driven and closed, reported; withdrawn if the fingers closed on nothing.
+    fn close_at(&mut self, attempt: usize, pose: GraspPose, height_m: f64) -> Step<Closing> {
+        match self.try_grasp(pose, height_m) {
+            Ok(Some(closed)) => {
+                let success = closed.width_m >= self.config.grasp.min_grip_width_m
+                    && self.robot.gripper().grip_detected;
+                self.emit(Event::GraspAttempt {
+                    attempt,
+                    pose,
+                    width_m: closed.width_m,
+                    success,
+                });
+                if success {
+                    return Ok(Closing::OnSomething(closed));
+                }
+                self.withdraw(pose)?;
+                Ok(Closing::OnNothing)
+            }
+            Ok(None) => {
+                self.emit(Event::GraspUnreachable { attempt, pose });
+                Ok(Closing::Unreachable)
+            }
+            Err(e) if is_unreachable(&e) => {
+                self.emit(Event::GraspUnreachable { attempt, pose });
+                self.rise()?;
+                Ok(Closing::Unreachable)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The grasp to lift, where `closed` (at `pose`) may be across a corner: itself, or under
+    /// `WideGrasp::TryTurned` when too wide, the first turned grasp narrow enough, else the
+    /// narrowest of the three. `None`: the fingers stand open and withdrawn, nothing held.
+    fn narrowest_turn(
+        &mut self,
+        attempt: usize,
+        pose: GraspPose,
+        height_m: f64,
+        closed: Closed,
+    ) -> Step<Option<Closed>> {
+        let WideGrasp::TryTurned {
+            wider_than_m,
+            turn_rad,
+        } = self.config.grasp.wide_grasp
+        else {
+            return Ok(Some(closed));
+        };
+        if closed.width_m <= wider_than_m {
+            return Ok(Some(closed));
+        }
+        self.emit(Event::GraspTooWide {
+            width_m: closed.width_m,
+            wider_than_m,
+        });
+        let mut narrowest = (pose, closed.width_m);
+        // The grasp the fingers are closed on, if any.
+        let mut holding = Some((pose, closed));
+        for turn_rad in [turn_rad, -turn_rad] {
+            if let Some((at, _)) = holding.take() {
+                self.withdraw(at)?;
+            }
+            let turned = GraspOffset {
+                turn_rad,
+                ..GraspOffset::NONE
+            }
+            .apply(&pose);
+            let Closing::OnSomething(closed) = self.close_at(attempt, turned, height_m)? else {
+                continue;
+            };
+            if closed.width_m <= wider_than_m {
+                return Ok(Some(closed));
+            }
+            if closed.width_m < narrowest.1 {
+                narrowest = (turned, closed.width_m);
+            }
+            holding = Some((turned, closed));
+        }
+        match holding {
+            Some((at, closed)) if at == narrowest.0 => return Ok(Some(closed)),
+            Some((at, _)) => self.withdraw(at)?,
+            None => {}
+        }
+        match self.close_at(attempt, narrowest.0, height_m)? {
+            Closing::OnSomething(closed) => Ok(Some(closed)),
+            Closing::OnNothing | Closing::Unreachable => Ok(None),
+        }
     }
 
     /// Algorithm 1 again over a square `half_size_m` either side of `plan`'s estimate; the

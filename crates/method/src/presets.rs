@@ -13,7 +13,8 @@ use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, CentreEstimate,
     ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck, LineSpacing,
     LocalizationConfig, MethodConfig, MotionConfig, OrthogonalOutOfReach, ProbeHeight,
-    RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WithoutSecondContact,
+    RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WideGrasp,
+    WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -245,6 +246,19 @@ pub fn map() -> MethodConfig {
                 min_weight_n: 2.2,
                 sigmas: 4.0,
             },
+            // Departure: across a box's corner the fingers hold two edges and the box pivots
+            // between them. The two wood blocks `map` dropped on the way to the basket (its
+            // campaign at f2882c3) closed at 9.9 and 11.1 cm and had tilted 8-16° in the
+            // fingers before the carry began. Face-on, the block's 8.5 cm face closes at
+            // 8.0-8.5 cm; every face-on grasp of the set stays below 9.75 cm but the bleach
+            // bottle's widest (10.2 cm body: 10 of its 490 grasps, up to 9.9 cm), which are
+            // tried turned too and come back to the first. 30° is the paper's largest turn
+            // of the approach (II-D): from a corner grasp 15-45° off a face, one of the two
+            // turns comes within 15° of one.
+            wide_grasp: WideGrasp::TryTurned {
+                wider_than_m: 0.0975,
+                turn_rad: 30.0 * DEG,
+            },
             // Departure: an object given up on has most often been knocked over. Lying, every
             // YCB object's top is at most 9.5 cm up (the Windex on its side) and its middle
             // under 5 cm, below the lowest lateral grasp the arm reaches clear of the table
@@ -409,6 +423,8 @@ pub fn tuned() -> MethodConfig {
             approach_side: ApproachSide::AlongV2,
             // II-D: the grasp "succeeds" on the width and the grip signal at the close.
             hold_check: HoldCheck::Trust,
+            // II-D: the width at the close only says that something is between the fingers.
+            wide_grasp: WideGrasp::Lift,
             // II-D is silent on an object every grasp failed on: the scan goes on.
             after_giving_up: AfterGivingUp::MoveOn,
             lift_m: 0.15,

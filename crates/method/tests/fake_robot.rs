@@ -419,6 +419,59 @@ fn a_grasp_that_did_not_hold_leads_to_a_fresh_localization_for_the_map_method_on
     );
 }
 
+/// The grasps driven on one can (where every turn of the approach is reachable), as (width in
+/// mm, the approach's turn from the first in degrees), the fake reporting `widths_m` for its
+/// first closings.
+fn grasps_after_widths(name: &str, widths_m: &[f64]) -> Vec<(i64, i64)> {
+    let (robot, events, end) = run_scripted(
+        &Method::named(name).unwrap(),
+        vec![can(0.0, 0.75, 0.035)],
+        |robot| robot.queue_grasp_widths(widths_m),
+    );
+    assert_eq!(end, RunEnd::Completed);
+    assert_eq!(robot.cleared, [0], "{name}");
+    let approaches: Vec<(f64, Vector2<f64>)> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::GraspAttempt { pose, width_m, .. } => Some((*width_m, pose.approach)),
+            _ => None,
+        })
+        .collect();
+    let first = approaches[0].1;
+    approaches
+        .iter()
+        .map(|(width_m, approach)| {
+            let turn = first.perp(approach).atan2(first.dot(approach));
+            (
+                (width_m * 1e3).round() as i64,
+                turn.to_degrees().round() as i64,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_grasp_wider_than_a_face_is_tried_turned_and_the_narrowest_is_carried() {
+    // Ours: too wide, turned 30° one way: narrow enough, carried.
+    assert_eq!(
+        grasps_after_widths("map", &[0.11, 0.08]),
+        [(110, 0), (80, 30)]
+    );
+    // Both turns too wide: the narrower of them is the last, and it is carried.
+    assert_eq!(
+        grasps_after_widths("map", &[0.11, 0.115, 0.105]),
+        [(110, 0), (115, 30), (105, -30)]
+    );
+    // The first was the narrowest: it is closed on again.
+    assert_eq!(
+        grasps_after_widths("map", &[0.10, 0.115, 0.12]),
+        [(100, 0), (115, 30), (120, -30), (70, 0)]
+    );
+    // A width below the rule's is carried at once; the paper's rule carries any width.
+    assert_eq!(grasps_after_widths("map", &[0.095]), [(95, 0)]);
+    assert_eq!(grasps_after_widths("tuned", &[0.11]), [(110, 0)]);
+}
+
 #[test]
 fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again() {
     let after_a_slip = |name: &str| {
