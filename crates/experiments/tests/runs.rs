@@ -717,34 +717,3 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_bas
         "{block:?}"
     );
 }
-
-/// Repetition 2 of the shape experiment's Windex bottle at +90°: let go 5 cm short of the
-/// basket's middle, the bottle falls onto the opened finger by its trigger head, tips over
-/// it and out over the near wall; let go over the middle it tips inside.
-#[test]
-fn a_bottle_let_go_over_the_baskets_middle_stays_in_it_when_it_tips_over_the_finger() {
-    use blindgrasp_experiments::judge::Cause;
-    let scene = campaign_scene(
-        4104746673581092768,
-        "windex_bottle",
-        [-0.0008364079987481217, 0.599339492582724, 91.06741733176747],
-    );
-    let middle = run(&scene, "map");
-    assert_eq!(
-        middle.objects[0].outcome,
-        Outcome::Placed,
-        "{:?}",
-        middle.objects[0]
-    );
-
-    let mut short_of_it = Method::named("map").unwrap();
-    short_of_it.config.grasp.drop_point.y -= 0.05;
-    let lost = run_method(&scene, &short_of_it);
-    let bottle = &lost.objects[0];
-    assert_eq!(bottle.outcome, Outcome::OffTable, "{bottle:?}");
-    assert_eq!(
-        bottle.problem.as_ref().map(|p| p.cause),
-        Some(Cause::LostFromGripper),
-        "{bottle:?}"
-    );
-}

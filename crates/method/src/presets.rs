@@ -259,11 +259,6 @@ pub fn map() -> MethodConfig {
                 wider_than_m: 0.0975,
                 turn_rad: 30.0 * DEG,
             },
-            // Departure: over the basket's middle, 25 cm from either wall. A Windex bottle
-            // let go 5 cm short of it, 20 cm from the near wall, falls onto the opened finger
-            // by its trigger head, tips over it and out over that wall (`map` at da0c7c6:
-            // both shape objects it lost). The carry line moves 5 cm away from the base.
-            drop_point: Point3::new(0.75, 0.90, 0.45),
             // Departure: an object given up on has most often been knocked over. Lying, every
             // YCB object's top is at most 9.5 cm up (the Windex on its side) and its middle
             // under 5 cm, below the lowest lateral grasp the arm reaches clear of the table
