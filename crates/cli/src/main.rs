@@ -26,7 +26,7 @@ use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::{WORLD_NAMES, World};
 use blindgrasp_sim::bench::run_bench;
 use blindgrasp_sim::{SimConfig, SimRobot};
-use blindgrasp_vcell::{VirtualCell, serve_cell};
+use blindgrasp_vcell::{Serving, VirtualCell, serve_cell};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
@@ -1017,9 +1017,18 @@ fn virtual_cell(
     };
     let robot = SimRobot::new(&scene, workcell, world, SimConfig::default(), Ur10e::HOME)
         .map_err(|e| Failure::Run(e.into()))?;
-    serve_cell(VirtualCell::new(robot), host, |rtde, dashboard| {
-        say!("virtual cell: RTDE on {rtde}, dashboard on {dashboard}");
-    })
+    serve_cell(
+        VirtualCell::shared(robot),
+        &Serving::standard(host),
+        |served| {
+            say!(
+                "virtual cell: RTDE on {}, dashboard on {}, RG6 on {}",
+                served.rtde,
+                served.dashboard,
+                served.rg6
+            );
+        },
+    )
     .map_err(|e| Failure::Input(format!("--host {host}: {e}")))
 }
 

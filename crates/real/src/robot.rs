@@ -1,25 +1,29 @@
 //! `RealRobot`: the method's `Robot` over a controller's RTDE port and the register protocol
 //! of our program on it (`program`). A motion is an order; the program's report ends it. The
-//! clock is the controller's. Not here yet: the skin (no source: the pads read nothing), the
-//! gripper (no Modbus link: its commands are refused), protective stops and their recovery.
+//! clock is the controller's; the gripper is the RG6 over its Modbus link; the skin comes from
+//! a `SkinSource`, its touches judged on the host by the simulator's rule (a pad's value above
+//! `workcell.skin.touch_threshold`) and a touch during a watching motion stops it with a stop
+//! order. Not here yet: protective stops and their recovery.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use nalgebra::{Point3, Vector3};
 
 use blindgrasp_hardware::{
-    Detection, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome,
-    PAD_COUNT, PadReading, Robot, SkinReading, StopCause, StopWhen, Wrench,
+    Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
+    MotionOutcome, PAD_COUNT, PadReading, Robot, SkinReading, StopCause, StopWhen, Wrench,
 };
 use blindgrasp_model::Joints;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::frames::{to_controller, vector_from_controller};
 use crate::program::{ForceWatch, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report};
+use crate::rg6_link::Rg6Link;
 use crate::rtde::Value;
 use crate::rtde_client::{ClientError, RtdeClient, Sample};
+use crate::skin::SkinSource;
 
 /// The outputs the backend reads, the program's report after them.
 const OUTPUTS: [&str; 3] = ["timestamp", "actual_q", "actual_TCP_force"];
@@ -34,6 +38,15 @@ pub struct RealRobot {
     sequence: i32,
     /// The longest the controller may stay silent before the link counts as lost.
     silence: Duration,
+    /// The RG6, once linked; without it a grip is refused.
+    rg6: Option<Rg6Link>,
+    /// What the gripper last reported.
+    gripper: GripperState,
+    /// The skin's pressures, once linked; without them a motion that watches the skin is
+    /// refused.
+    skin: Option<Box<dyn SkinSource>>,
+    /// The oldest a skin sample may be while a motion watches the skin.
+    skin_silence: Duration,
 }
 
 impl RealRobot {
@@ -47,36 +60,174 @@ impl RealRobot {
         outputs.extend(REPORT_FIELDS);
         let rtde = RtdeClient::connect(address, RATE_HZ, &outputs, &[&ORDER_FIELDS], silence)
             .map_err(lost)?;
+        // The first sample before anything asks where the arm is.
+        rtde.sample_after(f64::NEG_INFINITY, silence)
+            .map_err(lost)?;
         Ok(RealRobot {
             workcell,
             rtde,
             sequence: 0,
             silence,
+            rg6: None,
+            gripper: GripperState {
+                width_m: f64::NAN,
+                grip_detected: false,
+            },
+            skin: None,
+            skin_silence: silence,
         })
+    }
+
+    /// The same robot with its skin from `source`, a sample older than `silence` counting as
+    /// none while a motion watches it.
+    /// Waits for the source's first sample: an error when none comes within `silence`.
+    pub fn with_skin(
+        mut self,
+        source: Box<dyn SkinSource>,
+        silence: Duration,
+    ) -> Result<RealRobot, HardwareError> {
+        let deadline = Instant::now() + silence;
+        while source.latest()?.is_none() {
+            if Instant::now() >= deadline {
+                return Err(HardwareError::LinkLost(format!(
+                    "the skin sent nothing within {silence:?}"
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.skin = Some(source);
+        self.skin_silence = silence;
+        Ok(self)
+    }
+
+    /// The pads the skin's newest sample has touched (the gripper's channel only when
+    /// `include_gripper_pad`): an error when the skin is lost or silent.
+    fn touched_pads(&self, include_gripper_pad: bool) -> Result<Vec<usize>, HardwareError> {
+        let source = self
+            .skin
+            .as_ref()
+            .ok_or_else(|| HardwareError::Refused("this cell has no skin source".into()))?;
+        let sample = source.latest()?;
+        let Some(sample) = sample.filter(|s| s.arrived.elapsed() <= self.skin_silence) else {
+            return Err(HardwareError::LinkLost(format!(
+                "the skin sent nothing for {:?}",
+                self.skin_silence
+            )));
+        };
+        let reading = self.reading(&sample.pressures);
+        Ok(reading
+            .touched_pads()
+            .into_iter()
+            .filter(|&pad| include_gripper_pad || pad != GRIPPER_PAD)
+            .collect())
+    }
+
+    /// The pads' values and the touch rule's verdict on them; a NaN (or a missing pad) is
+    /// a lost reading.
+    fn reading(&self, pressures: &[f32]) -> SkinReading {
+        let threshold = self.workcell.skin.touch_threshold;
+        let mut pads = [PadReading {
+            value: None,
+            touched: false,
+        }; PAD_COUNT];
+        for (pad, pressure) in pads.iter_mut().zip(pressures) {
+            let value = f64::from(*pressure);
+            if value.is_finite() {
+                *pad = PadReading {
+                    value: Some(value),
+                    touched: value > threshold,
+                };
+            }
+        }
+        SkinReading {
+            time_s: self.time_s(),
+            pads,
+        }
+    }
+
+    /// The same robot with its gripper behind `rg6`.
+    pub fn with_gripper(mut self, mut rg6: Rg6Link) -> Result<RealRobot, HardwareError> {
+        let state = rg6.state()?;
+        self.gripper = GripperState {
+            width_m: state.width_m,
+            grip_detected: state.grip_detected,
+        };
+        self.rg6 = Some(rg6);
+        Ok(self)
+    }
+
+    /// The fingers to `width_m` with at most `force_n`, through the RG6's link.
+    fn grip(&mut self, width_m: f64, force_n: f64) -> Result<GripperState, HardwareError> {
+        let rg6 = self
+            .rg6
+            .as_mut()
+            .ok_or_else(|| HardwareError::Refused("this cell has no gripper link".into()))?;
+        self.gripper = rg6.grip(width_m, force_n)?;
+        Ok(self.gripper)
     }
 
     fn latest(&self) -> Option<Sample> {
         self.rtde.latest()
     }
 
-    /// Sends `order` and waits for the program's report of it to leave `Moving`.
-    fn carry_out(&mut self, order: Order) -> Result<(Report, Sample), HardwareError> {
-        self.sequence += 1;
+    /// Sends `order` and waits for the program's report of it to leave `Moving`. With
+    /// `skin` (whether the gripper's channel counts), a touch orders the arm to stop and is
+    /// the detection; a skin gone silent stops the arm too, and is the error.
+    fn carry_out(
+        &mut self,
+        order: Order,
+        skin: Option<bool>,
+    ) -> Result<(Report, Sample, Option<Detection>), HardwareError> {
+        self.send(&order)?;
         let mut after = self.time_s();
-        self.rtde
-            .send(0, &order.registers(self.sequence))
-            .map_err(lost)?;
+        let mut touch = None;
+        let mut failure = None;
         loop {
             let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
             after = sample.time_s;
+            if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
+                match self.touched_pads(include_gripper_pad) {
+                    Ok(pads) if pads.is_empty() => {}
+                    Ok(pads) => {
+                        touch = Some(self.detection_at(&sample, StopCause::Skin { pads }));
+                        self.send(&Order::Stop)?;
+                    }
+                    Err(e) => {
+                        failure = Some(e);
+                        self.send(&Order::Stop)?;
+                    }
+                }
+            }
             let Some(report) = Report::from_registers(&sample.values[OUTPUTS.len()..]) else {
                 return Err(HardwareError::LinkLost(
                     "the program's report is unreadable".into(),
                 ));
             };
             if report.sequence == self.sequence && report.state != OrderState::Moving {
-                return Ok((report, sample));
+                return match failure {
+                    Some(e) => Err(e),
+                    None => Ok((report, sample, touch)),
+                };
             }
+        }
+    }
+
+    fn send(&mut self, order: &Order) -> Result<(), HardwareError> {
+        self.sequence += 1;
+        self.rtde
+            .send(0, &order.registers(self.sequence))
+            .map_err(lost)
+    }
+
+    /// A detection of `cause` at the controller's sample `sample`.
+    fn detection_at(&self, sample: &Sample, cause: StopCause) -> Detection {
+        let joints = joints_of(&self.rtde, sample);
+        let tcp = self.arm().flange_pose(&joints) * self.gripper_model().flange_from_tcp();
+        Detection {
+            cause,
+            time_s: sample.time_s,
+            joints,
+            tcp: Point3::from(tcp.translation.vector),
         }
     }
 
@@ -96,26 +247,26 @@ impl RealRobot {
                 as u32,
             motion_direction: stop.force_along.map(|along| (-along).into()),
         });
-        let (report, sample) = self.carry_out(Order::Move {
+        let skin = stop.skin_touch.then_some(stop.include_gripper_pad);
+        let order = Order::Move {
             motion,
             speed,
             accel,
             watch,
-        })?;
+        };
+        let (report, sample, touch) = self.carry_out(order, skin)?;
         let end_joints = joints_of(&self.rtde, &sample);
         let detection = match report.state {
+            _ if touch.is_some() => touch,
             OrderState::Done => None,
             OrderState::StoppedByForce => {
-                let tcp =
-                    self.arm().flange_pose(&end_joints) * self.gripper_model().flange_from_tcp();
                 let force = vector_from_controller(report.latched_force_n);
+                let cause = StopCause::Force {
+                    force_n: [force.x, force.y, force.z],
+                };
                 Some(Detection {
-                    cause: StopCause::Force {
-                        force_n: [force.x, force.y, force.z],
-                    },
                     time_s: report.latched_time_s,
-                    joints: end_joints,
-                    tcp: Point3::from(tcp.translation.vector),
+                    ..self.detection_at(&sample, cause)
                 })
             }
             OrderState::Refused => {
@@ -193,13 +344,8 @@ impl Robot for RealRobot {
     }
 
     fn skin(&self) -> SkinReading {
-        SkinReading {
-            time_s: self.time_s(),
-            pads: [PadReading {
-                value: None,
-                touched: false,
-            }; PAD_COUNT],
-        }
+        let latest = self.skin.as_ref().and_then(|s| s.latest().ok().flatten());
+        self.reading(latest.as_ref().map_or(&[], |s| &s.pressures))
     }
 
     fn wrench(&self) -> Wrench {
@@ -220,18 +366,18 @@ impl Robot for RealRobot {
         }
     }
 
-    fn open_gripper(&mut self, _width_m: f64) -> Result<GripperState, HardwareError> {
-        Err(HardwareError::Refused("no gripper link yet".into()))
+    /// Opens with the RG6's full force: the simulator's opening is not force-limited either.
+    fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
+        let force_n = self.gripper_model().max_force_n;
+        self.grip(width_m, force_n)
     }
 
-    fn close_gripper(&mut self, _force_n: f64) -> Result<GripperState, HardwareError> {
-        Err(HardwareError::Refused("no gripper link yet".into()))
+    /// Closes to width 0: the fingers stop on whatever they meet.
+    fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError> {
+        self.grip(0.0, force_n)
     }
 
     fn gripper(&self) -> GripperState {
-        GripperState {
-            width_m: f64::NAN,
-            grip_detected: false,
-        }
+        self.gripper
     }
 }

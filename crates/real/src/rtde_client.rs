@@ -272,7 +272,7 @@ fn close(shared: &Shared, why: String) {
 mod tests {
     use super::*;
     use crate::rtde::FieldType;
-    use crate::rtde_server::{CONTROLLER_VERSION, State, serve};
+    use crate::rtde_server::{CONTROLLER_VERSION, Pace, State, serve};
     use std::net::TcpListener;
 
     struct Arm;
@@ -294,7 +294,7 @@ mod tests {
         let version = CONTROLLER_VERSION;
         let server = std::thread::spawn(move || {
             let (stream, _) = listener.accept().unwrap();
-            let _ = serve(stream, version, &mut Arm);
+            let _ = serve(stream, version, &mut Arm, Pace::REAL_TIME);
         });
         (address, server)
     }

@@ -46,14 +46,27 @@ pub enum SessionError {
     Rtde(#[from] RtdeError),
 }
 
+/// How the virtual controller's clock runs against the wall's: `time_scale` controller
+/// seconds a wall second at most (1: a real controller's pace). The clock counts data
+/// packages, so a state that cannot keep up slows the clock, never skips its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pace {
+    pub time_scale: f64,
+}
+
+impl Pace {
+    pub const REAL_TIME: Pace = Pace { time_scale: 1.0 };
+}
+
 /// Serves one client until it disconnects.
 pub fn serve(
     mut stream: TcpStream,
     version: ControllerVersion,
     state: &mut dyn State,
+    pace: Pace,
 ) -> Result<(), SessionError> {
     stream.set_nodelay(true)?;
-    let started = Instant::now();
+    let mut packages_sent: u64 = 0;
     let mut reader = PackageReader::default();
     let mut outputs: Option<(Recipe, f64)> = None;
     let mut inputs: Vec<Recipe> = Vec::new();
@@ -119,7 +132,8 @@ pub fn serve(
         if let (true, Some((recipe, rate_hz))) = (streaming, &outputs)
             && Instant::now() >= next_send
         {
-            let time_s = START_TIME_S + started.elapsed().as_secs_f64();
+            let time_s = START_TIME_S + packages_sent as f64 / rate_hz;
+            packages_sent += 1;
             state.advance(time_s);
             let values: Vec<Value> = recipe
                 .fields
@@ -127,7 +141,7 @@ pub fn serve(
                 .map(|(name, kind)| state.value(name, *kind, time_s))
                 .collect();
             stream.write_all(&recipe.pack(&values)?.encode()?)?;
-            next_send += Duration::from_secs_f64(1.0 / rate_hz);
+            next_send += Duration::from_secs_f64(1.0 / (rate_hz * pace.time_scale));
         }
     }
 }
@@ -217,7 +231,7 @@ mod tests {
         let version = CONTROLLER_VERSION;
         let server = std::thread::spawn(move || {
             let (stream, _) = listener.accept().unwrap();
-            serve(stream, version, &mut Clock).unwrap();
+            serve(stream, version, &mut Clock, Pace::REAL_TIME).unwrap();
         });
         let mut stream = TcpStream::connect(address).unwrap();
         let mut reader = PackageReader::default();

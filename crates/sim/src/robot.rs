@@ -83,6 +83,8 @@ pub struct SimRobot {
     stage_times: StageTimes,
     /// The motion [`SimRobot::advance`] carries on, once started.
     active: Option<Motion>,
+    /// When the fingers' last command started without a motion to wait for them gives up.
+    gripper_deadline_s: f64,
     /// Every tick is a solver step (the objects' first settling).
     settling: bool,
     tap: Option<Box<dyn Tap>>,
@@ -146,6 +148,7 @@ impl SimRobot {
             },
             stage_times: StageTimes::default(),
             active: None,
+            gripper_deadline_s: 0.0,
             settling: false,
             tap,
         };
@@ -396,6 +399,35 @@ impl SimRobot {
         }
         self.active = Some(motion);
         Ok(None)
+    }
+
+    /// Tells the fingers to open to `width_m` and returns at once: [`SimRobot::advance`]
+    /// moves them with the arm, as an RG6 moves on its own while the arm does.
+    pub fn start_gripper_opening(&mut self, width_m: f64) -> Result<(), HardwareError> {
+        let mode = self.opening(width_m)?;
+        self.start_gripper(mode);
+        Ok(())
+    }
+
+    /// Tells the fingers to close with at most `force_n` each and returns at once.
+    pub fn start_gripper_squeeze(&mut self, force_n: f64) -> Result<(), HardwareError> {
+        let mode = self.squeeze(force_n)?;
+        self.start_gripper(mode);
+        Ok(())
+    }
+
+    fn start_gripper(&mut self, mode: GripperMode) {
+        self.gripper.command(mode);
+        self.gripper_deadline_s = self.now() + self.config.gripper_timeout_s;
+    }
+
+    /// The fingers still move toward their last command: where they were told (held there,
+    /// which lets the arm take the free-space path), or stopped on something, they are not;
+    /// nor past the time a blocking command waits for them (`SimConfig::gripper_timeout_s`).
+    pub fn gripper_busy(&self) -> bool {
+        self.now() < self.gripper_deadline_s
+            && !self.gripper.settled(&self.engine, &self.config)
+            && !self.gripper.idle(&self.engine)
     }
 
     /// The started motion ends in a deceleration from here, as a controller's `stopj` does;
@@ -906,6 +938,28 @@ impl SimRobot {
         }
     }
 
+    fn opening(&self, width_m: f64) -> Result<GripperMode, HardwareError> {
+        if !(0.0..=self.workcell.gripper.max_opening_m).contains(&width_m) {
+            return Err(HardwareError::InvalidCommand(format!(
+                "gripper width {width_m} m outside 0..{} m",
+                self.workcell.gripper.max_opening_m
+            )));
+        }
+        Ok(GripperMode::Position {
+            opening_m: width_m / 2.0,
+        })
+    }
+
+    fn squeeze(&self, force_n: f64) -> Result<GripperMode, HardwareError> {
+        if !(force_n > 0.0 && force_n <= self.workcell.gripper.max_force_n) {
+            return Err(HardwareError::InvalidCommand(format!(
+                "grip force {force_n} N outside 0..{} N",
+                self.workcell.gripper.max_force_n
+            )));
+        }
+        Ok(GripperMode::Squeeze { force_n })
+    }
+
     fn run_gripper(&mut self, mode: GripperMode) -> Result<GripperState, HardwareError> {
         self.gripper.command(mode);
         let hold = self.standing_still()?;
@@ -1127,25 +1181,13 @@ impl Robot for SimRobot {
     }
 
     fn open_gripper(&mut self, width_m: f64) -> Result<GripperState, HardwareError> {
-        if !(0.0..=self.workcell.gripper.max_opening_m).contains(&width_m) {
-            return Err(HardwareError::InvalidCommand(format!(
-                "gripper width {width_m} m outside 0..{} m",
-                self.workcell.gripper.max_opening_m
-            )));
-        }
-        self.run_gripper(GripperMode::Position {
-            opening_m: width_m / 2.0,
-        })
+        let mode = self.opening(width_m)?;
+        self.run_gripper(mode)
     }
 
     fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError> {
-        if !(force_n > 0.0 && force_n <= self.workcell.gripper.max_force_n) {
-            return Err(HardwareError::InvalidCommand(format!(
-                "grip force {force_n} N outside 0..{} N",
-                self.workcell.gripper.max_force_n
-            )));
-        }
-        self.run_gripper(GripperMode::Squeeze { force_n })
+        let mode = self.squeeze(force_n)?;
+        self.run_gripper(mode)
     }
 
     fn gripper(&self) -> GripperState {

@@ -19,7 +19,7 @@ pub struct CellState<'a> {
 }
 
 /// Receives the samples in time order.
-pub trait Tap {
+pub trait Tap: Send {
     /// Every skin sample (the pads' rate), with the cell's true state then.
     fn skin_sample(&mut self, reading: &SkinReading, state: &CellState);
     /// Every wrist force/torque sample (the sensor's rate).

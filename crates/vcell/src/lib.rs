@@ -4,7 +4,9 @@
 //! with them: joint moves and straight tool moves (with the force watch) and stops, carried on
 //! in the simulator one data package's period at a time (`SimRobot::advance`). Poses are the
 //! controller's (`blindgrasp_real::frames`). A straight move that would turn the tool is
-//! refused: the method's keep their orientation.
+//! refused: the method's keep their orientation. The RG6 is the simulated gripper behind the
+//! Compute Box's Modbus registers (`rg6`); the skin's readings are published on its topic over
+//! TCPROS (`skin`).
 
 use blindgrasp_hardware::{
     Detection, HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, Robot,
@@ -16,11 +18,18 @@ use blindgrasp_real::frames::{from_controller, to_controller, vector_to_controll
 use blindgrasp_real::program::{
     ForceWatch, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
 };
+use blindgrasp_real::rg6::UNIT_ID;
 use blindgrasp_real::rtde::{FieldType, Recipe, Value};
-use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, START_TIME_S, State, serve};
+use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, START_TIME_S, State, serve};
 use blindgrasp_sim::SimRobot;
 use nalgebra::Point3;
 use std::net::{SocketAddr, TcpListener};
+use std::sync::{Arc, Mutex};
+
+mod rg6;
+mod skin;
+pub use rg6::VirtualRg6;
+use skin::SkinPublisher;
 
 /// How far a straight move's target may turn the tool from where it points: a rounding's
 /// worth, not a turn.
@@ -34,11 +43,22 @@ pub struct VirtualCell {
     stopping: bool,
     /// Why the simulation ended, once it did: the controller then reports nothing new.
     failed: Option<HardwareError>,
+    /// The controller's clock less the simulator's: each session's clock starts at
+    /// `START_TIME_S`, the simulator's goes on.
+    clock_offset_s: f64,
+    last_time_s: f64,
 }
 
 impl VirtualCell {
+    /// A cell to share between the threads that serve it.
+    pub fn shared(robot: SimRobot) -> SharedCell {
+        Arc::new(Mutex::new(VirtualCell::new(robot)))
+    }
+
     pub fn new(robot: SimRobot) -> VirtualCell {
         VirtualCell {
+            clock_offset_s: START_TIME_S - robot.time_s(),
+            last_time_s: f64::NEG_INFINITY,
             robot,
             report: Report {
                 sequence: 0,
@@ -54,6 +74,11 @@ impl VirtualCell {
     /// The simulated arm, for what only a simulation knows.
     pub fn robot(&self) -> &SimRobot {
         &self.robot
+    }
+
+    /// The simulated arm, for a device of the cell that drives it (the gripper).
+    pub fn robot_mut(&mut self) -> &mut SimRobot {
+        &mut self.robot
     }
 
     fn take(&mut self, sequence: i32, order: Order) {
@@ -120,7 +145,7 @@ impl VirtualCell {
                 ..
             }) => {
                 self.report.latched_force_n = vector_to_controller(&(*force_n).into());
-                self.report.latched_time_s = START_TIME_S + time_s;
+                self.report.latched_time_s = self.clock_offset_s + time_s;
                 OrderState::StoppedByForce
             }
             Some(_) => OrderState::Stopped,
@@ -146,10 +171,15 @@ fn stop_when(watch: Option<ForceWatch>) -> StopWhen {
 
 impl State for VirtualCell {
     fn advance(&mut self, time_s: f64) {
+        if time_s < self.last_time_s {
+            // A new session's clock: the simulator's goes on from where it is.
+            self.clock_offset_s = time_s - self.robot.time_s();
+        }
+        self.last_time_s = time_s;
         if self.failed.is_some() {
             return;
         }
-        match self.robot.advance(time_s - START_TIME_S) {
+        match self.robot.advance(time_s - self.clock_offset_s) {
             Ok(Some(outcome)) => self.finish(outcome),
             Ok(None) => {}
             Err(e) => self.failed = Some(e),
@@ -187,17 +217,114 @@ impl State for VirtualCell {
     }
 }
 
-/// Serves `cell` as a controller on `host`: RTDE on port 30004 and the dashboard on 29999,
-/// one client after another on each, until the process ends. `on_listen` hears the two
-/// addresses once both are bound.
+/// A virtual cell shared by the threads that serve its devices.
+pub type SharedCell = Arc<Mutex<VirtualCell>>;
+
+/// The controller's side of a shared cell (each call holds the cell for its moment), which
+/// also carries the skin's samples to its topic as the simulated clock reaches them.
+struct Controller {
+    cell: SharedCell,
+    skin: SkinPublisher,
+    last_skin_s: f64,
+}
+
+impl State for Controller {
+    fn advance(&mut self, time_s: f64) {
+        let mut cell = self.cell.lock().expect("the cell's lock");
+        cell.advance(time_s);
+        let reading = cell.robot.skin();
+        if reading.time_s != self.last_skin_s {
+            self.last_skin_s = reading.time_s;
+            self.skin.publish(&reading);
+        }
+    }
+    fn value(&mut self, name: &str, kind: FieldType, time_s: f64) -> Value {
+        self.cell
+            .lock()
+            .expect("the cell's lock")
+            .value(name, kind, time_s)
+    }
+    fn receive(&mut self, recipe: &Recipe, values: &[Value]) {
+        self.cell
+            .lock()
+            .expect("the cell's lock")
+            .receive(recipe, values);
+    }
+}
+
+/// Where a virtual cell serves its devices, and how fast its clock runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Serving {
+    pub host: String,
+    /// The controller's RTDE and dashboard ports, the Compute Box's Modbus port; 0 for one
+    /// the system picks.
+    pub rtde_port: u16,
+    pub dashboard_port: u16,
+    pub rg6_port: u16,
+    /// The skin topic's TCPROS port.
+    pub skin_port: u16,
+    pub pace: Pace,
+}
+
+impl Serving {
+    /// The real cell's ports on `host` (ur_rtde's and urcl's defaults), but the RG6's on
+    /// 5020: Modbus TCP's 502 needs root, and 5020 is the stand-in pymodbus's examples use.
+    pub fn standard(host: &str) -> Serving {
+        Serving {
+            host: host.into(),
+            rtde_port: 30004,
+            dashboard_port: 29999,
+            rg6_port: 5020,
+            skin_port: SKIN_PORT,
+            pace: Pace::REAL_TIME,
+        }
+    }
+
+    /// Ports the system picks on this machine's loopback, the clock `time_scale` times the
+    /// wall's: for tests.
+    pub fn loopback(time_scale: f64) -> Serving {
+        Serving {
+            host: "127.0.0.1".into(),
+            rtde_port: 0,
+            dashboard_port: 0,
+            rg6_port: 0,
+            skin_port: 0,
+            pace: Pace { time_scale },
+        }
+    }
+}
+
+/// The addresses a virtual cell serves on, once bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Served {
+    pub rtde: SocketAddr,
+    pub dashboard: SocketAddr,
+    pub rg6: SocketAddr,
+    pub skin: SocketAddr,
+}
+
+/// Serves `cell` (shared: whoever else holds it sees the simulator's truth) as a cell's devices: RTDE and the dashboard as its controller, the RG6's
+/// Modbus registers as its Compute Box; one client after another on each, until the process
+/// ends. `on_listen` hears the addresses once all are bound.
 pub fn serve_cell(
-    mut cell: VirtualCell,
-    host: &str,
-    on_listen: impl FnOnce(SocketAddr, SocketAddr),
+    cell: SharedCell,
+    serving: &Serving,
+    on_listen: impl FnOnce(Served),
 ) -> std::io::Result<()> {
-    let rtde = TcpListener::bind((host, RTDE_PORT))?;
-    let dashboard = TcpListener::bind((host, DASHBOARD_PORT))?;
-    on_listen(rtde.local_addr()?, dashboard.local_addr()?);
+    let bind = |port: u16| TcpListener::bind((serving.host.as_str(), port));
+    let rtde = bind(serving.rtde_port)?;
+    let dashboard = bind(serving.dashboard_port)?;
+    let rg6 = bind(serving.rg6_port)?;
+    let skin_listener = bind(serving.skin_port)?;
+    on_listen(Served {
+        rtde: rtde.local_addr()?,
+        dashboard: dashboard.local_addr()?,
+        rg6: rg6.local_addr()?,
+        skin: skin_listener.local_addr()?,
+    });
+    let skin = SkinPublisher::default();
+    let subscribers = skin.clone();
+    std::thread::spawn(move || subscribers.accept(skin_listener));
     std::thread::spawn(move || {
         let mut state = DashboardState {
             polyscope_version: POLYSCOPE_VERSION.into(),
@@ -212,13 +339,24 @@ pub fn serve_cell(
             let _ = blindgrasp_real::dashboard_server::serve(stream, &mut state);
         }
     });
+    let mut gripper = VirtualRg6::new(Arc::clone(&cell));
+    std::thread::spawn(move || {
+        for stream in rg6.incoming().flatten() {
+            let _ = blindgrasp_real::modbus_server::serve(stream, UNIT_ID, &mut gripper);
+        }
+    });
+    let mut controller = Controller {
+        cell,
+        skin,
+        last_skin_s: f64::NAN,
+    };
     for stream in rtde.incoming().flatten() {
-        let _ = serve(stream, CONTROLLER_VERSION, &mut cell);
+        let _ = serve(stream, CONTROLLER_VERSION, &mut controller, serving.pace);
     }
     Ok(())
 }
 
-/// The ports a UR controller serves them on (ur_rtde's and urcl's defaults).
-pub const RTDE_PORT: u16 = 30004;
-pub const DASHBOARD_PORT: u16 = 29999;
 const POLYSCOPE_VERSION: &str = "5.15.0.0";
+/// The skin topic's port: a publisher's TCPROS port is its own choice (rospy takes any free
+/// one and tells the master); this is a fixed one for a cell file to name.
+const SKIN_PORT: u16 = 30010;

@@ -24,12 +24,11 @@ mod custom;
 mod messages;
 pub mod robot_model;
 
-use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::rc::Rc;
+use std::sync::{Arc, Mutex};
 
 use foxglove::Encode;
 use foxglove::messages::{FrameTransforms, Grid, JointStates, Log, SceneUpdate, log::Level};
@@ -152,13 +151,15 @@ impl Recording {
         method: &Method,
     ) -> (RunResult, Result<RecordingStats, RecordError>) {
         let simulation = self.simulation.clone();
-        let shared = Rc::new(RefCell::new(self));
-        let tap = Box::new(Shared(Rc::clone(&shared)));
-        let mut events = Shared(Rc::clone(&shared));
+        let shared = Arc::new(Mutex::new(self));
+        let tap = Box::new(Shared(Arc::clone(&shared)));
+        let mut events = Shared(Arc::clone(&shared));
         let result = run_observed(scene, &simulation, method, Some(tap), &mut events);
         drop(events);
-        let recording = match Rc::try_unwrap(shared) {
-            Ok(cell) => cell.into_inner(),
+        let recording = match Arc::try_unwrap(shared) {
+            Ok(cell) => cell
+                .into_inner()
+                .unwrap_or_else(|poisoned| poisoned.into_inner()),
             Err(_) => unreachable!("the robot and the observer are gone"),
         };
         let closed = recording.close(scene, method, &result);
@@ -369,21 +370,30 @@ fn channel<T: Encode>(
     writer.add_channel(id, topic, &T::get_message_encoding(), &BTreeMap::new())
 }
 
-/// The recording as the simulator's tap and the method's observer at once.
-struct Shared(Rc<RefCell<Recording>>);
+/// The recording as the simulator's tap and the method's observer at once (a tap may go
+/// with its robot to another thread, as a virtual cell's does).
+struct Shared(Arc<Mutex<Recording>>);
+
+impl Shared {
+    fn recording(&self) -> std::sync::MutexGuard<'_, Recording> {
+        self.0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
 
 impl Tap for Shared {
     fn skin_sample(&mut self, reading: &SkinReading, state: &CellState) {
-        self.0.borrow_mut().skin_sample(reading, state);
+        self.recording().skin_sample(reading, state);
     }
     fn wrench_sample(&mut self, reading: &Wrench) {
-        self.0.borrow_mut().wrench_sample(reading);
+        self.recording().wrench_sample(reading);
     }
 }
 
 impl<R> Observer<R> for Shared {
     fn on_event(&mut self, _: &R, event: &TimedEvent) {
-        self.0.borrow_mut().event(event);
+        self.recording().event(event);
     }
 }
 

@@ -11,38 +11,62 @@ use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_model::{Joints, Pose};
-use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, serve};
+use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, serve};
 use blindgrasp_sim::{SimConfig, SimRobot};
-use blindgrasp_vcell::VirtualCell;
+use blindgrasp_vcell::{Served, Serving, SharedCell, VirtualCell, serve_cell};
 use nalgebra::{Translation3, Vector2};
 
-/// A virtual cell with `objects` on the table (a noise-free wrist), its arm at `start`,
-/// serving one client on a free port of this machine.
+/// A simulator with `objects` on the table (a noise-free wrist), its arm at `start`.
+pub fn simulator(start: Joints, objects: Vec<PlacedObject>) -> SimRobot {
+    let scene = Scene {
+        objects,
+        sensors: SensorSettings {
+            ft_noise_n: 0.0,
+            ..SensorSettings::LAB
+        },
+        ..Scene::default()
+    };
+    let workcell = Arc::new(Workcell::default());
+    SimRobot::new(
+        &scene,
+        &workcell,
+        &World::physical(),
+        SimConfig::default(),
+        start,
+    )
+    .unwrap()
+}
+
+/// A virtual controller over [`simulator`], serving one RTDE client on a free port of this
+/// machine.
 pub fn serve_one(start: Joints, objects: Vec<PlacedObject>) -> SocketAddr {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let address = listener.local_addr().unwrap();
     std::thread::spawn(move || {
-        let scene = Scene {
-            objects,
-            sensors: SensorSettings {
-                ft_noise_n: 0.0,
-                ..SensorSettings::LAB
-            },
-            ..Scene::default()
-        };
-        let workcell = Arc::new(Workcell::default());
-        let robot = SimRobot::new(
-            &scene,
-            &workcell,
-            &World::physical(),
-            SimConfig::default(),
-            start,
-        )
-        .unwrap();
+        let mut cell = VirtualCell::new(simulator(start, objects));
         let (stream, _) = listener.accept().unwrap();
-        let _ = serve(stream, CONTROLLER_VERSION, &mut VirtualCell::new(robot));
+        let _ = serve(stream, CONTROLLER_VERSION, &mut cell, Pace::REAL_TIME);
     });
     address
+}
+
+/// The whole virtual cell over [`simulator`] on free ports of this machine, its clock
+/// `time_scale` times the wall's; the cell itself for its truth.
+pub fn serve_whole(
+    start: Joints,
+    objects: Vec<PlacedObject>,
+    time_scale: f64,
+) -> (Served, SharedCell) {
+    let cell = VirtualCell::shared(simulator(start, objects));
+    let (sender, served) = std::sync::mpsc::channel();
+    let serving = Arc::clone(&cell);
+    std::thread::spawn(move || {
+        serve_cell(serving, &Serving::loopback(time_scale), |s| {
+            sender.send(s).unwrap()
+        })
+        .unwrap();
+    });
+    (served.recv().unwrap(), cell)
 }
 
 /// A chips can standing at (0, 0.6).
