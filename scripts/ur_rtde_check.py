@@ -5,7 +5,7 @@ DashboardClient.
 
     python3 scripts/ur_rtde_check.py target/debug/blindgrasp
 
-Starts `blindgrasp vcell` (the default scene, the arm at home) on 127.0.0.1 (ports 30004 and
+Starts `blindgrasp cell serve` (the default scene, the arm at home) on 127.0.0.1 (ports 30004 and
 29999, ur_rtde's fixed ones), and checks that the RTDE client connects, reads the simulated
 arm's joints, sees the controller's clock advance as the wall clock does, and refuses a field
 the controller does not know; and that the dashboard client reads the version, the robot
@@ -25,7 +25,7 @@ HOME = [math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
 
 
 def main(server_path):
-    server = subprocess.Popen([server_path, "vcell"], stdout=subprocess.PIPE, text=True)
+    server = subprocess.Popen([server_path, "cell", "serve"], stdout=subprocess.PIPE, text=True)
     try:
         assert server.stdout.readline().startswith("virtual cell"), "the cell did not start"
         receive = rtde_receive.RTDEReceiveInterface("127.0.0.1")
@@ -57,7 +57,7 @@ def main(server_path):
         dashboard.stop()
         assert not dashboard.running()
         dashboard.disconnect()
-        print("ur_rtde 1.6.5 against blindgrasp vcell: RTDE connected, the simulated joints "
+        print("ur_rtde 1.6.5 against blindgrasp cell serve: RTDE connected, the simulated joints "
               f"read, clock {elapsed:.3f} s per s, an unknown field refused; dashboard read, "
               "an unlock acknowledged, the program played and stopped")
     finally:

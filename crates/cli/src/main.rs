@@ -21,12 +21,10 @@ use blindgrasp_experiments::summary::summarize;
 use blindgrasp_experiments::{RunResult, Simulation, draw_trace, run_scene};
 use blindgrasp_method::{Method, RunEnd, Search};
 use blindgrasp_model::scene::Scene;
-use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::{WORLD_NAMES, World};
+use blindgrasp_sim::SimConfig;
 use blindgrasp_sim::bench::run_bench;
-use blindgrasp_sim::{SimConfig, SimRobot};
-use blindgrasp_vcell::{Serving, VirtualCell, serve_cell};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
@@ -62,6 +60,13 @@ enum Command {
         /// Record the whole run as MCAP (open it in Foxglove, Lichtblick or Rerun).
         #[arg(long, value_name = "FILE.mcap")]
         record: Option<PathBuf>,
+        /// Run on the cell this file describes (`cell check`), not in the simulator: the
+        /// cell's own table, so no SCENE, --world, --seed, --out or --record.
+        #[arg(long, value_name = "CELL.toml")]
+        cell: Option<PathBuf>,
+        /// With --cell: move without asking.
+        #[arg(long)]
+        yes: bool,
     },
     /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl; or
     /// `experiment merge OUT DIR...` to combine the runs of shards.
@@ -135,15 +140,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Serve the scene (default: one chips can) as a UR controller would: RTDE on HOST:30004,
-    /// the dashboard on HOST:29999, the simulated arm taking our program's orders, until
-    /// killed.
-    Vcell {
+    /// The real cell: a virtual one served, a cell file checked.
+    Cell {
+        #[command(subcommand)]
+        command: CellCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum CellCommand {
+    /// Serve the scene (default: one chips can) as a cell's devices until killed: a UR
+    /// controller (RTDE on HOST:30004, the dashboard on 29999) taking our program's orders,
+    /// the RG6's Compute Box (Modbus TCP on 5020) and the skin's topic (TCPROS on 30010).
+    Serve {
         scene: Option<PathBuf>,
         #[command(flatten)]
         world: WorldArg,
         #[arg(long, default_value = "127.0.0.1")]
         host: String,
+        /// Controller seconds a wall second, at most (1: a real controller's pace).
+        #[arg(long, default_value_t = 1.0)]
+        time_scale: f64,
+        /// Write the cell file that reaches this virtual cell.
+        #[arg(long, value_name = "CELL.toml")]
+        write_cell: Option<PathBuf>,
+        /// Serve on ports the system picks (printed, and in --write-cell's file), not the
+        /// standard ones: for more than one cell on a machine.
+        #[arg(long)]
+        any_ports: bool,
+    },
+    /// Check a cell file; with --connect, link every device (moving nothing) and print what
+    /// each reads.
+    Check {
+        cell: PathBuf,
+        #[arg(long)]
+        connect: bool,
     },
 }
 
@@ -275,6 +306,8 @@ macro_rules! say {
     }};
 }
 
+mod cell;
+
 fn stdout_failed(error: std::io::Error) -> ! {
     if error.kind() == std::io::ErrorKind::BrokenPipe {
         std::process::exit(0);
@@ -306,6 +339,7 @@ fn main() -> ExitCode {
     let workcell = Arc::new(Workcell::default());
     let result = match cli.command {
         Command::Run {
+            cell: Some(cell),
             scene,
             method,
             world,
@@ -313,6 +347,26 @@ fn main() -> ExitCode {
             out,
             json,
             record,
+            yes,
+        } => on_cell_only(
+            scene.is_none()
+                && world.world == "physical"
+                && seed.is_none()
+                && out.is_none()
+                && record.is_none(),
+        )
+        .and_then(|()| load_method(&workcell, &method))
+        .and_then(|method| cell::run_on_cell(&workcell, &cell, &method, yes, json)),
+        Command::Run { yes: true, .. } => Err(Failure::Input("--yes: only with --cell".into())),
+        Command::Run {
+            scene,
+            method,
+            world,
+            seed,
+            out,
+            json,
+            record,
+            ..
         } => load_world(&world.world).and_then(|world| {
             run(
                 &Simulation::new(&workcell, world),
@@ -330,8 +384,28 @@ fn main() -> ExitCode {
         Command::Bench { world, json } => {
             load_world(&world.world).and_then(|world| bench(&workcell, &world, json))
         }
-        Command::Vcell { scene, world, host } => load_world(&world.world)
-            .and_then(|world| virtual_cell(&workcell, &world, scene.as_deref(), &host)),
+        Command::Cell {
+            command:
+                CellCommand::Serve {
+                    scene,
+                    world,
+                    host,
+                    time_scale,
+                    write_cell,
+                    any_ports,
+                },
+        } => load_world(&world.world).and_then(|world| {
+            let args = cell::ServeArgs {
+                host: &host,
+                time_scale,
+                write_cell: write_cell.as_deref(),
+                any_ports,
+            };
+            cell::serve(&workcell, &world, scene.as_deref(), &args)
+        }),
+        Command::Cell {
+            command: CellCommand::Check { cell, connect },
+        } => cell::check(&workcell, &cell, connect),
         Command::World {
             command: WorldCommand::Show { world },
         } => show_world(&world),
@@ -386,6 +460,18 @@ fn main() -> ExitCode {
 }
 
 /// The named method with the `--config` file's overrides.
+/// `run --cell` runs on the cell's own table: the simulator's options are refused.
+fn on_cell_only(simulator_options_absent: bool) -> Result<(), Failure> {
+    if simulator_options_absent {
+        return Ok(());
+    }
+    Err(Failure::Input(
+        "--cell: runs on the cell's own table; SCENE, --world, --seed, --out and --record \
+         are the simulator's"
+            .into(),
+    ))
+}
+
 fn load_method(workcell: &Workcell, args: &MethodArgs) -> Result<Method, Failure> {
     let method = Method::named(args.method.as_str()).expect("every MethodName is a preset");
     let Some(path) = &args.config else {
@@ -1003,33 +1089,6 @@ fn record_name(value: &impl serde::Serialize) -> String {
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
-}
-
-fn virtual_cell(
-    workcell: &Arc<Workcell>,
-    world: &World,
-    scene: Option<&Path>,
-    host: &str,
-) -> Result<(), Failure> {
-    let scene = match scene {
-        Some(path) => load_scene(workcell, path)?,
-        None => Scene::default(),
-    };
-    let robot = SimRobot::new(&scene, workcell, world, SimConfig::default(), Ur10e::HOME)
-        .map_err(|e| Failure::Run(e.into()))?;
-    serve_cell(
-        VirtualCell::shared(robot),
-        &Serving::standard(host),
-        |served| {
-            say!(
-                "virtual cell: RTDE on {}, dashboard on {}, RG6 on {}",
-                served.rtde,
-                served.dashboard,
-                served.rg6
-            );
-        },
-    )
-    .map_err(|e| Failure::Input(format!("--host {host}: {e}")))
 }
 
 fn check_scene(workcell: &Workcell, world: &World, path: &Path) -> Result<(), Failure> {

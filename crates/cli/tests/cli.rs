@@ -680,3 +680,81 @@ fn a_world_is_shown_whole_overridden_by_a_file_and_refused_by_field() {
     let out = blindgrasp(&["run", "--world", "bullet"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
 }
+
+#[test]
+fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-cell-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("cell.toml");
+    std::fs::write(&good, "[robot]\nhost = \"192.0.2.1\"\n").unwrap();
+    let out = blindgrasp(&["cell", "check", good.to_str().unwrap()]);
+    assert!(out.status.success(), "{out:?}");
+    let shown = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        shown.contains("host = \"192.0.2.1\"") && shown.contains("[skin]"),
+        "{shown}"
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[gripper]\ntimeout_s = -1.0\n").unwrap();
+    let bad = bad.to_str().unwrap();
+    for (args, named) in [
+        (vec!["cell", "check", bad], "gripper.timeout_s"),
+        (vec!["run", "--cell", bad, "--yes"], "gripper.timeout_s"),
+        (vec!["run", "--yes"], "--yes"),
+        (vec!["run", "--cell", bad, "--seed", "3"], "--cell"),
+        (vec!["cell", "serve", "--time-scale", "0"], "--time-scale"),
+        (
+            vec!["cell", "check", "no-such-cell.toml"],
+            "no-such-cell.toml",
+        ),
+    ] {
+        let out = blindgrasp(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let message = String::from_utf8(out.stderr).unwrap();
+        assert!(message.contains(named), "{args:?}: {message}");
+        assert_eq!(message.lines().count(), 1, "{message}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_on_a_cell_moves_nothing_unless_told_to() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-serve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cell = dir.join("cell.toml");
+    let mut server = std::process::Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
+        .args(["cell", "serve", "--any-ports", "--write-cell"])
+        .arg(&cell)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !cell.exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the cell did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let cell = cell.to_str().unwrap();
+    let joints = |out: &std::process::Output| {
+        let text = String::from_utf8(out.stdout.clone()).unwrap();
+        text.lines()
+            .find(|l| l.starts_with("joints"))
+            .map(str::to_owned)
+            .unwrap_or_else(|| panic!("{text}"))
+    };
+    let before = blindgrasp(&["cell", "check", cell, "--connect"]);
+    assert!(before.status.success(), "{before:?}");
+    // No --yes, and no terminal to answer on: the state printed, nothing moved.
+    let refused = blindgrasp(&["run", "--cell", cell, "--method", "map"]);
+    assert_eq!(refused.status.code(), Some(2), "{refused:?}");
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--yes"));
+    assert_eq!(joints(&refused), joints(&before));
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let after = blindgrasp(&["cell", "check", cell, "--connect"]);
+    assert_eq!(joints(&after), joints(&before));
+    server.kill().unwrap();
+    let _ = server.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+}

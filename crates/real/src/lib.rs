@@ -5,9 +5,11 @@
 //! registers (`rg6`), its link (`rg6_link`) and a Modbus server for a virtual one
 //! (`modbus_server`); the register protocol of our program on the controller (`program`) and
 //! `robot::RealRobot`, the method's `Robot` over RTDE and that program; the skin's pressures
-//! through a `skin::SkinSource`, over ROS 1's TCPROS (`tcpros`). The protocol facts and
+//! through a `skin::SkinSource`, over ROS 1's TCPROS (`tcpros`); the cell file that says
+//! where each device is and links them all (`cell`). The protocol facts and
 //! their sources are in `docs/real-cell.md`.
 
+pub mod cell;
 pub mod dashboard;
 pub mod dashboard_server;
 pub mod frames;

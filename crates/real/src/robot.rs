@@ -3,7 +3,9 @@
 //! clock is the controller's; the gripper is the RG6 over its Modbus link; the skin comes from
 //! a `SkinSource`, its touches judged on the host by the simulator's rule (a pad's value above
 //! `workcell.skin.touch_threshold`) and a touch during a watching motion stops it with a stop
-//! order. Not here yet: protective stops and their recovery.
+//! order. A protective stop (`safety_status_bits`) ends the motion it stopped, reported as a
+//! force limit at the wrist's force: RTDE does not say why. Not here yet: the recovery of a
+//! protective stop that waits for a person (unlock, re-upload).
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -13,9 +15,11 @@ use nalgebra::{Point3, Vector3};
 
 use blindgrasp_hardware::{
     Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
-    MotionOutcome, PAD_COUNT, PadReading, Robot, SkinReading, StopCause, StopWhen, Wrench,
+    MotionOutcome, PAD_COUNT, PadReading, ProtectiveStop, Robot, SkinReading, StopCause, StopWhen,
+    Wrench,
 };
 use blindgrasp_model::Joints;
+use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::frames::{to_controller, vector_from_controller};
@@ -26,7 +30,17 @@ use crate::rtde_client::{ClientError, RtdeClient, Sample};
 use crate::skin::SkinSource;
 
 /// The outputs the backend reads, the program's report after them.
-const OUTPUTS: [&str; 3] = ["timestamp", "actual_q", "actual_TCP_force"];
+const OUTPUTS: [&str; 4] = [
+    "timestamp",
+    "actual_q",
+    "actual_TCP_force",
+    "safety_status_bits",
+];
+/// `safety_status_bits`' protective-stop bit (ur_rtde's header).
+const PROTECTIVE_STOPPED: u32 = 1 << 2;
+/// How long a protective stop may take to clear before it counts as one that needs a person:
+/// the simulator's hold (`Workcell::safety.stop_hold_s`, 2 s) and more.
+const PROTECTIVE_STOP_WAIT: Duration = Duration::from_secs(10);
 /// The rate it asks for: the e-Series controller's own (500 Hz).
 const RATE_HZ: f64 = 500.0;
 
@@ -172,7 +186,10 @@ impl RealRobot {
 
     /// Sends `order` and waits for the program's report of it to leave `Moving`. With
     /// `skin` (whether the gripper's channel counts), a touch orders the arm to stop and is
-    /// the detection; a skin gone silent stops the arm too, and is the error.
+    /// the detection; a skin gone silent stops the arm too, and is the error. A protective
+    /// stop is the detection whatever else came: the controller stopped the arm itself, and
+    /// the order ends when the stop clears (a real controller's stays until it is unlocked:
+    /// the wait is then the link's silence, and an error).
     fn carry_out(
         &mut self,
         order: Order,
@@ -182,9 +199,31 @@ impl RealRobot {
         let mut after = self.time_s();
         let mut touch = None;
         let mut failure = None;
+        let mut protective: Option<Detection> = None;
+        let mut protective_since = Instant::now();
         loop {
             let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
             after = sample.time_s;
+            let stopped = self.protective_stopped(&sample);
+            if stopped && protective.is_none() {
+                let force_n = self.wrench().force_n.norm();
+                let cause = StopCause::Protective {
+                    stop: ProtectiveStop::ForceLimit { force_n },
+                };
+                protective = Some(self.detection_at(&sample, cause));
+                protective_since = Instant::now();
+            }
+            if stopped {
+                if protective_since.elapsed() > self.silence.max(PROTECTIVE_STOP_WAIT) {
+                    return Err(HardwareError::Refused(
+                        "a protective stop that does not clear: unlock it on the pendant".into(),
+                    ));
+                }
+                continue;
+            }
+            if let Some(detection) = protective.take() {
+                return Ok((self.report_of(&sample)?, sample, Some(detection)));
+            }
             if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
                 match self.touched_pads(include_gripper_pad) {
                     Ok(pads) if pads.is_empty() => {}
@@ -198,11 +237,7 @@ impl RealRobot {
                     }
                 }
             }
-            let Some(report) = Report::from_registers(&sample.values[OUTPUTS.len()..]) else {
-                return Err(HardwareError::LinkLost(
-                    "the program's report is unreadable".into(),
-                ));
-            };
+            let report = self.report_of(&sample)?;
             if report.sequence == self.sequence && report.state != OrderState::Moving {
                 return match failure {
                     Some(e) => Err(e),
@@ -210,6 +245,18 @@ impl RealRobot {
                 };
             }
         }
+    }
+
+    fn report_of(&self, sample: &Sample) -> Result<Report, HardwareError> {
+        Report::from_registers(&sample.values[OUTPUTS.len()..])
+            .ok_or_else(|| HardwareError::LinkLost("the program's report is unreadable".into()))
+    }
+
+    fn protective_stopped(&self, sample: &Sample) -> bool {
+        matches!(
+            self.rtde.field(sample, "safety_status_bits"),
+            Some(Value::Uint32(bits)) if bits & PROTECTIVE_STOPPED != 0
+        )
     }
 
     fn send(&mut self, order: &Order) -> Result<(), HardwareError> {
@@ -254,10 +301,10 @@ impl RealRobot {
             accel,
             watch,
         };
-        let (report, sample, touch) = self.carry_out(order, skin)?;
+        let (report, sample, detection) = self.carry_out(order, skin)?;
         let end_joints = joints_of(&self.rtde, &sample);
         let detection = match report.state {
-            _ if touch.is_some() => touch,
+            _ if detection.is_some() => detection,
             OrderState::Done => None,
             OrderState::StoppedByForce => {
                 let force = vector_from_controller(report.latched_force_n);
@@ -318,6 +365,9 @@ impl Robot for RealRobot {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
+        // The model's plan first: what it cannot do is the method's `Plan` error, as in the
+        // simulator, not a controller's refusal mid-run.
+        Trajectory::joint_move(self.arm(), self.joints(), target, settings)?;
         let motion = Motion::Joints { target: target.0 };
         self.motion(motion, settings.speed_rad_s, settings.accel_rad_s2, stop)
     }
@@ -328,6 +378,14 @@ impl Robot for RealRobot {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
+        let flange_from_tcp = self.gripper_model().flange_from_tcp();
+        Trajectory::linear_move(
+            self.arm(),
+            self.joints(),
+            &flange_from_tcp,
+            target,
+            settings,
+        )?;
         let mut pose = self.tcp_pose();
         pose.translation.vector = target.coords;
         let motion = Motion::Linear {

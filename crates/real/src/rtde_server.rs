@@ -58,6 +58,9 @@ impl Pace {
     pub const REAL_TIME: Pace = Pace { time_scale: 1.0 };
 }
 
+/// How long an idle session waits for its client at a time.
+const IDLE_WAIT: Duration = Duration::from_millis(100);
+
 /// Serves one client until it disconnects.
 pub fn serve(
     mut stream: TcpStream,
@@ -73,14 +76,19 @@ pub fn serve(
     let mut streaming = false;
     let mut next_send = Instant::now();
     let mut buffer = [0u8; 4096];
+    stream.set_read_timeout(Some(IDLE_WAIT))?;
+    let mut nonblocking = false;
     loop {
-        // Wait for the client until the next data package is due (or a while, idle).
-        let timeout = if streaming {
-            next_send.saturating_duration_since(Instant::now())
-        } else {
-            Duration::from_millis(100)
-        };
-        stream.set_read_timeout(Some(timeout.max(Duration::from_micros(100))))?;
+        // Streaming, sleep until the next data package is due and then take what the client
+        // sent without waiting: a socket's read timeout keeps the kernel's tick (4 ms at
+        // 250 Hz), too coarse for a 2 ms period. Idle, wait for the client.
+        if streaming {
+            std::thread::sleep(next_send.saturating_duration_since(Instant::now()));
+        }
+        if nonblocking != streaming {
+            stream.set_nonblocking(streaming)?;
+            nonblocking = streaming;
+        }
         match stream.read(&mut buffer) {
             Ok(0) => return Ok(()),
             Ok(n) => reader.push(&buffer[..n]),
@@ -127,7 +135,7 @@ pub fn serve(
                 }
                 PackageType::TextMessage => continue,
             };
-            stream.write_all(&Package::new(package.kind, reply).encode()?)?;
+            send(&mut stream, &Package::new(package.kind, reply).encode()?)?;
         }
         if let (true, Some((recipe, rate_hz))) = (streaming, &outputs)
             && Instant::now() >= next_send
@@ -140,11 +148,40 @@ pub fn serve(
                 .iter()
                 .map(|(name, kind)| state.value(name, *kind, time_s))
                 .collect();
-            stream.write_all(&recipe.pack(&values)?.encode()?)?;
+            send(&mut stream, &recipe.pack(&values)?.encode()?)?;
             next_send += Duration::from_secs_f64(1.0 / (rate_hz * pace.time_scale));
         }
     }
 }
+
+/// Writes all of `bytes` on a socket that may be non-blocking; a client that takes none of
+/// them for [`STALLED_CLIENT`] is gone, as a real controller drops a client that stops
+/// reading.
+fn send(stream: &mut TcpStream, bytes: &[u8]) -> std::io::Result<()> {
+    let mut rest = bytes;
+    let mut stalled_since = None;
+    while !rest.is_empty() {
+        match stream.write(rest) {
+            Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+            Ok(n) => {
+                rest = &rest[n..];
+                stalled_since = None;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                let since = *stalled_since.get_or_insert_with(Instant::now);
+                if since.elapsed() > STALLED_CLIENT {
+                    return Err(std::io::ErrorKind::TimedOut.into());
+                }
+                std::thread::sleep(Duration::from_micros(100));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
+}
+
+/// How long a client may take nothing the controller sends.
+const STALLED_CLIENT: Duration = Duration::from_secs(1);
 
 /// An output setup's rate, up to the controller's, and its names.
 fn output_setup(

@@ -421,13 +421,12 @@ impl SimRobot {
         self.gripper_deadline_s = self.now() + self.config.gripper_timeout_s;
     }
 
-    /// The fingers still move toward their last command: where they were told (held there,
-    /// which lets the arm take the free-space path), or stopped on something, they are not;
-    /// nor past the time a blocking command waits for them (`SimConfig::gripper_timeout_s`).
+    /// The fingers still move toward their last command started without blocking: where
+    /// they were told, or stopped on something, they are not; nor past the time a blocking
+    /// command waits for them (`SimConfig::gripper_timeout_s`). While they move, every tick
+    /// goes through the solver, as while a blocking command waits.
     pub fn gripper_busy(&self) -> bool {
-        self.now() < self.gripper_deadline_s
-            && !self.gripper.settled(&self.engine, &self.config)
-            && !self.gripper.idle(&self.engine)
+        self.now() < self.gripper_deadline_s && !self.gripper.settled(&self.engine, &self.config)
     }
 
     /// The started motion ends in a deceleration from here, as a controller's `stopj` does;
@@ -509,7 +508,7 @@ impl SimRobot {
             start_s: motion.start_s,
             watch_clearance: motion.watch_clearance,
         };
-        let far = (!motion.wait_for_gripper)
+        let far = (!motion.wait_for_gripper && !self.gripper_busy())
             .then(|| {
                 self.free_space_jump(&motion.frames_now, &object_aabbs, &motion.trajectory, &jump)
             })

@@ -13,6 +13,7 @@ use blindgrasp_hardware::{
     StopCause, StopWhen,
 };
 use blindgrasp_model::Joints;
+use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
 use blindgrasp_real::frames::{from_controller, to_controller, vector_to_controller};
 use blindgrasp_real::program::{
@@ -25,11 +26,21 @@ use blindgrasp_sim::SimRobot;
 use nalgebra::Point3;
 use std::net::{SocketAddr, TcpListener};
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 mod rg6;
 mod skin;
 pub use rg6::VirtualRg6;
 use skin::SkinPublisher;
+
+/// An RTDE session that has not moved the clock for this long has stopped streaming.
+const SESSION_GONE: Duration = Duration::from_secs(1);
+/// The cell's own clock step without a session: one controller cycle.
+const IDLE_STEP_S: f64 = 0.002;
+
+/// `safety_status_bits`: bit 0 normal mode, bit 2 protective stopped (ur_rtde's header).
+const SAFETY_NORMAL: u32 = 1;
+const SAFETY_PROTECTIVE_STOPPED: u32 = 1 << 2;
 
 /// How far a straight move's target may turn the tool from where it points: a rounding's
 /// worth, not a turn.
@@ -46,7 +57,11 @@ pub struct VirtualCell {
     /// The controller's clock less the simulator's: each session's clock starts at
     /// `START_TIME_S`, the simulator's goes on.
     clock_offset_s: f64,
-    last_time_s: f64,
+    /// When an RTDE session last moved the clock: without one, the cell keeps its own.
+    session_advanced: Option<Instant>,
+    /// The last motion ended in a protective stop, whose hold the simulator has already
+    /// run: the controller reports it until its clock catches up.
+    protective: bool,
 }
 
 impl VirtualCell {
@@ -58,7 +73,7 @@ impl VirtualCell {
     pub fn new(robot: SimRobot) -> VirtualCell {
         VirtualCell {
             clock_offset_s: START_TIME_S - robot.time_s(),
-            last_time_s: f64::NEG_INFINITY,
+            session_advanced: None,
             robot,
             report: Report {
                 sequence: 0,
@@ -68,6 +83,40 @@ impl VirtualCell {
             },
             stopping: false,
             failed: None,
+            protective: false,
+        }
+    }
+
+    /// The simulator carried on to `sim_time_s`, the motion in hand finished when it ends.
+    fn advance_simulator(&mut self, sim_time_s: f64) {
+        if self.failed.is_some() {
+            return;
+        }
+        match self.robot.advance(sim_time_s) {
+            Ok(Some(outcome)) => self.finish(outcome),
+            Ok(None) => {}
+            Err(e) => self.failed = Some(e),
+        }
+    }
+
+    /// With no RTDE session streaming, the cell's own clock moves `step_s`: the gripper
+    /// moves when told over Modbus, as a real RG6 does whoever watches the arm.
+    pub fn idle_tick(&mut self, step_s: f64) {
+        if self
+            .session_advanced
+            .is_none_or(|at| at.elapsed() > SESSION_GONE)
+        {
+            let to = self.robot.time_s() + step_s;
+            self.advance_simulator(to);
+        }
+    }
+
+    /// `safety_status_bits`: normal, or protective-stopped while the simulator holds the arm.
+    fn safety_status_bits(&self, time_s: f64) -> u32 {
+        if self.protective && time_s - self.clock_offset_s < self.robot.time_s() {
+            SAFETY_PROTECTIVE_STOPPED
+        } else {
+            SAFETY_NORMAL
         }
     }
 
@@ -83,6 +132,7 @@ impl VirtualCell {
 
     fn take(&mut self, sequence: i32, order: Order) {
         self.report.sequence = sequence;
+        self.protective = false;
         match order {
             Order::Stop => {
                 self.stopping = true;
@@ -148,6 +198,13 @@ impl VirtualCell {
                 self.report.latched_time_s = self.clock_offset_s + time_s;
                 OrderState::StoppedByForce
             }
+            Some(Detection {
+                cause: StopCause::Protective { .. },
+                ..
+            }) => {
+                self.protective = true;
+                OrderState::Stopped
+            }
             Some(_) => OrderState::Stopped,
             None if self.stopping => OrderState::Stopped,
             None => OrderState::Done,
@@ -171,19 +228,12 @@ fn stop_when(watch: Option<ForceWatch>) -> StopWhen {
 
 impl State for VirtualCell {
     fn advance(&mut self, time_s: f64) {
-        if time_s < self.last_time_s {
-            // A new session's clock: the simulator's goes on from where it is.
+        if time_s <= START_TIME_S {
+            // A session's first package: its clock starts again, the simulator's goes on.
             self.clock_offset_s = time_s - self.robot.time_s();
         }
-        self.last_time_s = time_s;
-        if self.failed.is_some() {
-            return;
-        }
-        match self.robot.advance(time_s - self.clock_offset_s) {
-            Ok(Some(outcome)) => self.finish(outcome),
-            Ok(None) => {}
-            Err(e) => self.failed = Some(e),
-        }
+        self.session_advanced = Some(Instant::now());
+        self.advance_simulator(time_s - self.clock_offset_s);
     }
 
     fn value(&mut self, name: &str, kind: FieldType, time_s: f64) -> Value {
@@ -192,6 +242,7 @@ impl State for VirtualCell {
         }
         match name {
             "timestamp" => Value::Double(time_s),
+            "safety_status_bits" => Value::Uint32(self.safety_status_bits(time_s)),
             "actual_q" | "target_q" => Value::Vector6d(self.robot.joints().0),
             "actual_TCP_pose" => Value::Vector6d(to_controller(&self.robot.tcp_pose())),
             "actual_TCP_force" => {
@@ -303,6 +354,29 @@ pub struct Served {
     pub skin: SocketAddr,
 }
 
+/// How long a virtual cell's links may stay silent, s: the simulator holds the virtual
+/// controller's clock while it computes (a protective stop's hold is one computation), so
+/// its links wait longer than a real cell's.
+const VIRTUAL_SILENCE_S: f64 = 30.0;
+
+impl Served {
+    /// The cell file that reaches these devices.
+    pub fn cell_file(&self) -> CellFile {
+        let mut cell = CellFile::default();
+        cell.robot.silence_s = VIRTUAL_SILENCE_S;
+        cell.skin.silence_s = VIRTUAL_SILENCE_S;
+        cell.gripper.timeout_s = VIRTUAL_SILENCE_S;
+        cell.robot.host = self.rtde.ip().to_string();
+        cell.robot.rtde_port = self.rtde.port();
+        cell.robot.dashboard_port = self.dashboard.port();
+        cell.gripper.host = self.rg6.ip().to_string();
+        cell.gripper.port = self.rg6.port();
+        cell.skin.host = self.skin.ip().to_string();
+        cell.skin.port = self.skin.port();
+        cell
+    }
+}
+
 /// Serves `cell` (shared: whoever else holds it sees the simulator's truth) as a cell's devices: RTDE and the dashboard as its controller, the RG6's
 /// Modbus registers as its Compute Box; one client after another on each, until the process
 /// ends. `on_listen` hears the addresses once all are bound.
@@ -337,6 +411,17 @@ pub fn serve_cell(
         for stream in dashboard.incoming().flatten() {
             // A client that leaves ends its session; the next one is served.
             let _ = blindgrasp_real::dashboard_server::serve(stream, &mut state);
+        }
+    });
+    let ticking = Arc::clone(&cell);
+    let tick = Duration::from_secs_f64(IDLE_STEP_S / serving.pace.time_scale);
+    std::thread::spawn(move || {
+        loop {
+            std::thread::sleep(tick);
+            ticking
+                .lock()
+                .expect("the cell's lock")
+                .idle_tick(IDLE_STEP_S);
         }
     });
     let mut gripper = VirtualRg6::new(Arc::clone(&cell));

@@ -57,7 +57,12 @@ pub fn serve_whole(
     objects: Vec<PlacedObject>,
     time_scale: f64,
 ) -> (Served, SharedCell) {
-    let cell = VirtualCell::shared(simulator(start, objects));
+    serve_robot(simulator(start, objects), time_scale)
+}
+
+/// The whole virtual cell over `robot`, as [`serve_whole`].
+pub fn serve_robot(robot: SimRobot, time_scale: f64) -> (Served, SharedCell) {
+    let cell = VirtualCell::shared(robot);
     let (sender, served) = std::sync::mpsc::channel();
     let serving = Arc::clone(&cell);
     std::thread::spawn(move || {

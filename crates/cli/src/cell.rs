@@ -1,0 +1,212 @@
+//! `blindgrasp cell serve | check` and `run --cell`: the real cell's commands, and the virtual
+//! cell that stands in for one.
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Arc;
+
+use blindgrasp_hardware::Robot;
+use blindgrasp_method::{Method, Observer, RunEnd, TimedEvent};
+use blindgrasp_model::scene::Scene;
+use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
+use blindgrasp_model::world::World;
+use blindgrasp_real::cell::CellFile;
+use blindgrasp_real::robot::RealRobot;
+use blindgrasp_real::rtde_server::Pace;
+use blindgrasp_sim::{SimConfig, SimRobot};
+use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell};
+
+use crate::{Failure, load_scene, one_line, read_text, stdout_failed};
+
+/// The fastest a virtual cell's clock may run against the wall's.
+const MAX_TIME_SCALE: f64 = 1000.0;
+
+/// How a virtual cell is served: where, how fast, and the cell file that reaches it.
+pub struct ServeArgs<'a> {
+    pub host: &'a str,
+    pub time_scale: f64,
+    pub write_cell: Option<&'a Path>,
+    pub any_ports: bool,
+}
+
+/// Serves `scene` (the default one when absent) as a cell until the process ends.
+pub fn serve(
+    workcell: &Arc<Workcell>,
+    world: &World,
+    scene: Option<&Path>,
+    args: &ServeArgs,
+) -> Result<(), Failure> {
+    if !(args.time_scale > 0.0 && args.time_scale <= MAX_TIME_SCALE) {
+        return Err(Failure::Input(format!(
+            "--time-scale {}: must be more than 0 and at most {MAX_TIME_SCALE}",
+            args.time_scale
+        )));
+    }
+    let scene = match scene {
+        Some(path) => load_scene(workcell, path)?,
+        None => Scene::default(),
+    };
+    let robot = SimRobot::new(&scene, workcell, world, SimConfig::default(), Ur10e::HOME)
+        .map_err(|e| Failure::Run(e.into()))?;
+    let ports = if args.any_ports {
+        Serving {
+            host: args.host.into(),
+            ..Serving::loopback(args.time_scale)
+        }
+    } else {
+        Serving::standard(args.host)
+    };
+    let serving = Serving {
+        pace: Pace {
+            time_scale: args.time_scale,
+        },
+        ..ports
+    };
+    serve_cell(VirtualCell::shared(robot), &serving, |served| {
+        if let Some(path) = args.write_cell
+            && let Err(e) = write_cell_file(path, &served)
+        {
+            // Before anything is served: nothing to lose.
+            eprintln!("error: --write-cell {}: {e}", path.display());
+            std::process::exit(2);
+        }
+        say!(
+            "virtual cell: RTDE on {}, dashboard on {}, RG6 on {}, skin (TCPROS) on {}",
+            served.rtde,
+            served.dashboard,
+            served.rg6,
+            served.skin
+        );
+    })
+    .map_err(|e| Failure::Input(format!("--host {}: {e}", args.host)))
+}
+
+/// The cell file that reaches the devices `served` listens on.
+fn write_cell_file(path: &Path, served: &Served) -> std::io::Result<()> {
+    let text = format!(
+        "# The virtual cell of `blindgrasp cell serve`.\n{}",
+        served.cell_file().to_toml()
+    );
+    std::fs::write(path, text)
+}
+
+fn load_cell(path: &Path) -> Result<CellFile, Failure> {
+    let text = read_text(path).map_err(Failure::Input)?;
+    CellFile::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// Checks a cell file, and with `connect` links every device and prints what it reads.
+pub fn check(workcell: &Arc<Workcell>, path: &Path, connect: bool) -> Result<(), Failure> {
+    let cell = load_cell(path)?;
+    say!("{}: valid\n{}", path.display(), cell.to_toml().trim_end());
+    if connect {
+        let robot = cell
+            .connect(Arc::clone(workcell))
+            .map_err(|e| Failure::Run(e.into()))?;
+        print_state(&robot);
+    }
+    Ok(())
+}
+
+/// What every device of the cell reads now.
+fn print_state(robot: &RealRobot) {
+    let degrees: Vec<String> = robot
+        .joints()
+        .0
+        .iter()
+        .map(|q| format!("{:.1}", q.to_degrees()))
+        .collect();
+    let tcp = robot.tcp_pose().translation.vector;
+    let wrench = robot.wrench();
+    let gripper = robot.gripper();
+    let pads: Vec<String> = robot
+        .skin()
+        .pads
+        .iter()
+        .map(|p| p.value.map_or("lost".into(), |v| format!("{v:.1}")))
+        .collect();
+    say!(
+        "controller time {:.3} s\njoints (deg) [{}]\ntool centre (m) ({:+.3}, {:+.3}, {:+.3})\n\
+         wrist force (N) ({:+.1}, {:+.1}, {:+.1})\ngripper width {:.1} mm, grip detected {}\n\
+         pads [{}]",
+        robot.time_s(),
+        degrees.join(", "),
+        tcp.x,
+        tcp.y,
+        tcp.z,
+        wrench.force_n.x,
+        wrench.force_n.y,
+        wrench.force_n.z,
+        gripper.width_m * 1e3,
+        gripper.grip_detected,
+        pads.join(", ")
+    );
+}
+
+/// Each event as it happens, one line each.
+struct Live;
+
+impl<R> Observer<R> for Live {
+    fn on_event(&mut self, _: &R, event: &TimedEvent) {
+        match serde_json::to_string(&event.event) {
+            Ok(text) => say!("{:8.2} s  {text}", event.time_s),
+            Err(e) => stdout_failed(std::io::Error::other(e)),
+        }
+    }
+}
+
+/// `method` on the cell of `path`: its state printed first, then nothing moves until the
+/// operator says so (`yes`, or an answer on a terminal).
+pub fn run_on_cell(
+    workcell: &Arc<Workcell>,
+    path: &Path,
+    method: &Method,
+    yes: bool,
+    json: bool,
+) -> Result<(), Failure> {
+    let cell = load_cell(path)?;
+    let mut robot = cell
+        .connect(Arc::clone(workcell))
+        .map_err(|e| Failure::Run(e.into()))?;
+    print_state(&robot);
+    if !yes && !confirmed(&method.name)? {
+        return Err(Failure::Input(
+            "not moving: give --yes, or answer yes on a terminal".into(),
+        ));
+    }
+    let log = if json {
+        blindgrasp_method::run(&mut robot, &method.config, &mut ())
+    } else {
+        blindgrasp_method::run(&mut robot, &method.config, &mut Live)
+    };
+    if json {
+        let text = serde_json::to_string_pretty(&log).map_err(|e| Failure::Run(e.into()))?;
+        say!("{text}");
+    }
+    match log.end {
+        RunEnd::Failed { reason } => Err(Failure::Run(anyhow::anyhow!(
+            "the run failed: {}",
+            one_line(&reason)
+        ))),
+        end => {
+            if !json {
+                say!("run ended: {end:?}, {} events", log.timeline.len());
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Asks on a terminal whether to move; `false` when no terminal can answer.
+fn confirmed(method: &str) -> Result<bool, Failure> {
+    if !std::io::stdin().is_terminal() {
+        return Ok(false);
+    }
+    say!("move the arm with method {method}? type yes to go on:");
+    let mut answer = String::new();
+    std::io::stdin()
+        .read_line(&mut answer)
+        .map_err(|e| Failure::Input(format!("stdin: {e}")))?;
+    Ok(answer.trim() == "yes")
+}
