@@ -105,6 +105,15 @@ pub const ORDER_FIELDS: [&str; 15] = [
 ];
 
 /// The output registers the program reports in, in order.
+/// The host's heartbeat: a counter it writes every [`HEARTBEAT_PERIOD`]. The program stops
+/// the arm when the count has not changed for [`WATCHDOG`] while an order moves it.
+pub const HEARTBEAT_FIELDS: [&str; 1] = ["input_int_register_26"];
+/// Five beats a watchdog period: a beat or two lost to a busy host does not stop the arm.
+pub const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_millis(20);
+/// Ours: a host quiet for this long stops the arm — within 0.1 s, as ur_rtde's default
+/// watchdog (10 Hz) does.
+pub const WATCHDOG: std::time::Duration = std::time::Duration::from_millis(100);
+
 pub const REPORT_FIELDS: [&str; 6] = [
     "output_int_register_24",
     "output_int_register_25",

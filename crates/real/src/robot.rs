@@ -23,7 +23,10 @@ use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::frames::{to_controller, vector_from_controller};
-use crate::program::{ForceWatch, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report};
+use crate::program::{
+    ForceWatch, HEARTBEAT_FIELDS, HEARTBEAT_PERIOD, Motion, ORDER_FIELDS, Order, OrderState,
+    REPORT_FIELDS, Report,
+};
 use crate::rg6_link::Rg6Link;
 use crate::rtde::Value;
 use crate::rtde_client::{ClientError, RtdeClient, Sample};
@@ -72,8 +75,10 @@ impl RealRobot {
     ) -> Result<RealRobot, HardwareError> {
         let mut outputs = OUTPUTS.to_vec();
         outputs.extend(REPORT_FIELDS);
-        let rtde = RtdeClient::connect(address, RATE_HZ, &outputs, &[&ORDER_FIELDS], silence)
-            .map_err(lost)?;
+        let inputs: [&[&str]; 2] = [&ORDER_FIELDS, &HEARTBEAT_FIELDS];
+        let rtde =
+            RtdeClient::connect(address, RATE_HZ, &outputs, &inputs, silence).map_err(lost)?;
+        rtde.keep_alive(1, HEARTBEAT_PERIOD);
         // The first sample before anything asks where the arm is.
         rtde.sample_after(f64::NEG_INFINITY, silence)
             .map_err(lost)?;

@@ -7,6 +7,7 @@
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -58,7 +59,10 @@ struct Shared {
 
 /// A started RTDE session.
 pub struct RtdeClient {
-    writer: TcpStream,
+    /// Shared with the heartbeat's thread: one package written at a time.
+    writer: Arc<Mutex<TcpStream>>,
+    /// Set when the client goes: the heartbeat stops.
+    leaving: Arc<AtomicBool>,
     pub version: ControllerVersion,
     pub outputs: Recipe,
     pub inputs: Vec<Recipe>,
@@ -116,7 +120,8 @@ impl RtdeClient {
             drain(read_side, reader, recipe, timestamp_at, &reader_shared)
         });
         Ok(RtdeClient {
-            writer: stream,
+            writer: Arc::new(Mutex::new(stream)),
+            leaving: Arc::new(AtomicBool::new(false)),
             version,
             outputs,
             inputs,
@@ -157,8 +162,31 @@ impl RtdeClient {
     /// `values` to input recipe `index` (in the order of `connect`'s `inputs`).
     pub fn send(&mut self, index: usize, values: &[Value]) -> Result<(), ClientError> {
         let package = self.inputs[index].pack(values)?;
-        self.writer.write_all(&package.encode()?)?;
+        write_package(&self.writer, &package.encode()?)?;
         Ok(())
+    }
+
+    /// From now until the client goes, a counter to the one-field input recipe `index` every
+    /// `period`: the controller's program stops the arm when the count stops (its watchdog).
+    pub fn keep_alive(&self, index: usize, period: Duration) {
+        let recipe = self.inputs[index].clone();
+        let writer = Arc::clone(&self.writer);
+        let leaving = Arc::clone(&self.leaving);
+        std::thread::spawn(move || {
+            let mut beat: i32 = 0;
+            while !leaving.load(Ordering::Relaxed) {
+                beat = beat.wrapping_add(1);
+                let sent = recipe
+                    .pack(&[Value::Int32(beat)])
+                    .and_then(|p| p.encode())
+                    .map_err(ClientError::from)
+                    .and_then(|bytes| Ok(write_package(&writer, &bytes)?));
+                if sent.is_err() {
+                    return;
+                }
+                std::thread::sleep(period);
+            }
+        });
     }
 
     /// A field of a sample by its name.
@@ -175,12 +203,22 @@ impl RtdeClient {
     }
 }
 
+fn write_package(writer: &Mutex<TcpStream>, bytes: &[u8]) -> std::io::Result<()> {
+    writer
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .write_all(bytes)
+}
+
 impl Drop for RtdeClient {
     fn drop(&mut self) {
+        self.leaving.store(true, Ordering::Relaxed);
+        let _ = write_package(&self.writer, &request::pause().encode().unwrap_or_default());
         let _ = self
             .writer
-            .write_all(&request::pause().encode().unwrap_or_default());
-        let _ = self.writer.shutdown(std::net::Shutdown::Both);
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .shutdown(std::net::Shutdown::Both);
         if let Some(reader) = self.reader.take() {
             let _ = reader.join();
         }

@@ -17,7 +17,8 @@ use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
 use blindgrasp_real::frames::{from_controller, to_controller, vector_to_controller};
 use blindgrasp_real::program::{
-    ForceWatch, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
+    ForceWatch, HEARTBEAT_FIELDS, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
+    WATCHDOG,
 };
 use blindgrasp_real::rg6::UNIT_ID;
 use blindgrasp_real::rtde::{FieldType, Recipe, Value};
@@ -59,6 +60,9 @@ pub struct VirtualCell {
     clock_offset_s: f64,
     /// When an RTDE session last moved the clock: without one, the cell keeps its own.
     session_advanced: Option<Instant>,
+    /// The host's last heartbeat: once it has beaten, a motion outlives its silence by at
+    /// most the watchdog's period (`program::WATCHDOG`, wall time, as the beats keep).
+    heartbeat: Option<Instant>,
     /// The last motion ended in a protective stop, whose hold the simulator has already
     /// run: the controller reports it until its clock catches up.
     protective: bool,
@@ -74,6 +78,7 @@ impl VirtualCell {
         VirtualCell {
             clock_offset_s: START_TIME_S - robot.time_s(),
             session_advanced: None,
+            heartbeat: None,
             robot,
             report: Report {
                 sequence: 0,
@@ -87,10 +92,16 @@ impl VirtualCell {
         }
     }
 
-    /// The simulator carried on to `sim_time_s`, the motion in hand finished when it ends.
+    /// The simulator carried on to `sim_time_s`, the motion in hand finished when it ends;
+    /// stopped first when the host has gone quiet.
     fn advance_simulator(&mut self, sim_time_s: f64) {
         if self.failed.is_some() {
             return;
+        }
+        let host_quiet = self.heartbeat.is_some_and(|at| at.elapsed() > WATCHDOG);
+        if host_quiet && self.report.state == OrderState::Moving && !self.stopping {
+            self.stopping = true;
+            self.robot.stop_motion();
         }
         match self.robot.advance(sim_time_s) {
             Ok(Some(outcome)) => self.finish(outcome),
@@ -257,6 +268,10 @@ impl State for VirtualCell {
 
     fn receive(&mut self, recipe: &Recipe, values: &[Value]) {
         let names: Vec<&str> = recipe.fields.iter().map(|(n, _)| n.as_str()).collect();
+        if names == HEARTBEAT_FIELDS {
+            self.heartbeat = Some(Instant::now());
+            return;
+        }
         if names != ORDER_FIELDS {
             return;
         }
