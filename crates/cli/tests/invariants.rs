@@ -48,6 +48,27 @@ fn nothing_above_the_simulator_names_the_engine() {
 }
 
 #[test]
+fn the_real_backend_never_names_the_simulator_and_the_method_never_names_a_backend() {
+    for (crate_name, banned) in [
+        ("real", ["blindgrasp_sim", "blindgrasp_vcell"].as_slice()),
+        (
+            "method",
+            &["blindgrasp_sim", "blindgrasp_real", "blindgrasp_vcell"],
+        ),
+        (
+            "hardware",
+            &["blindgrasp_sim", "blindgrasp_real", "blindgrasp_vcell"],
+        ),
+    ] {
+        for (path, code) in sources(crate_name) {
+            for name in banned {
+                assert!(!code.contains(name), "{} names {name}", path.display());
+            }
+        }
+    }
+}
+
+#[test]
 fn the_workcell_is_built_once_by_the_binary() {
     let builders = [
         "Workcell::default()",
