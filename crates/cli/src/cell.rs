@@ -28,6 +28,7 @@ pub struct ServeArgs<'a> {
     pub time_scale: f64,
     pub write_cell: Option<&'a Path>,
     pub any_ports: bool,
+    pub ros_master: Option<&'a str>,
 }
 
 /// Serves `scene` (the default one when absent) as a cell until the process ends.
@@ -61,11 +62,12 @@ pub fn serve(
         pace: Pace {
             time_scale: args.time_scale,
         },
+        ros_master: args.ros_master.map(str::to_owned),
         ..ports
     };
     serve_cell(VirtualCell::shared(robot), &serving, |served| {
         if let Some(path) = args.write_cell
-            && let Err(e) = write_cell_file(path, &served)
+            && let Err(e) = write_cell_file(path, &served, args.ros_master)
         {
             // Before anything is served: nothing to lose.
             eprintln!("error: --write-cell {}: {e}", path.display());
@@ -79,14 +81,24 @@ pub fn serve(
             served.skin
         );
     })
-    .map_err(|e| Failure::Input(format!("--host {}: {e}", args.host)))
+    .map_err(|e| {
+        Failure::Input(format!(
+            "--host {}: {}",
+            args.host,
+            one_line(&e.to_string())
+        ))
+    })
 }
 
 /// The cell file that reaches the devices `served` listens on.
-fn write_cell_file(path: &Path, served: &Served) -> std::io::Result<()> {
+fn write_cell_file(path: &Path, served: &Served, master: Option<&str>) -> std::io::Result<()> {
+    let cell = match master {
+        Some(master) => served.cell_file_with_master(master),
+        None => served.cell_file(),
+    };
     let text = format!(
         "# The virtual cell of `blindgrasp cell serve`.\n{}",
-        served.cell_file().to_toml()
+        cell.to_toml()
     );
     std::fs::write(path, text)
 }

@@ -168,6 +168,9 @@ enum CellCommand {
         /// standard ones: for more than one cell on a machine.
         #[arg(long)]
         any_ports: bool,
+        /// Register the skin's topic with this ROS master (`http://host:11311`).
+        #[arg(long, value_name = "URI")]
+        ros_master: Option<String>,
     },
     /// Check a cell file; with --connect, link every device (moving nothing) and print what
     /// each reads.
@@ -393,6 +396,7 @@ fn main() -> ExitCode {
                     time_scale,
                     write_cell,
                     any_ports,
+                    ros_master,
                 },
         } => load_world(&world.world).and_then(|world| {
             let args = cell::ServeArgs {
@@ -400,6 +404,7 @@ fn main() -> ExitCode {
                 time_scale,
                 write_cell: write_cell.as_deref(),
                 any_ports,
+                ros_master: ros_master.as_deref(),
             };
             cell::serve(&workcell, &world, scene.as_deref(), &args)
         }),

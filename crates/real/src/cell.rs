@@ -16,8 +16,12 @@ use blindgrasp_model::workcell::Workcell;
 
 use crate::rg6_link::Rg6Link;
 use crate::robot::RealRobot;
+use crate::ros1::find_publisher;
 use crate::skin::TcprosSkin;
 use crate::tcpros::SKIN_TOPIC;
+
+/// The host's name among a ROS master's nodes.
+const NODE: &str = "/blindgrasp";
 
 /// The longest any wait may be set to: a minute.
 const MAX_WAIT_S: f64 = 60.0;
@@ -55,10 +59,13 @@ pub struct GripperLink {
     pub timeout_s: f64,
 }
 
-/// The skin's topic, straight from its publisher's TCPROS port.
+/// The skin's topic: found through a ROS master, or straight from its publisher's TCPROS
+/// port.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkinLink {
+    /// The ROS master's URI (`http://host:11311`); empty: the publisher at `host`:`port`.
+    pub master: String,
     pub host: String,
     pub port: u16,
     pub topic: String,
@@ -82,6 +89,7 @@ impl Default for CellFile {
                 timeout_s: 10.0,
             },
             skin: SkinLink {
+                master: String::new(),
                 host,
                 port: 30010,
                 topic: SKIN_TOPIC.into(),
@@ -117,6 +125,12 @@ impl CellFile {
                 return Err(ParamError::new(field, "must name a host"));
             }
         }
+        if !(cell.skin.master.is_empty() || cell.skin.master.starts_with("http://")) {
+            return Err(ParamError::new(
+                "skin.master",
+                format!("must be an http:// URI or empty, is {:?}", cell.skin.master),
+            ));
+        }
         if !cell.skin.topic.starts_with('/') {
             return Err(ParamError::new(
                 "skin.topic",
@@ -149,11 +163,14 @@ impl CellFile {
             Duration::from_secs_f64(self.gripper.timeout_s),
         )?;
         let skin_silence = Duration::from_secs_f64(self.skin.silence_s);
-        let skin = TcprosSkin::connect(
-            resolve("skin.host", &self.skin.host, self.skin.port)?,
-            &self.skin.topic,
-            skin_silence,
-        )?;
+        let publisher = if self.skin.master.is_empty() {
+            resolve("skin.host", &self.skin.host, self.skin.port)?
+        } else {
+            find_publisher(&self.skin.master, NODE, &self.skin.topic).map_err(|e| {
+                HardwareError::LinkLost(format!("skin.master {}: {e}", self.skin.master))
+            })?
+        };
+        let skin = TcprosSkin::connect(publisher, &self.skin.topic, skin_silence)?;
         RealRobot::connect(workcell, self.rtde_address()?, silence)?
             .with_gripper(gripper)?
             .with_skin(Box::new(skin), skin_silence)
@@ -184,6 +201,10 @@ mod tests {
         assert_eq!(refused("[gripper]\nport = 70000\n"), "gripper.port");
         assert_eq!(refused("[skin]\ntopic = \"airskin\"\n"), "skin.topic");
         assert_eq!(refused("[skin]\nhost = \" \"\n"), "skin.host");
+        assert_eq!(
+            refused("[skin]\nmaster = \"localhost:11311\"\n"),
+            "skin.master"
+        );
         assert!(CellFile::from_toml("[robot]\nspeed = 1\n").is_err());
     }
 }

@@ -21,8 +21,10 @@ use blindgrasp_real::program::{
     WATCHDOG,
 };
 use blindgrasp_real::rg6::UNIT_ID;
+use blindgrasp_real::ros1::advertise;
 use blindgrasp_real::rtde::{FieldType, Recipe, Value};
 use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, START_TIME_S, State, serve};
+use blindgrasp_real::tcpros::{SKIN_TOPIC, SKIN_TYPE};
 use blindgrasp_sim::SimRobot;
 use nalgebra::Point3;
 use std::net::{SocketAddr, TcpListener};
@@ -60,6 +62,9 @@ pub struct VirtualCell {
     clock_offset_s: f64,
     /// When an RTDE session last moved the clock: without one, the cell keeps its own.
     session_advanced: Option<Instant>,
+    /// The skin's topic, when served: each new sample goes to it.
+    skin: Option<SkinPublisher>,
+    last_skin_s: f64,
     /// The host's last heartbeat: once it has beaten, a motion outlives its silence by at
     /// most the watchdog's period (`program::WATCHDOG`, wall time, as the beats keep).
     heartbeat: Option<Instant>,
@@ -78,6 +83,8 @@ impl VirtualCell {
         VirtualCell {
             clock_offset_s: START_TIME_S - robot.time_s(),
             session_advanced: None,
+            skin: None,
+            last_skin_s: f64::NAN,
             heartbeat: None,
             robot,
             report: Report {
@@ -107,6 +114,13 @@ impl VirtualCell {
             Ok(Some(outcome)) => self.finish(outcome),
             Ok(None) => {}
             Err(e) => self.failed = Some(e),
+        }
+        let reading = self.robot.skin();
+        if let Some(skin) = &self.skin
+            && reading.time_s != self.last_skin_s
+        {
+            self.last_skin_s = reading.time_s;
+            skin.publish(&reading);
         }
     }
 
@@ -286,23 +300,14 @@ impl State for VirtualCell {
 /// A virtual cell shared by the threads that serve its devices.
 pub type SharedCell = Arc<Mutex<VirtualCell>>;
 
-/// The controller's side of a shared cell (each call holds the cell for its moment), which
-/// also carries the skin's samples to its topic as the simulated clock reaches them.
+/// The controller's side of a shared cell: each call holds the cell for its moment.
 struct Controller {
     cell: SharedCell,
-    skin: SkinPublisher,
-    last_skin_s: f64,
 }
 
 impl State for Controller {
     fn advance(&mut self, time_s: f64) {
-        let mut cell = self.cell.lock().expect("the cell's lock");
-        cell.advance(time_s);
-        let reading = cell.robot.skin();
-        if reading.time_s != self.last_skin_s {
-            self.last_skin_s = reading.time_s;
-            self.skin.publish(&reading);
-        }
+        self.cell.lock().expect("the cell's lock").advance(time_s);
     }
     fn value(&mut self, name: &str, kind: FieldType, time_s: f64) -> Value {
         self.cell
@@ -329,6 +334,8 @@ pub struct Serving {
     pub rg6_port: u16,
     /// The skin topic's TCPROS port.
     pub skin_port: u16,
+    /// The ROS master to register the skin's topic with, if any.
+    pub ros_master: Option<String>,
     pub pace: Pace,
 }
 
@@ -342,6 +349,7 @@ impl Serving {
             dashboard_port: 29999,
             rg6_port: 5020,
             skin_port: SKIN_PORT,
+            ros_master: None,
             pace: Pace::REAL_TIME,
         }
     }
@@ -355,6 +363,7 @@ impl Serving {
             dashboard_port: 0,
             rg6_port: 0,
             skin_port: 0,
+            ros_master: None,
             pace: Pace { time_scale },
         }
     }
@@ -390,11 +399,19 @@ impl Served {
         cell.skin.port = self.skin.port();
         cell
     }
+
+    /// The cell file that finds the skin's topic through the ROS master at `master`.
+    pub fn cell_file_with_master(&self, master: &str) -> CellFile {
+        let mut cell = self.cell_file();
+        cell.skin.master = master.to_owned();
+        cell
+    }
 }
 
 /// Serves `cell` (shared: whoever else holds it sees the simulator's truth) as a cell's devices: RTDE and the dashboard as its controller, the RG6's
-/// Modbus registers as its Compute Box; one client after another on each, until the process
-/// ends. `on_listen` hears the addresses once all are bound.
+/// Modbus registers as its Compute Box, the skin's topic (registered with `ros_master`, if
+/// any); one client after another on each, until the process ends. `on_listen` hears the
+/// addresses once all are bound.
 pub fn serve_cell(
     cell: SharedCell,
     serving: &Serving,
@@ -405,6 +422,11 @@ pub fn serve_cell(
     let dashboard = bind(serving.dashboard_port)?;
     let rg6 = bind(serving.rg6_port)?;
     let skin_listener = bind(serving.skin_port)?;
+    if let Some(master) = &serving.ros_master {
+        let skin = skin_listener.local_addr()?;
+        advertise(master, NODE, SKIN_TOPIC, SKIN_TYPE, skin)
+            .map_err(|e| std::io::Error::other(format!("--ros-master {master}: {e}")))?;
+    }
     on_listen(Served {
         rtde: rtde.local_addr()?,
         dashboard: dashboard.local_addr()?,
@@ -412,8 +434,8 @@ pub fn serve_cell(
         skin: skin_listener.local_addr()?,
     });
     let skin = SkinPublisher::default();
-    let subscribers = skin.clone();
-    std::thread::spawn(move || subscribers.accept(skin_listener));
+    cell.lock().expect("the cell's lock").skin = Some(skin.clone());
+    std::thread::spawn(move || skin.accept(skin_listener));
     std::thread::spawn(move || {
         let mut state = DashboardState {
             polyscope_version: POLYSCOPE_VERSION.into(),
@@ -445,11 +467,7 @@ pub fn serve_cell(
             let _ = blindgrasp_real::modbus_server::serve(stream, UNIT_ID, &mut gripper);
         }
     });
-    let mut controller = Controller {
-        cell,
-        skin,
-        last_skin_s: f64::NAN,
-    };
+    let mut controller = Controller { cell };
     for stream in rtde.incoming().flatten() {
         let _ = serve(stream, CONTROLLER_VERSION, &mut controller, serving.pace);
     }
@@ -457,6 +475,8 @@ pub fn serve_cell(
 }
 
 const POLYSCOPE_VERSION: &str = "5.15.0.0";
+/// The virtual cell's name among a ROS master's nodes.
+const NODE: &str = "/blindgrasp_vcell";
 /// The skin topic's port: a publisher's TCPROS port is its own choice (rospy takes any free
 /// one and tells the master); this is a fixed one for a cell file to name.
 const SKIN_PORT: u16 = 30010;
