@@ -6,6 +6,11 @@
 
 use crate::rtde::Value;
 
+/// The program itself, in URScript, as the host uploads it to the controller's script port.
+/// Not run here (no URScript interpreter is at hand): a test holds its registers, codes and
+/// watchdog to this file's, and URSim is the first place it runs (`docs/real-cell.md`).
+pub const SCRIPT: &str = include_str!("blindgrasp.script");
+
 /// What the host asks the program for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Motion {
@@ -16,8 +21,9 @@ pub enum Motion {
 }
 
 /// A force the program watches during a motion: the mean of `window_samples` wrist samples
-/// above `threshold_n` stops the arm — its component against `motion_direction` when given,
-/// else its magnitude (`hardware::StopWhen::force_against`, `force_above`).
+/// above `threshold_n` stops the arm — its component against `motion_direction` (in the
+/// controller's base, as the wrist's force is) when given, else its magnitude
+/// (`hardware::StopWhen::force_against`, `force_above`; `hardware::detect::ForceDetector`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceWatch {
     pub threshold_n: f64,
@@ -75,14 +81,15 @@ impl OrderState {
 }
 
 /// The program's report: the order it holds (by sequence number), how it stands, and for a
-/// force stop, the mean that latched it (in the controller's base) and the controller time it
-/// did.
+/// force stop, the mean that latched it (in the controller's base) and how long after the
+/// program took the order it did (URScript has no clock of the controller's: the program
+/// counts its cycles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Report {
     pub sequence: i32,
     pub state: OrderState,
     pub latched_force_n: [f64; 3],
-    pub latched_time_s: f64,
+    pub latched_after_s: f64,
 }
 
 /// The input registers an order is written to, in order.
@@ -210,7 +217,7 @@ impl Report {
             Value::Double(x),
             Value::Double(y),
             Value::Double(z),
-            Value::Double(self.latched_time_s),
+            Value::Double(self.latched_after_s),
         ]
     }
 
@@ -228,7 +235,7 @@ impl Report {
                 sequence: *sequence,
                 state: OrderState::from_code(*state)?,
                 latched_force_n: [*x, *y, *z],
-                latched_time_s: *time,
+                latched_after_s: *time,
             }),
             _ => None,
         }
@@ -296,9 +303,81 @@ mod tests {
             sequence: 8,
             state: OrderState::StoppedByForce,
             latched_force_n: [0.5, -3.4, 0.2],
-            latched_time_s: 61.25,
+            latched_after_s: 61.25,
         };
         assert_eq!(Report::from_registers(&report.registers()), Some(report));
         assert_eq!(Report::from_registers(&[Value::Int32(1)]), None);
+    }
+
+    /// The numbers in `SCRIPT` after `pattern(` (a register's number), in order met.
+    fn script_registers(pattern: &str) -> std::collections::BTreeSet<u32> {
+        let mut found = std::collections::BTreeSet::new();
+        for piece in SCRIPT.split(&format!("{pattern}(")).skip(1) {
+            let number: String = piece.chars().take_while(char::is_ascii_digit).collect();
+            let first: u32 = number.parse().expect("a register number");
+            // `24 + i` over the six targets.
+            let span = if piece[number.len()..].starts_with(" + i") {
+                6
+            } else {
+                1
+            };
+            found.extend(first..first + span);
+        }
+        found
+    }
+
+    fn numbers(fields: &[&str], prefix: &str) -> std::collections::BTreeSet<u32> {
+        fields
+            .iter()
+            .filter_map(|f| f.strip_prefix(prefix))
+            .map(|n| n.parse().unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn the_program_s_script_speaks_this_file_s_registers_and_codes() {
+        let mut inputs = ORDER_FIELDS.to_vec();
+        inputs.extend(HEARTBEAT_FIELDS);
+        assert_eq!(
+            script_registers("read_input_integer_register"),
+            numbers(&inputs, "input_int_register_")
+        );
+        assert_eq!(
+            script_registers("read_input_float_register"),
+            numbers(&inputs, "input_double_register_")
+        );
+        assert_eq!(
+            script_registers("write_output_integer_register"),
+            numbers(&REPORT_FIELDS, "output_int_register_")
+        );
+        assert_eq!(
+            script_registers("write_output_float_register"),
+            numbers(&REPORT_FIELDS, "output_double_register_")
+        );
+        let constant = |name: &str| -> f64 {
+            let line = SCRIPT
+                .lines()
+                .find(|l| l.trim().starts_with(&format!("global {name} = ")))
+                .unwrap_or_else(|| panic!("{name} in the script"));
+            line.rsplit(' ').next().unwrap().parse().unwrap()
+        };
+        for (name, state) in [
+            ("STATE_IDLE", OrderState::Idle),
+            ("STATE_MOVING", OrderState::Moving),
+            ("STATE_DONE", OrderState::Done),
+            ("STATE_STOPPED_BY_FORCE", OrderState::StoppedByForce),
+            ("STATE_STOPPED", OrderState::Stopped),
+            ("STATE_REFUSED", OrderState::Refused),
+        ] {
+            assert_eq!(constant(name), f64::from(state.code()), "{name}");
+        }
+        assert_eq!(constant("KIND_JOINTS"), f64::from(KIND_JOINTS));
+        assert_eq!(constant("KIND_LINEAR"), f64::from(KIND_LINEAR));
+        assert_eq!(constant("KIND_STOP"), f64::from(KIND_STOP));
+        assert_eq!(constant("WATCHDOG_S"), WATCHDOG.as_secs_f64());
+        assert!(
+            SCRIPT.trim_end().ends_with("blindgrasp()"),
+            "the program runs itself"
+        );
     }
 }

@@ -22,7 +22,7 @@ use blindgrasp_model::Joints;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::workcell::Workcell;
 
-use crate::frames::{to_controller, vector_from_controller};
+use crate::frames::{to_controller, vector_from_controller, vector_to_controller};
 use crate::program::{
     ForceWatch, HEARTBEAT_FIELDS, HEARTBEAT_PERIOD, Motion, ORDER_FIELDS, Order, OrderState,
     REPORT_FIELDS, Report,
@@ -195,12 +195,10 @@ impl RealRobot {
     /// stop is the detection whatever else came: the controller stopped the arm itself, and
     /// the order ends when the stop clears (a real controller's stays until it is unlocked:
     /// the wait is then the link's silence, and an error).
-    fn carry_out(
-        &mut self,
-        order: Order,
-        skin: Option<bool>,
-    ) -> Result<(Report, Sample, Option<Detection>), HardwareError> {
+    fn carry_out(&mut self, order: Order, skin: Option<bool>) -> Result<Carried, HardwareError> {
         self.send(&order)?;
+        let order_sequence = self.sequence;
+        let mut taken_at_s = None;
         let mut after = self.time_s();
         let mut touch = None;
         let mut failure = None;
@@ -226,8 +224,17 @@ impl RealRobot {
                 }
                 continue;
             }
+            let report = self.report_of(&sample)?;
+            if report.sequence == order_sequence {
+                taken_at_s.get_or_insert(sample.time_s);
+            }
             if let Some(detection) = protective.take() {
-                return Ok((self.report_of(&sample)?, sample, Some(detection)));
+                return Ok(Carried {
+                    report,
+                    taken_at_s: taken_at_s.unwrap_or(sample.time_s),
+                    sample,
+                    detection: Some(detection),
+                });
             }
             if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
                 match self.touched_pads(include_gripper_pad) {
@@ -242,11 +249,15 @@ impl RealRobot {
                     }
                 }
             }
-            let report = self.report_of(&sample)?;
             if report.sequence == self.sequence && report.state != OrderState::Moving {
                 return match failure {
                     Some(e) => Err(e),
-                    None => Ok((report, sample, touch)),
+                    None => Ok(Carried {
+                        report,
+                        taken_at_s: taken_at_s.unwrap_or(sample.time_s),
+                        sample,
+                        detection: touch,
+                    }),
                 };
             }
         }
@@ -297,7 +308,7 @@ impl RealRobot {
                 .force_window_samples
                 .unwrap_or(self.workcell.ft.filter_window_samples)
                 as u32,
-            motion_direction: stop.force_along.map(|along| (-along).into()),
+            motion_direction: stop.force_along.map(|along| vector_to_controller(&-along)),
         });
         let skin = stop.skin_touch.then_some(stop.include_gripper_pad);
         let order = Order::Move {
@@ -306,7 +317,12 @@ impl RealRobot {
             accel,
             watch,
         };
-        let (report, sample, detection) = self.carry_out(order, skin)?;
+        let Carried {
+            report,
+            sample,
+            detection,
+            taken_at_s,
+        } = self.carry_out(order, skin)?;
         let end_joints = joints_of(&self.rtde, &sample);
         let detection = match report.state {
             _ if detection.is_some() => detection,
@@ -317,7 +333,7 @@ impl RealRobot {
                     force_n: [force.x, force.y, force.z],
                 };
                 Some(Detection {
-                    time_s: report.latched_time_s,
+                    time_s: taken_at_s + report.latched_after_s,
                     ..self.detection_at(&sample, cause)
                 })
             }
@@ -337,6 +353,15 @@ impl RealRobot {
             end_joints,
         })
     }
+}
+
+/// An order carried out: the program's last report of it, the sample that carried it, what
+/// stopped the motion if something did, and the controller time the program took the order.
+struct Carried {
+    report: Report,
+    sample: Sample,
+    detection: Option<Detection>,
+    taken_at_s: f64,
 }
 
 fn lost(error: ClientError) -> HardwareError {

@@ -15,7 +15,9 @@ use blindgrasp_hardware::{
 use blindgrasp_model::Joints;
 use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
-use blindgrasp_real::frames::{from_controller, to_controller, vector_to_controller};
+use blindgrasp_real::frames::{
+    from_controller, to_controller, vector_from_controller, vector_to_controller,
+};
 use blindgrasp_real::program::{
     ForceWatch, HEARTBEAT_FIELDS, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
     WATCHDOG,
@@ -62,6 +64,8 @@ pub struct VirtualCell {
     clock_offset_s: f64,
     /// When an RTDE session last moved the clock: without one, the cell keeps its own.
     session_advanced: Option<Instant>,
+    /// When the simulator took the order in hand.
+    order_taken_s: f64,
     /// The skin's topic, when served: each new sample goes to it.
     skin: Option<SkinPublisher>,
     last_skin_s: f64,
@@ -83,6 +87,7 @@ impl VirtualCell {
         VirtualCell {
             clock_offset_s: START_TIME_S - robot.time_s(),
             session_advanced: None,
+            order_taken_s: 0.0,
             skin: None,
             last_skin_s: f64::NAN,
             heartbeat: None,
@@ -91,7 +96,7 @@ impl VirtualCell {
                 sequence: 0,
                 state: OrderState::Idle,
                 latched_force_n: [0.0; 3],
-                latched_time_s: 0.0,
+                latched_after_s: 0.0,
             },
             stopping: false,
             failed: None,
@@ -157,6 +162,7 @@ impl VirtualCell {
 
     fn take(&mut self, sequence: i32, order: Order) {
         self.report.sequence = sequence;
+        self.order_taken_s = self.robot.time_s();
         self.protective = false;
         match order {
             Order::Stop => {
@@ -220,7 +226,7 @@ impl VirtualCell {
                 ..
             }) => {
                 self.report.latched_force_n = vector_to_controller(&(*force_n).into());
-                self.report.latched_time_s = self.clock_offset_s + time_s;
+                self.report.latched_after_s = time_s - self.order_taken_s;
                 OrderState::StoppedByForce
             }
             Some(Detection {
@@ -243,8 +249,8 @@ fn stop_when(watch: Option<ForceWatch>) -> StopWhen {
         return StopWhen::NEVER;
     };
     let stop = match watch.motion_direction {
-        Some([x, y, z]) => {
-            StopWhen::force_against(nalgebra::Vector3::new(x, y, z), watch.threshold_n)
+        Some(direction) => {
+            StopWhen::force_against(vector_from_controller(direction), watch.threshold_n)
         }
         None => StopWhen::force_above(watch.threshold_n),
     };

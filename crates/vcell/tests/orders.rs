@@ -135,5 +135,5 @@ fn a_move_ordered_down_onto_a_can_stops_on_the_force_watch_and_says_with_what_fo
     let [x, y, z] = report.latched_force_n;
     let force_n = (x * x + y * y + z * z).sqrt();
     assert!((10.0..150.0).contains(&force_n), "{report:?}");
-    assert!(report.latched_time_s > blindgrasp_real::rtde_server::START_TIME_S);
+    assert!(report.latched_after_s > 0.0);
 }
