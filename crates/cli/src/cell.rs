@@ -187,6 +187,10 @@ pub fn run_on_cell(
             "not moving: give --yes, or answer yes on a terminal".into(),
         ));
     }
+    let script = cell.script_address().map_err(|e| Failure::Run(e.into()))?;
+    robot
+        .start_program(script)
+        .map_err(|e| Failure::Run(e.into()))?;
     let log = if json {
         blindgrasp_method::run(&mut robot, &method.config, &mut ())
     } else {

@@ -43,6 +43,8 @@ pub struct RobotLink {
     pub rtde_port: u16,
     /// The dashboard server: 29999.
     pub dashboard_port: u16,
+    /// Where our program is uploaded: the realtime interface's 30003, as ur_rtde uploads.
+    pub script_port: u16,
     /// No data package for this long and the link counts as lost (the controller sends one
     /// every 2 ms).
     pub silence_s: f64,
@@ -81,6 +83,7 @@ impl Default for CellFile {
                 host: host.clone(),
                 rtde_port: 30004,
                 dashboard_port: 29999,
+                script_port: 30003,
                 silence_s: 0.5,
             },
             gripper: GripperLink {
@@ -149,6 +152,10 @@ impl CellFile {
 
     pub fn rtde_address(&self) -> Result<SocketAddr, HardwareError> {
         resolve("robot.host", &self.robot.host, self.robot.rtde_port)
+    }
+
+    pub fn script_address(&self) -> Result<SocketAddr, HardwareError> {
+        resolve("robot.host", &self.robot.host, self.robot.script_port)
     }
 
     pub fn dashboard_address(&self) -> Result<SocketAddr, HardwareError> {

@@ -7,7 +7,8 @@
 //! force limit at the wrist's force: RTDE does not say why. Not here yet: the recovery of a
 //! protective stop that waits for a person (unlock, re-upload).
 
-use std::net::SocketAddr;
+use std::io::Write;
+use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -25,7 +26,7 @@ use blindgrasp_model::workcell::Workcell;
 use crate::frames::{to_controller, vector_from_controller, vector_to_controller};
 use crate::program::{
     ForceWatch, HEARTBEAT_FIELDS, HEARTBEAT_PERIOD, Motion, ORDER_FIELDS, Order, OrderState,
-    REPORT_FIELDS, Report,
+    REPORT_FIELDS, Report, SCRIPT,
 };
 use crate::rg6_link::Rg6Link;
 use crate::rtde::Value;
@@ -33,12 +34,17 @@ use crate::rtde_client::{ClientError, RtdeClient, Sample};
 use crate::skin::SkinSource;
 
 /// The outputs the backend reads, the program's report after them.
-const OUTPUTS: [&str; 4] = [
+const OUTPUTS: [&str; 5] = [
     "timestamp",
     "actual_q",
     "actual_TCP_force",
     "safety_status_bits",
+    "runtime_state",
 ];
+/// `runtime_state`: the program playing (ur_rtde's header).
+const RUNTIME_PLAYING: u32 = 2;
+/// The longest a program upload may take to be running and reporting.
+const PROGRAM_START: Duration = Duration::from_secs(10);
 /// `safety_status_bits`' protective-stop bit (ur_rtde's header).
 const PROTECTIVE_STOPPED: u32 = 1 << 2;
 /// How long a protective stop may take to clear before it counts as one that needs a person:
@@ -164,6 +170,39 @@ impl RealRobot {
         }
     }
 
+    /// Uploads our program to the controller's script port at `script` and waits until it
+    /// plays and reports (ur_rtde's lesson: an upload is not yet a running program). Nothing
+    /// moves before this; orders before it are not taken.
+    pub fn start_program(&mut self, script: SocketAddr) -> Result<(), HardwareError> {
+        let refused = |e: std::io::Error| {
+            HardwareError::Refused(format!("uploading the program to {script}: {e}"))
+        };
+        let mut stream = TcpStream::connect_timeout(&script, self.silence).map_err(refused)?;
+        stream.write_all(SCRIPT.as_bytes()).map_err(refused)?;
+        stream.flush().map_err(refused)?;
+        // The end of the connection ends the program's text.
+        drop(stream);
+        let deadline = Instant::now() + PROGRAM_START.max(self.silence);
+        let mut after = self.time_s();
+        loop {
+            let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
+            after = sample.time_s;
+            let playing = matches!(
+                self.rtde.field(&sample, "runtime_state"),
+                Some(Value::Uint32(RUNTIME_PLAYING))
+            );
+            let report = self.report_of(&sample)?;
+            if playing && report.state == OrderState::Idle && report.sequence == self.sequence {
+                return Ok(());
+            }
+            if Instant::now() >= deadline {
+                return Err(HardwareError::Refused(format!(
+                    "the program uploaded to {script} is not running after {PROGRAM_START:?}"
+                )));
+            }
+        }
+    }
+
     /// The same robot with its gripper behind `rg6`.
     pub fn with_gripper(mut self, mut rg6: Rg6Link) -> Result<RealRobot, HardwareError> {
         let state = rg6.state()?;
@@ -197,6 +236,7 @@ impl RealRobot {
     /// the wait is then the link's silence, and an error).
     fn carry_out(&mut self, order: Order, skin: Option<bool>) -> Result<Carried, HardwareError> {
         self.send(&order)?;
+        let sent = Instant::now();
         let order_sequence = self.sequence;
         let mut taken_at_s = None;
         let mut after = self.time_s();
@@ -227,6 +267,12 @@ impl RealRobot {
             let report = self.report_of(&sample)?;
             if report.sequence == order_sequence {
                 taken_at_s.get_or_insert(sample.time_s);
+            }
+            if taken_at_s.is_none() && sent.elapsed() > self.silence {
+                return Err(HardwareError::Refused(format!(
+                    "order {order_sequence} was not taken within {:?}: is our program running?",
+                    self.silence
+                )));
             }
             if let Some(detection) = protective.take() {
                 return Ok(Carried {

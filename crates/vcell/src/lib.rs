@@ -13,8 +13,6 @@ use blindgrasp_hardware::{
     StopCause, StopWhen,
 };
 use blindgrasp_model::Joints;
-use blindgrasp_real::cell::CellFile;
-use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
 use blindgrasp_real::frames::{
     from_controller, to_controller, vector_from_controller, vector_to_controller,
 };
@@ -22,26 +20,26 @@ use blindgrasp_real::program::{
     ForceWatch, HEARTBEAT_FIELDS, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
     WATCHDOG,
 };
-use blindgrasp_real::rg6::UNIT_ID;
-use blindgrasp_real::ros1::advertise;
 use blindgrasp_real::rtde::{FieldType, Recipe, Value};
-use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, START_TIME_S, State, serve};
-use blindgrasp_real::tcpros::{SKIN_TOPIC, SKIN_TYPE};
+use blindgrasp_real::rtde_server::{START_TIME_S, State};
 use blindgrasp_sim::SimRobot;
 use nalgebra::Point3;
-use std::net::{SocketAddr, TcpListener};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 mod rg6;
+mod serve;
 mod skin;
 pub use rg6::VirtualRg6;
+pub use serve::{Served, Serving, SharedCell, serve_cell};
 use skin::SkinPublisher;
 
 /// An RTDE session that has not moved the clock for this long has stopped streaming.
 const SESSION_GONE: Duration = Duration::from_secs(1);
-/// The cell's own clock step without a session: one controller cycle.
-const IDLE_STEP_S: f64 = 0.002;
+
+/// `runtime_state`: the program stopped, or playing (ur_rtde's header).
+const RUNTIME_STOPPED: u32 = 1;
+const RUNTIME_PLAYING: u32 = 2;
 
 /// `safety_status_bits`: bit 0 normal mode, bit 2 protective stopped (ur_rtde's header).
 const SAFETY_NORMAL: u32 = 1;
@@ -66,6 +64,10 @@ pub struct VirtualCell {
     session_advanced: Option<Instant>,
     /// When the simulator took the order in hand.
     order_taken_s: f64,
+    /// Our program runs (uploaded to the script port): only then are orders taken.
+    program_running: bool,
+    /// The last order's number in the input registers, taken or not.
+    ordered_sequence: i32,
     /// The skin's topic, when served: each new sample goes to it.
     skin: Option<SkinPublisher>,
     last_skin_s: f64,
@@ -88,6 +90,8 @@ impl VirtualCell {
             clock_offset_s: START_TIME_S - robot.time_s(),
             session_advanced: None,
             order_taken_s: 0.0,
+            program_running: false,
+            ordered_sequence: 0,
             skin: None,
             last_skin_s: f64::NAN,
             heartbeat: None,
@@ -148,6 +152,18 @@ impl VirtualCell {
         } else {
             SAFETY_NORMAL
         }
+    }
+
+    /// Our program starts, as `blindgrasp.script` does: an order already in the registers is
+    /// an old one, not taken.
+    pub fn start_program(&mut self) {
+        self.program_running = true;
+        self.report = Report {
+            sequence: self.ordered_sequence,
+            state: OrderState::Idle,
+            latched_force_n: [0.0; 3],
+            latched_after_s: 0.0,
+        };
     }
 
     /// The simulated arm, for what only a simulation knows.
@@ -274,6 +290,11 @@ impl State for VirtualCell {
         match name {
             "timestamp" => Value::Double(time_s),
             "safety_status_bits" => Value::Uint32(self.safety_status_bits(time_s)),
+            "runtime_state" => Value::Uint32(if self.program_running {
+                RUNTIME_PLAYING
+            } else {
+                RUNTIME_STOPPED
+            }),
             "actual_q" | "target_q" => Value::Vector6d(self.robot.joints().0),
             "actual_TCP_pose" => Value::Vector6d(to_controller(&self.robot.tcp_pose())),
             "actual_TCP_force" => {
@@ -295,194 +316,12 @@ impl State for VirtualCell {
         if names != ORDER_FIELDS {
             return;
         }
-        if let Some((sequence, order)) = Order::from_registers(values)
-            && sequence != self.report.sequence
-        {
+        let Some((sequence, order)) = Order::from_registers(values) else {
+            return;
+        };
+        self.ordered_sequence = sequence;
+        if self.program_running && sequence != self.report.sequence {
             self.take(sequence, order);
         }
     }
 }
-
-/// A virtual cell shared by the threads that serve its devices.
-pub type SharedCell = Arc<Mutex<VirtualCell>>;
-
-/// The controller's side of a shared cell: each call holds the cell for its moment.
-struct Controller {
-    cell: SharedCell,
-}
-
-impl State for Controller {
-    fn advance(&mut self, time_s: f64) {
-        self.cell.lock().expect("the cell's lock").advance(time_s);
-    }
-    fn value(&mut self, name: &str, kind: FieldType, time_s: f64) -> Value {
-        self.cell
-            .lock()
-            .expect("the cell's lock")
-            .value(name, kind, time_s)
-    }
-    fn receive(&mut self, recipe: &Recipe, values: &[Value]) {
-        self.cell
-            .lock()
-            .expect("the cell's lock")
-            .receive(recipe, values);
-    }
-}
-
-/// Where a virtual cell serves its devices, and how fast its clock runs.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Serving {
-    pub host: String,
-    /// The controller's RTDE and dashboard ports, the Compute Box's Modbus port; 0 for one
-    /// the system picks.
-    pub rtde_port: u16,
-    pub dashboard_port: u16,
-    pub rg6_port: u16,
-    /// The skin topic's TCPROS port.
-    pub skin_port: u16,
-    /// The ROS master to register the skin's topic with, if any.
-    pub ros_master: Option<String>,
-    pub pace: Pace,
-}
-
-impl Serving {
-    /// The real cell's ports on `host` (ur_rtde's and urcl's defaults), but the RG6's on
-    /// 5020: Modbus TCP's 502 needs root, and 5020 is the stand-in pymodbus's examples use.
-    pub fn standard(host: &str) -> Serving {
-        Serving {
-            host: host.into(),
-            rtde_port: 30004,
-            dashboard_port: 29999,
-            rg6_port: 5020,
-            skin_port: SKIN_PORT,
-            ros_master: None,
-            pace: Pace::REAL_TIME,
-        }
-    }
-
-    /// Ports the system picks on this machine's loopback, the clock `time_scale` times the
-    /// wall's: for tests.
-    pub fn loopback(time_scale: f64) -> Serving {
-        Serving {
-            host: "127.0.0.1".into(),
-            rtde_port: 0,
-            dashboard_port: 0,
-            rg6_port: 0,
-            skin_port: 0,
-            ros_master: None,
-            pace: Pace { time_scale },
-        }
-    }
-}
-
-/// The addresses a virtual cell serves on, once bound.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Served {
-    pub rtde: SocketAddr,
-    pub dashboard: SocketAddr,
-    pub rg6: SocketAddr,
-    pub skin: SocketAddr,
-}
-
-/// How long a virtual cell's links may stay silent, s: the simulator holds the virtual
-/// controller's clock while it computes (a protective stop's hold is one computation), so
-/// its links wait longer than a real cell's.
-const VIRTUAL_SILENCE_S: f64 = 30.0;
-
-impl Served {
-    /// The cell file that reaches these devices.
-    pub fn cell_file(&self) -> CellFile {
-        let mut cell = CellFile::default();
-        cell.robot.silence_s = VIRTUAL_SILENCE_S;
-        cell.skin.silence_s = VIRTUAL_SILENCE_S;
-        cell.gripper.timeout_s = VIRTUAL_SILENCE_S;
-        cell.robot.host = self.rtde.ip().to_string();
-        cell.robot.rtde_port = self.rtde.port();
-        cell.robot.dashboard_port = self.dashboard.port();
-        cell.gripper.host = self.rg6.ip().to_string();
-        cell.gripper.port = self.rg6.port();
-        cell.skin.host = self.skin.ip().to_string();
-        cell.skin.port = self.skin.port();
-        cell
-    }
-
-    /// The cell file that finds the skin's topic through the ROS master at `master`.
-    pub fn cell_file_with_master(&self, master: &str) -> CellFile {
-        let mut cell = self.cell_file();
-        cell.skin.master = master.to_owned();
-        cell
-    }
-}
-
-/// Serves `cell` (shared: whoever else holds it sees the simulator's truth) as a cell's devices: RTDE and the dashboard as its controller, the RG6's
-/// Modbus registers as its Compute Box, the skin's topic (registered with `ros_master`, if
-/// any); one client after another on each, until the process ends. `on_listen` hears the
-/// addresses once all are bound.
-pub fn serve_cell(
-    cell: SharedCell,
-    serving: &Serving,
-    on_listen: impl FnOnce(Served),
-) -> std::io::Result<()> {
-    let bind = |port: u16| TcpListener::bind((serving.host.as_str(), port));
-    let rtde = bind(serving.rtde_port)?;
-    let dashboard = bind(serving.dashboard_port)?;
-    let rg6 = bind(serving.rg6_port)?;
-    let skin_listener = bind(serving.skin_port)?;
-    if let Some(master) = &serving.ros_master {
-        let skin = skin_listener.local_addr()?;
-        advertise(master, NODE, SKIN_TOPIC, SKIN_TYPE, skin)
-            .map_err(|e| std::io::Error::other(format!("--ros-master {master}: {e}")))?;
-    }
-    on_listen(Served {
-        rtde: rtde.local_addr()?,
-        dashboard: dashboard.local_addr()?,
-        rg6: rg6.local_addr()?,
-        skin: skin_listener.local_addr()?,
-    });
-    let skin = SkinPublisher::default();
-    cell.lock().expect("the cell's lock").skin = Some(skin.clone());
-    std::thread::spawn(move || skin.accept(skin_listener));
-    std::thread::spawn(move || {
-        let mut state = DashboardState {
-            polyscope_version: POLYSCOPE_VERSION.into(),
-            robot_mode: RobotMode::Running,
-            safety_status: SafetyStatus::Normal,
-            program: ProgramState::Playing,
-            program_name: "blindgrasp".into(),
-            remote_control: true,
-        };
-        for stream in dashboard.incoming().flatten() {
-            // A client that leaves ends its session; the next one is served.
-            let _ = blindgrasp_real::dashboard_server::serve(stream, &mut state);
-        }
-    });
-    let ticking = Arc::clone(&cell);
-    let tick = Duration::from_secs_f64(IDLE_STEP_S / serving.pace.time_scale);
-    std::thread::spawn(move || {
-        loop {
-            std::thread::sleep(tick);
-            ticking
-                .lock()
-                .expect("the cell's lock")
-                .idle_tick(IDLE_STEP_S);
-        }
-    });
-    let mut gripper = VirtualRg6::new(Arc::clone(&cell));
-    std::thread::spawn(move || {
-        for stream in rg6.incoming().flatten() {
-            let _ = blindgrasp_real::modbus_server::serve(stream, UNIT_ID, &mut gripper);
-        }
-    });
-    let mut controller = Controller { cell };
-    for stream in rtde.incoming().flatten() {
-        let _ = serve(stream, CONTROLLER_VERSION, &mut controller, serving.pace);
-    }
-    Ok(())
-}
-
-const POLYSCOPE_VERSION: &str = "5.15.0.0";
-/// The virtual cell's name among a ROS master's nodes.
-const NODE: &str = "/blindgrasp_vcell";
-/// The skin topic's port: a publisher's TCPROS port is its own choice (rospy takes any free
-/// one and tells the master); this is a fixed one for a cell file to name.
-const SKIN_PORT: u16 = 30010;

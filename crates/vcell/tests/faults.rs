@@ -115,6 +115,7 @@ fn lost_link_stops_the_arm(fault: Link) {
     let (served, cell) = serve_whole(tool_down_at(0.0, 0.6, 0.44), vec![], 1.0);
     let (address, link) = proxy(served.rtde);
     let mut robot = RealRobot::connect(workcell, address, SILENCE).unwrap();
+    robot.start_program(served.script).unwrap();
     let faulty = Arc::clone(&link);
     std::thread::spawn(move || {
         std::thread::sleep(Duration::from_millis(300));
@@ -201,6 +202,7 @@ fn a_skin_gone_silent_mid_move_is_a_lost_link_and_the_arm_is_stopped() {
         .unwrap()
         .with_skin(Box::new(skin), SILENCE)
         .unwrap();
+    robot.start_program(served.script).unwrap();
     let moved = robot.move_joints(far(), slowly(), StopWhen::skin());
     let Err(HardwareError::LinkLost(why)) = moved else {
         panic!("{moved:?}");
@@ -221,6 +223,7 @@ fn a_skin_of_nan_reads_as_lost_pads_and_stops_nothing() {
         .unwrap()
         .with_skin(Box::new(skin), SILENCE)
         .unwrap();
+    robot.start_program(served.script).unwrap();
     assert!(
         robot
             .skin()
@@ -234,4 +237,18 @@ fn a_skin_of_nan_reads_as_lost_pads_and_stops_nothing() {
         .unwrap();
     assert_eq!(moved.detection, None);
     assert!(moved.end_joints.distance(&up) < 1e-6);
+}
+
+#[test]
+fn an_order_to_a_controller_without_our_program_is_refused_not_waited_for() {
+    let workcell = Arc::new(Workcell::default());
+    let (served, cell) = serve_whole(tool_down_at(0.0, 0.6, 0.44), vec![], 1.0);
+    // Connected, but the program never uploaded: nobody takes the order.
+    let mut robot = RealRobot::connect(workcell, served.rtde, SILENCE).unwrap();
+    let moved = robot.move_joints(far(), slowly(), StopWhen::NEVER);
+    let Err(HardwareError::Refused(why)) = moved else {
+        panic!("{moved:?}");
+    };
+    assert!(why.contains("program"), "{why}");
+    assert!(cell.lock().unwrap().robot().joints().distance(&far()) > 0.1);
 }

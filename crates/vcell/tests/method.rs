@@ -43,7 +43,11 @@ fn in_process(scene: &Scene) -> (Vec<bool>, RunLog) {
 fn networked(scene: &Scene) -> (Vec<bool>, RunLog) {
     let workcell = Arc::new(Workcell::default());
     let (served, cell) = serve_robot(simulator(scene, &workcell), TIME_SCALE);
-    let mut robot = served.cell_file().connect(Arc::clone(&workcell)).unwrap();
+    let cell_file = served.cell_file();
+    let mut robot = cell_file.connect(Arc::clone(&workcell)).unwrap();
+    robot
+        .start_program(cell_file.script_address().unwrap())
+        .unwrap();
     let log = blindgrasp_method::run(&mut robot, &Method::named("map").unwrap().config, &mut ());
     let placed = cell.lock().unwrap().robot().objects();
     (placed.iter().map(|o| o.in_basket).collect(), log)

@@ -29,6 +29,7 @@ fn the_robot_trait_drives_the_virtual_cell_over_the_real_protocols() {
         .unwrap()
         .with_gripper(rg6)
         .unwrap();
+    robot.start_program(served.script).unwrap();
     assert!((robot.gripper().width_m - workcell.gripper.max_opening_m).abs() < 1e-3);
     robot.wait(0.05).unwrap();
     assert!(robot.time_s() > START_TIME_S);
@@ -122,6 +123,7 @@ fn a_touch_on_the_skin_stops_the_arm_through_the_network_where_it_stops_in_proce
         .unwrap()
         .with_skin(Box::new(skin), silence)
         .unwrap();
+    robot.start_program(served.script).unwrap();
     let networked = descent(&mut robot);
     assert_eq!(networked.cause, in_process.cause);
     // The host sees the sample a few controller cycles late and orders the stop itself.

@@ -44,6 +44,7 @@ pub fn serve_one(start: Joints, objects: Vec<PlacedObject>) -> SocketAddr {
     let address = listener.local_addr().unwrap();
     std::thread::spawn(move || {
         let mut cell = VirtualCell::new(simulator(start, objects));
+        cell.start_program();
         let (stream, _) = listener.accept().unwrap();
         let _ = serve(stream, CONTROLLER_VERSION, &mut cell, Pace::REAL_TIME);
     });

@@ -1,0 +1,246 @@
+//! Serving a virtual cell: one simulator shared by the threads that answer its devices — the
+//! controller's RTDE, dashboard and script ports, the RG6's Modbus, the skin's topic — and a
+//! clock of its own while no RTDE session streams.
+
+use std::io::Read;
+use std::net::{SocketAddr, TcpListener};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use blindgrasp_real::cell::CellFile;
+use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
+use blindgrasp_real::program::SCRIPT;
+use blindgrasp_real::rg6::UNIT_ID;
+use blindgrasp_real::ros1::advertise;
+use blindgrasp_real::rtde::{FieldType, Recipe, Value};
+use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, State, serve};
+use blindgrasp_real::tcpros::{SKIN_TOPIC, SKIN_TYPE};
+
+use crate::{SkinPublisher, VirtualCell, VirtualRg6};
+
+/// The cell's own clock step without a session: one controller cycle.
+const IDLE_STEP_S: f64 = 0.002;
+
+/// A virtual cell shared by the threads that serve its devices.
+pub type SharedCell = Arc<Mutex<VirtualCell>>;
+
+/// The controller's side of a shared cell: each call holds the cell for its moment.
+struct Controller {
+    cell: SharedCell,
+}
+
+impl State for Controller {
+    fn advance(&mut self, time_s: f64) {
+        self.cell.lock().expect("the cell's lock").advance(time_s);
+    }
+    fn value(&mut self, name: &str, kind: FieldType, time_s: f64) -> Value {
+        self.cell
+            .lock()
+            .expect("the cell's lock")
+            .value(name, kind, time_s)
+    }
+    fn receive(&mut self, recipe: &Recipe, values: &[Value]) {
+        self.cell
+            .lock()
+            .expect("the cell's lock")
+            .receive(recipe, values);
+    }
+}
+
+/// Where a virtual cell serves its devices, and how fast its clock runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Serving {
+    pub host: String,
+    /// The controller's RTDE and dashboard ports, the Compute Box's Modbus port; 0 for one
+    /// the system picks.
+    pub rtde_port: u16,
+    pub dashboard_port: u16,
+    /// The script port the host uploads our program to (the realtime interface's, 30003,
+    /// as ur_rtde uploads its own).
+    pub script_port: u16,
+    pub rg6_port: u16,
+    /// The skin topic's TCPROS port.
+    pub skin_port: u16,
+    /// The ROS master to register the skin's topic with, if any.
+    pub ros_master: Option<String>,
+    pub pace: Pace,
+}
+
+impl Serving {
+    /// The real cell's ports on `host` (ur_rtde's and urcl's defaults), but the RG6's on
+    /// 5020: Modbus TCP's 502 needs root, and 5020 is the stand-in pymodbus's examples use.
+    pub fn standard(host: &str) -> Serving {
+        Serving {
+            host: host.into(),
+            rtde_port: 30004,
+            dashboard_port: 29999,
+            script_port: 30003,
+            rg6_port: 5020,
+            skin_port: SKIN_PORT,
+            ros_master: None,
+            pace: Pace::REAL_TIME,
+        }
+    }
+
+    /// Ports the system picks on this machine's loopback, the clock `time_scale` times the
+    /// wall's: for tests.
+    pub fn loopback(time_scale: f64) -> Serving {
+        Serving {
+            host: "127.0.0.1".into(),
+            rtde_port: 0,
+            dashboard_port: 0,
+            script_port: 0,
+            rg6_port: 0,
+            skin_port: 0,
+            ros_master: None,
+            pace: Pace { time_scale },
+        }
+    }
+}
+
+/// The addresses a virtual cell serves on, once bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Served {
+    pub rtde: SocketAddr,
+    pub dashboard: SocketAddr,
+    pub script: SocketAddr,
+    pub rg6: SocketAddr,
+    pub skin: SocketAddr,
+}
+
+/// How long a virtual cell's links may stay silent, s: the simulator holds the virtual
+/// controller's clock while it computes (a protective stop's hold is one computation), so
+/// its links wait longer than a real cell's.
+const VIRTUAL_SILENCE_S: f64 = 30.0;
+
+impl Served {
+    /// The cell file that reaches these devices.
+    pub fn cell_file(&self) -> CellFile {
+        let mut cell = CellFile::default();
+        cell.robot.silence_s = VIRTUAL_SILENCE_S;
+        cell.skin.silence_s = VIRTUAL_SILENCE_S;
+        cell.gripper.timeout_s = VIRTUAL_SILENCE_S;
+        cell.robot.host = self.rtde.ip().to_string();
+        cell.robot.rtde_port = self.rtde.port();
+        cell.robot.dashboard_port = self.dashboard.port();
+        cell.robot.script_port = self.script.port();
+        cell.gripper.host = self.rg6.ip().to_string();
+        cell.gripper.port = self.rg6.port();
+        cell.skin.host = self.skin.ip().to_string();
+        cell.skin.port = self.skin.port();
+        cell
+    }
+
+    /// The cell file that finds the skin's topic through the ROS master at `master`.
+    pub fn cell_file_with_master(&self, master: &str) -> CellFile {
+        let mut cell = self.cell_file();
+        cell.skin.master = master.to_owned();
+        cell
+    }
+}
+
+/// Serves `cell` (shared: whoever else holds it sees the simulator's truth) as a cell's
+/// devices: RTDE, the dashboard and the script port as its controller, the RG6's Modbus
+/// registers as its Compute Box, the skin's topic (registered with `ros_master`, if
+/// any); one client after another on each, until the process ends. `on_listen` hears the
+/// addresses once all are bound.
+pub fn serve_cell(
+    cell: SharedCell,
+    serving: &Serving,
+    on_listen: impl FnOnce(Served),
+) -> std::io::Result<()> {
+    let bind = |port: u16| TcpListener::bind((serving.host.as_str(), port));
+    let rtde = bind(serving.rtde_port)?;
+    let dashboard = bind(serving.dashboard_port)?;
+    let script = bind(serving.script_port)?;
+    let rg6 = bind(serving.rg6_port)?;
+    let skin_listener = bind(serving.skin_port)?;
+    if let Some(master) = &serving.ros_master {
+        let skin = skin_listener.local_addr()?;
+        advertise(master, NODE, SKIN_TOPIC, SKIN_TYPE, skin)
+            .map_err(|e| std::io::Error::other(format!("--ros-master {master}: {e}")))?;
+    }
+    on_listen(Served {
+        rtde: rtde.local_addr()?,
+        dashboard: dashboard.local_addr()?,
+        script: script.local_addr()?,
+        rg6: rg6.local_addr()?,
+        skin: skin_listener.local_addr()?,
+    });
+    let skin = SkinPublisher::default();
+    cell.lock().expect("the cell's lock").skin = Some(skin.clone());
+    std::thread::spawn(move || skin.accept(skin_listener));
+    std::thread::spawn(move || {
+        let mut state = DashboardState {
+            polyscope_version: POLYSCOPE_VERSION.into(),
+            robot_mode: RobotMode::Running,
+            safety_status: SafetyStatus::Normal,
+            program: ProgramState::Playing,
+            program_name: "blindgrasp".into(),
+            remote_control: true,
+        };
+        for stream in dashboard.incoming().flatten() {
+            // A client that leaves ends its session; the next one is served.
+            let _ = blindgrasp_real::dashboard_server::serve(stream, &mut state);
+        }
+    });
+    let ticking = Arc::clone(&cell);
+    let tick = Duration::from_secs_f64(IDLE_STEP_S / serving.pace.time_scale);
+    std::thread::spawn(move || {
+        loop {
+            std::thread::sleep(tick);
+            ticking
+                .lock()
+                .expect("the cell's lock")
+                .idle_tick(IDLE_STEP_S);
+        }
+    });
+    let uploaded = Arc::clone(&cell);
+    std::thread::spawn(move || run_uploads(script, &uploaded));
+    let mut gripper = VirtualRg6::new(Arc::clone(&cell));
+    std::thread::spawn(move || {
+        for stream in rg6.incoming().flatten() {
+            let _ = blindgrasp_real::modbus_server::serve(stream, UNIT_ID, &mut gripper);
+        }
+    });
+    let mut controller = Controller { cell };
+    for stream in rtde.incoming().flatten() {
+        let _ = serve(stream, CONTROLLER_VERSION, &mut controller, serving.pace);
+    }
+    Ok(())
+}
+
+/// Takes programs on the script port: ours starts, any other is said and ignored (the
+/// virtual controller runs no URScript).
+fn run_uploads(listener: TcpListener, cell: &SharedCell) {
+    for mut stream in listener.incoming().flatten() {
+        let _ = stream.set_read_timeout(Some(UPLOAD_PAUSE));
+        let mut text = Vec::new();
+        let mut buffer = [0u8; 4096];
+        // A client may keep the port open after its program: a pause ends the program.
+        while let Ok(n) = stream.read(&mut buffer) {
+            if n == 0 {
+                break;
+            }
+            text.extend_from_slice(&buffer[..n]);
+        }
+        if String::from_utf8_lossy(&text).trim() == SCRIPT.trim() {
+            cell.lock().expect("the cell's lock").start_program();
+        } else {
+            eprintln!(
+                "virtual cell: a program of {} bytes that is not blindgrasp's, ignored",
+                text.len()
+            );
+        }
+    }
+}
+
+/// The pause after which an upload counts as whole.
+const UPLOAD_PAUSE: Duration = Duration::from_millis(200);
+
+const POLYSCOPE_VERSION: &str = "5.15.0.0";
+/// The virtual cell's name among a ROS master's nodes.
+const NODE: &str = "/blindgrasp_vcell";
+/// The skin topic's port: a publisher's TCPROS port is its own choice (rospy takes any free
+/// one and tells the master); this is a fixed one for a cell file to name.
+const SKIN_PORT: u16 = 30010;
