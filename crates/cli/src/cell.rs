@@ -15,7 +15,7 @@ use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::robot::RealRobot;
 use blindgrasp_real::rtde_server::Pace;
 use blindgrasp_sim::{SimConfig, SimRobot};
-use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell};
+use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell, truth};
 
 use crate::{Failure, load_scene, one_line, read_text, stdout_failed};
 
@@ -29,6 +29,7 @@ pub struct ServeArgs<'a> {
     pub write_cell: Option<&'a Path>,
     pub any_ports: bool,
     pub ros_master: Option<&'a str>,
+    pub truth: Option<&'a Path>,
 }
 
 /// Serves `scene` (the default one when absent) as a cell until the process ends.
@@ -63,8 +64,13 @@ pub fn serve(
             time_scale: args.time_scale,
         },
         ros_master: args.ros_master.map(str::to_owned),
+        truth: args.truth.map(Path::to_path_buf),
         ..ports
     };
+    if let Some(path) = args.truth {
+        truth::write(&truth::of(&robot), path)
+            .map_err(|e| Failure::Input(format!("--truth {}: {e}", path.display())))?;
+    }
     serve_cell(VirtualCell::shared(robot), &serving, |served| {
         if let Some(path) = args.write_cell
             && let Err(e) = write_cell_file(path, &served, args.ros_master)

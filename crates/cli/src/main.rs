@@ -171,6 +171,10 @@ enum CellCommand {
         /// Register the skin's topic with this ROS master (`http://host:11311`).
         #[arg(long, value_name = "URI")]
         ros_master: Option<String>,
+        /// Keep the simulator's truth (each object's end) in this JSON file: after each
+        /// client's run and every second, so a run through the network is judged too.
+        #[arg(long, value_name = "FILE.json")]
+        truth: Option<PathBuf>,
     },
     /// Check a cell file; with --connect, link every device (moving nothing) and print what
     /// each reads.
@@ -397,6 +401,7 @@ fn main() -> ExitCode {
                     write_cell,
                     any_ports,
                     ros_master,
+                    truth,
                 },
         } => load_world(&world.world).and_then(|world| {
             let args = cell::ServeArgs {
@@ -405,6 +410,7 @@ fn main() -> ExitCode {
                 write_cell: write_cell.as_deref(),
                 any_ports,
                 ros_master: ros_master.as_deref(),
+                truth: truth.as_deref(),
             };
             cell::serve(&workcell, &world, scene.as_deref(), &args)
         }),

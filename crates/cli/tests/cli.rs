@@ -758,3 +758,56 @@ fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     let _ = server.wait();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cell, truth) = (dir.join("cell.toml"), dir.join("truth.json"));
+    let mut server = std::process::Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
+        .args(["cell", "serve", "--any-ports", "--time-scale", "20"])
+        .arg("--write-cell")
+        .arg(&cell)
+        .arg("--truth")
+        .arg(&truth)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !cell.exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the cell did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let before: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+    assert_eq!(before["objects"][0]["in_basket"], false);
+    let out = blindgrasp(&[
+        "run",
+        "--cell",
+        cell.to_str().unwrap(),
+        "--method",
+        "map",
+        "--yes",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let log = String::from_utf8(out.stdout).unwrap();
+    assert!(log.contains("\"event\":\"released\""), "{log}");
+    assert!(log.contains("run ended: Completed"), "{log}");
+    // The session's end rewrote the truth: the can is in the basket.
+    let after = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let in_basket = loop {
+        let read: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+        if read["objects"][0]["in_basket"] == true || std::time::Instant::now() > after {
+            break read["objects"][0]["in_basket"].clone();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    assert_eq!(in_basket, true);
+    server.kill().unwrap();
+    let _ = server.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -30,6 +30,7 @@ use std::time::{Duration, Instant};
 mod rg6;
 mod serve;
 mod skin;
+pub mod truth;
 pub use rg6::VirtualRg6;
 pub use serve::{Served, Serving, SharedCell, serve_cell};
 use skin::SkinPublisher;

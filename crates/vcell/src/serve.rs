@@ -4,6 +4,7 @@
 
 use std::io::Read;
 use std::net::{SocketAddr, TcpListener};
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -16,7 +17,7 @@ use blindgrasp_real::rtde::{FieldType, Recipe, Value};
 use blindgrasp_real::rtde_server::{CONTROLLER_VERSION, Pace, State, serve};
 use blindgrasp_real::tcpros::{SKIN_TOPIC, SKIN_TYPE};
 
-use crate::{SkinPublisher, VirtualCell, VirtualRg6};
+use crate::{SkinPublisher, VirtualCell, VirtualRg6, truth};
 
 /// The cell's own clock step without a session: one controller cycle.
 const IDLE_STEP_S: f64 = 0.002;
@@ -63,6 +64,9 @@ pub struct Serving {
     pub skin_port: u16,
     /// The ROS master to register the skin's topic with, if any.
     pub ros_master: Option<String>,
+    /// Where to keep the simulator's truth (`truth::write`): after each RTDE session and
+    /// every second.
+    pub truth: Option<PathBuf>,
     pub pace: Pace,
 }
 
@@ -78,6 +82,7 @@ impl Serving {
             rg6_port: 5020,
             skin_port: SKIN_PORT,
             ros_master: None,
+            truth: None,
             pace: Pace::REAL_TIME,
         }
     }
@@ -93,6 +98,7 @@ impl Serving {
             rg6_port: 0,
             skin_port: 0,
             ros_master: None,
+            truth: None,
             pace: Pace { time_scale },
         }
     }
@@ -203,9 +209,24 @@ pub fn serve_cell(
             let _ = blindgrasp_real::modbus_server::serve(stream, UNIT_ID, &mut gripper);
         }
     });
-    let mut controller = Controller { cell };
+    if let Some(path) = serving.truth.clone() {
+        let watched = Arc::clone(&cell);
+        std::thread::spawn(move || {
+            loop {
+                std::thread::sleep(TRUTH_PERIOD);
+                keep_truth(&watched, &path);
+            }
+        });
+    }
+    let mut controller = Controller {
+        cell: Arc::clone(&cell),
+    };
     for stream in rtde.incoming().flatten() {
         let _ = serve(stream, CONTROLLER_VERSION, &mut controller, serving.pace);
+        // The client's run ended with its session.
+        if let Some(path) = &serving.truth {
+            keep_truth(&cell, path);
+        }
     }
     Ok(())
 }
@@ -232,6 +253,16 @@ fn run_uploads(listener: TcpListener, cell: &SharedCell) {
                 text.len()
             );
         }
+    }
+}
+
+/// How often the truth file is rewritten while the cell serves.
+const TRUTH_PERIOD: Duration = Duration::from_secs(1);
+
+fn keep_truth(cell: &SharedCell, path: &Path) {
+    let truth = truth::of(cell.lock().expect("the cell's lock").robot());
+    if let Err(e) = truth::write(&truth, path) {
+        eprintln!("virtual cell: --truth {}: {e}", path.display());
     }
 }
 
