@@ -12,6 +12,7 @@ use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_real::cell::CellFile;
+use blindgrasp_real::dry_run::DryRun;
 use blindgrasp_real::robot::RealRobot;
 use blindgrasp_real::rtde_server::Pace;
 use blindgrasp_sim::{SimConfig, SimRobot};
@@ -215,6 +216,35 @@ pub fn run_on_cell(
             if !json {
                 say!("run ended: {end:?}, {} events", log.timeline.len());
             }
+            Ok(())
+        }
+    }
+}
+
+/// `method` rehearsed on the model of the cell of `path` from where its arm stands: nothing
+/// moves, and nothing is uploaded.
+pub fn rehearse(workcell: &Arc<Workcell>, path: &Path, method: &Method) -> Result<(), Failure> {
+    let cell = load_cell(path)?;
+    let robot = cell
+        .connect(Arc::clone(workcell))
+        .map_err(|e| Failure::Run(e.into()))?;
+    print_state(&robot);
+    let time_limit_s = Scene::default().time_limit_s;
+    let mut rehearsal = DryRun::new(Workcell::clone(workcell), robot.joints(), time_limit_s);
+    let log = blindgrasp_method::run(&mut rehearsal, &method.config, &mut ());
+    match log.end {
+        RunEnd::Failed { reason } => Err(Failure::Run(anyhow::anyhow!(
+            "dry run: {}",
+            one_line(&reason)
+        ))),
+        end => {
+            say!(
+                "dry run: {} motions planned from where the arm stands, each within reach and \
+                 clear of the table, the basket and the safety plane; the empty table's run \
+                 takes {:.1} s ({end:?}); nothing moved",
+                rehearsal.motions,
+                rehearsal.time_s()
+            );
             Ok(())
         }
     }

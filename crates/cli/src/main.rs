@@ -67,6 +67,11 @@ enum Command {
         /// With --cell: move without asking.
         #[arg(long)]
         yes: bool,
+        /// With --cell: rehearse the method on the cell's model from where the arm stands
+        /// (the empty table's whole scan, every motion checked for reach and clearance), and
+        /// move nothing.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Run the paper's experiments as campaigns, resumable, into DIR/runs.jsonl; or
     /// `experiment merge OUT DIR...` to combine the runs of shards.
@@ -355,6 +360,7 @@ fn main() -> ExitCode {
             json,
             record,
             yes,
+            dry_run,
         } => on_cell_only(
             scene.is_none()
                 && world.world == "physical"
@@ -363,8 +369,17 @@ fn main() -> ExitCode {
                 && record.is_none(),
         )
         .and_then(|()| load_method(&workcell, &method))
-        .and_then(|method| cell::run_on_cell(&workcell, &cell, &method, yes, json)),
+        .and_then(|method| {
+            if dry_run {
+                cell::rehearse(&workcell, &cell, &method)
+            } else {
+                cell::run_on_cell(&workcell, &cell, &method, yes, json)
+            }
+        }),
         Command::Run { yes: true, .. } => Err(Failure::Input("--yes: only with --cell".into())),
+        Command::Run { dry_run: true, .. } => {
+            Err(Failure::Input("--dry-run: only with --cell".into()))
+        }
         Command::Run {
             scene,
             method,

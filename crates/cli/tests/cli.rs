@@ -701,6 +701,7 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
         (vec!["cell", "check", bad], "gripper.timeout_s"),
         (vec!["run", "--cell", bad, "--yes"], "gripper.timeout_s"),
         (vec!["run", "--yes"], "--yes"),
+        (vec!["run", "--dry-run"], "--dry-run"),
         (vec!["run", "--cell", bad, "--seed", "3"], "--cell"),
         (vec!["cell", "serve", "--time-scale", "0"], "--time-scale"),
         (
@@ -751,6 +752,14 @@ fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     assert_eq!(refused.status.code(), Some(2), "{refused:?}");
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--yes"));
     assert_eq!(joints(&refused), joints(&before));
+    // A rehearsal plans the whole empty-table scan on the cell's model and moves nothing.
+    let rehearsed = blindgrasp(&["run", "--cell", cell, "--method", "tuned", "--dry-run"]);
+    assert!(rehearsed.status.success(), "{rehearsed:?}");
+    let said = String::from_utf8(rehearsed.stdout.clone()).unwrap();
+    assert!(
+        said.contains("motions planned") && said.contains("nothing moved"),
+        "{said}"
+    );
     std::thread::sleep(std::time::Duration::from_millis(200));
     let after = blindgrasp(&["cell", "check", cell, "--connect"]);
     assert_eq!(joints(&after), joints(&before));

@@ -176,6 +176,12 @@ impl FakeRobot {
         }
     }
 
+    /// The same fake with the arm at `joints` instead of home.
+    pub fn starting_at(mut self, joints: Joints) -> Self {
+        self.joints = joints;
+        self
+    }
+
     /// The linear motions that watched the force, in order: the probe sweeps, descents and
     /// approaches.
     pub fn watched_lines(&self) -> Vec<WatchedLine> {

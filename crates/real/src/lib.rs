@@ -12,6 +12,7 @@
 pub mod cell;
 pub mod dashboard;
 pub mod dashboard_server;
+pub mod dry_run;
 pub mod frames;
 pub mod modbus_server;
 pub mod program;
