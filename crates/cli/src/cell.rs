@@ -74,7 +74,7 @@ pub fn serve(
     }
     serve_cell(VirtualCell::shared(robot), &serving, |served| {
         if let Some(path) = args.write_cell
-            && let Err(e) = write_cell_file(path, &served, args.ros_master)
+            && let Err(e) = write_cell_file(path, &served, workcell, args.ros_master)
         {
             // Before anything is served: nothing to lose.
             eprintln!("error: --write-cell {}: {e}", path.display());
@@ -98,10 +98,15 @@ pub fn serve(
 }
 
 /// The cell file that reaches the devices `served` listens on.
-fn write_cell_file(path: &Path, served: &Served, master: Option<&str>) -> std::io::Result<()> {
+fn write_cell_file(
+    path: &Path,
+    served: &Served,
+    workcell: &Workcell,
+    master: Option<&str>,
+) -> std::io::Result<()> {
     let cell = match master {
-        Some(master) => served.cell_file_with_master(master),
-        None => served.cell_file(),
+        Some(master) => served.cell_file_with_master(workcell, master),
+        None => served.cell_file(workcell),
     };
     let text = format!(
         "# The virtual cell of `blindgrasp cell serve`.\n{}",
@@ -110,18 +115,38 @@ fn write_cell_file(path: &Path, served: &Served, master: Option<&str>) -> std::i
     std::fs::write(path, text)
 }
 
-fn load_cell(path: &Path) -> Result<CellFile, Failure> {
+fn load_cell(path: &Path, workcell: &Workcell) -> Result<CellFile, Failure> {
     let text = read_text(path).map_err(Failure::Input)?;
-    CellFile::from_toml(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+    CellFile::from_toml(&text, workcell)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// The cell of `path`, and the workcell with its calibrated geometry, in which the method
+/// plans.
+fn load_calibrated(path: &Path, workcell: &Workcell) -> Result<(CellFile, Arc<Workcell>), Failure> {
+    let cell = load_cell(path, workcell)?;
+    let calibrated = Arc::new(cell.workcell(workcell));
+    Ok((cell, calibrated))
+}
+
+/// `method` checked against the cell's calibrated geometry (its drop point over the basket).
+fn check_method(method: &Method, calibrated: &Workcell, path: &Path) -> Result<(), Failure> {
+    method.config.validate(calibrated).map_err(|e| {
+        Failure::Input(format!(
+            "method {} on the cell of {}: {e}",
+            method.name,
+            path.display()
+        ))
+    })
 }
 
 /// Checks a cell file, and with `connect` links every device and prints what it reads.
 pub fn check(workcell: &Arc<Workcell>, path: &Path, connect: bool) -> Result<(), Failure> {
-    let cell = load_cell(path)?;
+    let (cell, calibrated) = load_calibrated(path, workcell)?;
     say!("{}: valid\n{}", path.display(), cell.to_toml().trim_end());
     if connect {
         let robot = cell
-            .connect(Arc::clone(workcell))
+            .connect(calibrated)
             .map_err(|e| Failure::Run(e.into()))?;
         print_state(&robot);
     }
@@ -184,9 +209,10 @@ pub fn run_on_cell(
     yes: bool,
     json: bool,
 ) -> Result<(), Failure> {
-    let cell = load_cell(path)?;
+    let (cell, calibrated) = load_calibrated(path, workcell)?;
+    check_method(method, &calibrated, path)?;
     let mut robot = cell
-        .connect(Arc::clone(workcell))
+        .connect(calibrated)
         .map_err(|e| Failure::Run(e.into()))?;
     print_state(&robot);
     if !yes && !confirmed(&method.name)? {
@@ -224,13 +250,14 @@ pub fn run_on_cell(
 /// `method` rehearsed on the model of the cell of `path` from where its arm stands: nothing
 /// moves, and nothing is uploaded.
 pub fn rehearse(workcell: &Arc<Workcell>, path: &Path, method: &Method) -> Result<(), Failure> {
-    let cell = load_cell(path)?;
+    let (cell, calibrated) = load_calibrated(path, workcell)?;
+    check_method(method, &calibrated, path)?;
     let robot = cell
-        .connect(Arc::clone(workcell))
+        .connect(Arc::clone(&calibrated))
         .map_err(|e| Failure::Run(e.into()))?;
     print_state(&robot);
     let time_limit_s = Scene::default().time_limit_s;
-    let mut rehearsal = DryRun::new(Workcell::clone(workcell), robot.joints(), time_limit_s);
+    let mut rehearsal = DryRun::new(Workcell::clone(&calibrated), robot.joints(), time_limit_s);
     let log = blindgrasp_method::run(&mut rehearsal, &method.config, &mut ());
     match log.end {
         RunEnd::Failed { reason } => Err(Failure::Run(anyhow::anyhow!(

@@ -694,6 +694,14 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
         shown.contains("host = \"192.0.2.1\"") && shown.contains("[skin]"),
         "{shown}"
     );
+    let moved = dir.join("moved.toml");
+    // The basket on the other side of the table: the preset drops beside it.
+    std::fs::write(
+        &moved,
+        "[geometry]\nbasket_min_m = [-1.0, 0.65]\nbasket_max_m = [-0.5, 1.15]\n",
+    )
+    .unwrap();
+    let moved = moved.to_str().unwrap();
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[gripper]\ntimeout_s = -1.0\n").unwrap();
     let bad = bad.to_str().unwrap();
@@ -702,6 +710,10 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
         (vec!["run", "--cell", bad, "--yes"], "gripper.timeout_s"),
         (vec!["run", "--yes"], "--yes"),
         (vec!["run", "--dry-run"], "--dry-run"),
+        (
+            vec!["run", "--cell", moved, "--method", "map", "--dry-run"],
+            "drop",
+        ),
         (vec!["run", "--cell", bad, "--seed", "3"], "--cell"),
         (vec!["cell", "serve", "--time-scale", "0"], "--time-scale"),
         (

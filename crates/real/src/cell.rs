@@ -11,8 +11,10 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use blindgrasp_hardware::HardwareError;
+use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::params::{ParamError, overlay};
 use blindgrasp_model::workcell::Workcell;
+use nalgebra::Point2;
 
 use crate::rg6_link::Rg6Link;
 use crate::robot::RealRobot;
@@ -23,6 +25,12 @@ use crate::tcpros::SKIN_TOPIC;
 /// The host's name among a ROS master's nodes.
 const NODE: &str = "/blindgrasp";
 
+/// The farthest a table or basket corner may be from the base: the UR cell's guard, 3 m
+/// square around the robot (docs/workcell.md).
+const MAX_EXTENT_M: f64 = 1.5;
+/// The farthest a rim or safety plane may be from the table top.
+const MAX_HEIGHT_M: f64 = 1.0;
+
 /// The longest any wait may be set to: a minute.
 const MAX_WAIT_S: f64 = 60.0;
 
@@ -32,6 +40,82 @@ pub struct CellFile {
     pub robot: RobotLink,
     pub gripper: GripperLink,
     pub skin: SkinLink,
+    pub geometry: Geometry,
+}
+
+/// The cell as calibrated, in `base_link` (m): the method plans in it instead of the
+/// simulated workcell's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    /// The table top's height in `base_link`. Only 0 is supported: the method plans every
+    /// height from the table top at the base's own height, as the paper's cell stands.
+    pub table_top_z_m: f64,
+    /// The table top's corners (x, y).
+    pub table_min_m: [f64; 2],
+    pub table_max_m: [f64; 2],
+    /// The basket's inner opening (x, y) and the height of its rim.
+    pub basket_min_m: [f64; 2],
+    pub basket_max_m: [f64; 2],
+    pub basket_rim_z_m: f64,
+    /// The UR safety plane the cell sets: no arm link below it.
+    pub safety_plane_z_m: f64,
+}
+
+impl Geometry {
+    fn of(workcell: &Workcell) -> Geometry {
+        let cell = &workcell.cell;
+        Geometry {
+            table_top_z_m: 0.0,
+            table_min_m: [cell.table.min.x, cell.table.min.y],
+            table_max_m: [cell.table.max.x, cell.table.max.y],
+            basket_min_m: [cell.basket.min.x, cell.basket.min.y],
+            basket_max_m: [cell.basket.max.x, cell.basket.max.y],
+            basket_rim_z_m: cell.basket_rim_z_m,
+            safety_plane_z_m: cell.safety_plane_z_m,
+        }
+    }
+
+    fn check(&self) -> Result<(), ParamError> {
+        if self.table_top_z_m != 0.0 {
+            return Err(ParamError::new(
+                "geometry.table_top_z_m",
+                format!(
+                    "only 0 is supported (the table top at the base's height), is {}",
+                    self.table_top_z_m
+                ),
+            ));
+        }
+        let heights = [
+            ("geometry.basket_rim_z_m", self.basket_rim_z_m),
+            ("geometry.safety_plane_z_m", self.safety_plane_z_m),
+        ];
+        for (field, z_m) in heights {
+            if !(-MAX_HEIGHT_M..=MAX_HEIGHT_M).contains(&z_m) {
+                return Err(ParamError::new(
+                    field,
+                    format!("must be within ±{MAX_HEIGHT_M} m of the table top, is {z_m}"),
+                ));
+            }
+        }
+        let rects = [
+            ("geometry.table", self.table_min_m, self.table_max_m),
+            ("geometry.basket", self.basket_min_m, self.basket_max_m),
+        ];
+        for (field, min, max) in rects {
+            let inside = |v: f64| (-MAX_EXTENT_M..=MAX_EXTENT_M).contains(&v);
+            if !(min.iter().chain(&max).all(|v| inside(*v)) && min[0] < max[0] && min[1] < max[1]) {
+                return Err(ParamError::new(
+                    format!("{field}_min_m, {field}_max_m"),
+                    format!(
+                        "must be corners, the first below the second on both axes, within \
+                         ±{MAX_EXTENT_M} m of the base: {min:?}, {max:?}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The UR controller.
@@ -75,8 +159,10 @@ pub struct SkinLink {
     pub silence_s: f64,
 }
 
-impl Default for CellFile {
-    fn default() -> CellFile {
+impl CellFile {
+    /// The virtual cell's links on this machine and `workcell`'s geometry: every key's
+    /// default.
+    pub fn defaults(workcell: &Workcell) -> CellFile {
         let host = "127.0.0.1".to_owned();
         CellFile {
             robot: RobotLink {
@@ -98,14 +184,14 @@ impl Default for CellFile {
                 topic: SKIN_TOPIC.into(),
                 silence_s: 0.5,
             },
+            geometry: Geometry::of(workcell),
         }
     }
-}
 
-impl CellFile {
     /// The defaults with `text`'s values in their place, each checked.
-    pub fn from_toml(text: &str) -> Result<CellFile, ParamError> {
-        let cell: CellFile = overlay(&CellFile::default(), text)?;
+    pub fn from_toml(text: &str, workcell: &Workcell) -> Result<CellFile, ParamError> {
+        let cell: CellFile = overlay(&CellFile::defaults(workcell), text)?;
+        cell.geometry.check()?;
         let waits = [
             ("robot.silence_s", cell.robot.silence_s),
             ("gripper.timeout_s", cell.gripper.timeout_s),
@@ -144,6 +230,21 @@ impl CellFile {
             ));
         }
         Ok(cell)
+    }
+
+    /// `workcell` with this cell's calibrated geometry in place of its own.
+    pub fn workcell(&self, workcell: &Workcell) -> Workcell {
+        let g = &self.geometry;
+        let mut calibrated = workcell.clone();
+        let rect = |min: [f64; 2], max: [f64; 2]| Rect {
+            min: Point2::new(min[0], min[1]),
+            max: Point2::new(max[0], max[1]),
+        };
+        calibrated.cell.table = rect(g.table_min_m, g.table_max_m);
+        calibrated.cell.basket = rect(g.basket_min_m, g.basket_max_m);
+        calibrated.cell.basket_rim_z_m = g.basket_rim_z_m;
+        calibrated.cell.safety_plane_z_m = g.safety_plane_z_m;
+        calibrated
     }
 
     pub fn to_toml(&self) -> String {
@@ -198,11 +299,20 @@ mod tests {
 
     #[test]
     fn a_cell_file_overrides_the_defaults_and_is_refused_by_field() {
-        let cell = CellFile::from_toml("[robot]\nhost = \"192.168.1.10\"\n").unwrap();
+        let workcell = Workcell::default();
+        let cell = CellFile::from_toml("[robot]\nhost = \"192.168.1.10\"\n", &workcell).unwrap();
         assert_eq!(cell.robot.host, "192.168.1.10");
-        assert_eq!(cell.gripper, CellFile::default().gripper);
-        assert_eq!(CellFile::from_toml(&cell.to_toml()).unwrap(), cell);
-        let refused = |text: &str| CellFile::from_toml(text).unwrap_err().field;
+        assert_eq!(cell.gripper, CellFile::defaults(&workcell).gripper);
+        assert_eq!(
+            CellFile::from_toml(&cell.to_toml(), &workcell).unwrap(),
+            cell
+        );
+        assert_eq!(
+            cell.workcell(&workcell),
+            workcell,
+            "the defaults are the workcell's"
+        );
+        let refused = |text: &str| CellFile::from_toml(text, &workcell).unwrap_err().field;
         assert_eq!(refused("[robot]\nsilence_s = 0.0\n"), "robot.silence_s");
         assert_eq!(refused("[gripper]\ntimeout_s = 1e9\n"), "gripper.timeout_s");
         assert_eq!(refused("[gripper]\nport = 70000\n"), "gripper.port");
@@ -212,6 +322,33 @@ mod tests {
             refused("[skin]\nmaster = \"localhost:11311\"\n"),
             "skin.master"
         );
-        assert!(CellFile::from_toml("[robot]\nspeed = 1\n").is_err());
+        assert!(CellFile::from_toml("[robot]\nspeed = 1\n", &workcell).is_err());
+        assert_eq!(
+            refused("[geometry]\ntable_top_z_m = 0.1\n"),
+            "geometry.table_top_z_m"
+        );
+        assert_eq!(
+            refused("[geometry]\nbasket_min_m = [1.2, 0.65]\n"),
+            "geometry.basket_min_m, geometry.basket_max_m"
+        );
+        assert_eq!(
+            refused("[geometry]\nsafety_plane_z_m = -5.0\n"),
+            "geometry.safety_plane_z_m"
+        );
+    }
+
+    #[test]
+    fn the_cell_s_calibrated_geometry_replaces_the_workcell_s() {
+        let workcell = Workcell::default();
+        let text = "[geometry]\nbasket_min_m = [-1.0, 0.65]\nbasket_max_m = [-0.5, 1.15]\n\
+                    safety_plane_z_m = 0.01\n";
+        let calibrated = CellFile::from_toml(text, &workcell)
+            .unwrap()
+            .workcell(&workcell);
+        assert_eq!(calibrated.cell.basket.min, Point2::new(-1.0, 0.65));
+        assert_eq!(calibrated.cell.basket.max, Point2::new(-0.5, 1.15));
+        assert_eq!(calibrated.cell.safety_plane_z_m, 0.01);
+        assert_eq!(calibrated.cell.table, workcell.cell.table);
+        assert_eq!(calibrated.arm, workcell.arm);
     }
 }

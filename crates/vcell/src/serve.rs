@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use blindgrasp_model::workcell::Workcell;
 use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
 use blindgrasp_real::program::SCRIPT;
@@ -120,9 +121,9 @@ pub struct Served {
 const VIRTUAL_SILENCE_S: f64 = 30.0;
 
 impl Served {
-    /// The cell file that reaches these devices.
-    pub fn cell_file(&self) -> CellFile {
-        let mut cell = CellFile::default();
+    /// The cell file that reaches these devices, the simulated `workcell`'s geometry in it.
+    pub fn cell_file(&self, workcell: &Workcell) -> CellFile {
+        let mut cell = CellFile::defaults(workcell);
         cell.robot.silence_s = VIRTUAL_SILENCE_S;
         cell.skin.silence_s = VIRTUAL_SILENCE_S;
         cell.gripper.timeout_s = VIRTUAL_SILENCE_S;
@@ -138,8 +139,8 @@ impl Served {
     }
 
     /// The cell file that finds the skin's topic through the ROS master at `master`.
-    pub fn cell_file_with_master(&self, master: &str) -> CellFile {
-        let mut cell = self.cell_file();
+    pub fn cell_file_with_master(&self, workcell: &Workcell, master: &str) -> CellFile {
+        let mut cell = self.cell_file(workcell);
         cell.skin.master = master.to_owned();
         cell
     }

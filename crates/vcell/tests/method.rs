@@ -43,7 +43,7 @@ fn in_process(scene: &Scene) -> (Vec<bool>, RunLog) {
 fn networked(scene: &Scene) -> (Vec<bool>, RunLog) {
     let workcell = Arc::new(Workcell::default());
     let (served, cell) = serve_robot(simulator(scene, &workcell), TIME_SCALE);
-    let cell_file = served.cell_file();
+    let cell_file = served.cell_file(&workcell);
     let mut robot = cell_file.connect(Arc::clone(&workcell)).unwrap();
     robot
         .start_program(cell_file.script_address().unwrap())
