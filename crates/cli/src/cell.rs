@@ -13,7 +13,7 @@ use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dry_run::DryRun;
-use blindgrasp_real::robot::RealRobot;
+use blindgrasp_real::robot::{RealRobot, SkinStop};
 use blindgrasp_real::rtde_server::Pace;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell, truth};
@@ -241,6 +241,7 @@ pub fn run_on_cell(
         end => {
             if !json {
                 say!("run ended: {end:?}, {} events", log.timeline.len());
+                print_skin_stops(robot.skin_stops());
             }
             Ok(())
         }
@@ -275,6 +276,21 @@ pub fn rehearse(workcell: &Arc<Workcell>, path: &Path, method: &Method) -> Resul
             Ok(())
         }
     }
+}
+
+/// The skin stops' latencies: the host's part and the arm's.
+fn print_skin_stops(stops: &[SkinStop]) {
+    if stops.is_empty() {
+        return;
+    }
+    let most = |f: fn(&SkinStop) -> f64| stops.iter().map(f).fold(0.0, f64::max);
+    say!(
+        "skin stops: {}; a touching sample to the stop order at most {:.2} ms (host), the order \
+         to standstill at most {:.3} s (controller)",
+        stops.len(),
+        most(|s| s.sample_to_order_s) * 1e3,
+        most(|s| s.order_to_standstill_s)
+    );
 }
 
 /// Asks on a terminal whether to move; `false` when no terminal can answer.

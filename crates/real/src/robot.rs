@@ -70,6 +70,18 @@ pub struct RealRobot {
     skin: Option<Box<dyn SkinSource>>,
     /// The oldest a skin sample may be while a motion watches the skin.
     skin_silence: Duration,
+    /// Every skin stop so far, as measured.
+    skin_stops: Vec<SkinStop>,
+}
+
+/// One stop on a skin touch, measured: from the touching sample's arrival on the host to the
+/// stop order's leaving it (wall time), and from the order to the arm's standstill as the
+/// program reports it (controller time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkinStop {
+    pub sample_to_order_s: f64,
+    pub ordered_at_s: f64,
+    pub order_to_standstill_s: f64,
 }
 
 impl RealRobot {
@@ -100,6 +112,7 @@ impl RealRobot {
             },
             skin: None,
             skin_silence: silence,
+            skin_stops: Vec::new(),
         })
     }
 
@@ -126,8 +139,12 @@ impl RealRobot {
     }
 
     /// The pads the skin's newest sample has touched (the gripper's channel only when
-    /// `include_gripper_pad`): an error when the skin is lost or silent.
-    fn touched_pads(&self, include_gripper_pad: bool) -> Result<Vec<usize>, HardwareError> {
+    /// `include_gripper_pad`), and when the sample arrived: an error when the skin is lost or
+    /// silent.
+    fn touched_pads(
+        &self,
+        include_gripper_pad: bool,
+    ) -> Result<(Vec<usize>, Instant), HardwareError> {
         let source = self
             .skin
             .as_ref()
@@ -140,11 +157,12 @@ impl RealRobot {
             )));
         };
         let reading = self.reading(&sample.pressures);
-        Ok(reading
+        let pads = reading
             .touched_pads()
             .into_iter()
             .filter(|&pad| include_gripper_pad || pad != GRIPPER_PAD)
-            .collect())
+            .collect();
+        Ok((pads, sample.arrived))
     }
 
     /// The pads' values and the touch rule's verdict on them; a NaN (or a missing pad) is
@@ -168,6 +186,11 @@ impl RealRobot {
             time_s: self.time_s(),
             pads,
         }
+    }
+
+    /// The skin stops of this session, in order.
+    pub fn skin_stops(&self) -> &[SkinStop] {
+        &self.skin_stops
     }
 
     /// Uploads our program to the controller's script port at `script` and waits until it
@@ -241,6 +264,7 @@ impl RealRobot {
         let mut taken_at_s = None;
         let mut after = self.time_s();
         let mut touch = None;
+        let mut skin_stop: Option<SkinStop> = None;
         let mut failure = None;
         let mut protective: Option<Detection> = None;
         let mut protective_since = Instant::now();
@@ -284,10 +308,15 @@ impl RealRobot {
             }
             if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
                 match self.touched_pads(include_gripper_pad) {
-                    Ok(pads) if pads.is_empty() => {}
-                    Ok(pads) => {
+                    Ok((pads, _)) if pads.is_empty() => {}
+                    Ok((pads, arrived)) => {
                         touch = Some(self.detection_at(&sample, StopCause::Skin { pads }));
                         self.send(&Order::Stop)?;
+                        skin_stop = Some(SkinStop {
+                            sample_to_order_s: arrived.elapsed().as_secs_f64(),
+                            ordered_at_s: sample.time_s,
+                            order_to_standstill_s: f64::NAN,
+                        });
                     }
                     Err(e) => {
                         failure = Some(e);
@@ -296,6 +325,12 @@ impl RealRobot {
                 }
             }
             if report.sequence == self.sequence && report.state != OrderState::Moving {
+                if let Some(stop) = skin_stop.take() {
+                    self.skin_stops.push(SkinStop {
+                        order_to_standstill_s: sample.time_s - stop.ordered_at_s,
+                        ..stop
+                    });
+                }
                 return match failure {
                     Some(e) => Err(e),
                     None => Ok(Carried {
