@@ -1,12 +1,12 @@
 //! `blindgrasp cell serve | check` and `run --cell`: the real cell's commands, and the virtual
 //! cell that stands in for one.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::Path;
 use std::sync::Arc;
 
 use blindgrasp_hardware::Robot;
-use blindgrasp_method::{Method, Observer, RunEnd, TimedEvent};
+use blindgrasp_method::{Method, Observer, RunEnd, RunLog, TimedEvent};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
@@ -188,34 +188,58 @@ fn print_state(robot: &RealRobot) {
     );
 }
 
-/// Each event as it happens, one line each.
-struct Live;
+/// Each event as it happens: printed, one line each, unless the log goes out as JSON at the
+/// end, and appended to the timeline file as it comes, so a crash loses nothing before it.
+struct Live {
+    print: bool,
+    timeline: Option<std::io::BufWriter<std::fs::File>>,
+    /// Why the timeline file could not be written, once it could not.
+    failed: Option<std::io::Error>,
+}
 
 impl<R> Observer<R> for Live {
     fn on_event(&mut self, _: &R, event: &TimedEvent) {
-        match serde_json::to_string(&event.event) {
-            Ok(text) => say!("{:8.2} s  {text}", event.time_s),
-            Err(e) => stdout_failed(std::io::Error::other(e)),
+        if self.print {
+            match serde_json::to_string(&event.event) {
+                Ok(text) => say!("{:8.2} s  {text}", event.time_s),
+                Err(e) => stdout_failed(std::io::Error::other(e)),
+            }
+        }
+        if let (Some(file), None) = (&mut self.timeline, &self.failed) {
+            let written = serde_json::to_writer(&mut *file, event)
+                .map_err(std::io::Error::other)
+                .and_then(|()| writeln!(file))
+                .and_then(|()| file.flush());
+            self.failed = written.err();
         }
     }
 }
 
+/// How `run --cell` runs: without asking, its log as JSON, and where it writes its files.
+pub struct RunOptions<'a> {
+    pub yes: bool,
+    pub json: bool,
+    pub out: Option<&'a Path>,
+}
+
 /// `method` on the cell of `path`: its state printed first, then nothing moves until the
-/// operator says so (`yes`, or an answer on a terminal).
+/// operator says so (`yes`, or an answer on a terminal). With `out`, the folder gets
+/// `timeline.jsonl` (each event as it happens), then `log.json` (the method's log),
+/// `method.toml` and `cell.toml` (what ran, on what).
 pub fn run_on_cell(
     workcell: &Arc<Workcell>,
     path: &Path,
     method: &Method,
-    yes: bool,
-    json: bool,
+    options: &RunOptions,
 ) -> Result<(), Failure> {
     let (cell, calibrated) = load_calibrated(path, workcell)?;
     check_method(method, &calibrated, path)?;
+    let timeline = options.out.map(open_timeline).transpose()?;
     let mut robot = cell
         .connect(calibrated)
         .map_err(|e| Failure::Run(e.into()))?;
     print_state(&robot);
-    if !yes && !confirmed(&method.name)? {
+    if !options.yes && !confirmed(&method.name)? {
         return Err(Failure::Input(
             "not moving: give --yes, or answer yes on a terminal".into(),
         ));
@@ -224,12 +248,16 @@ pub fn run_on_cell(
     robot
         .start_program(script)
         .map_err(|e| Failure::Run(e.into()))?;
-    let log = if json {
-        blindgrasp_method::run(&mut robot, &method.config, &mut ())
-    } else {
-        blindgrasp_method::run(&mut robot, &method.config, &mut Live)
+    let mut live = Live {
+        print: !options.json,
+        timeline,
+        failed: None,
     };
-    if json {
+    let log = blindgrasp_method::run(&mut robot, &method.config, &mut live);
+    if let Some(dir) = options.out {
+        write_run(dir, &log, method, &cell, live.failed)?;
+    }
+    if options.json {
         let text = serde_json::to_string_pretty(&log).map_err(|e| Failure::Run(e.into()))?;
         say!("{text}");
     }
@@ -239,13 +267,45 @@ pub fn run_on_cell(
             one_line(&reason)
         ))),
         end => {
-            if !json {
+            if !options.json {
                 say!("run ended: {end:?}, {} events", log.timeline.len());
                 print_skin_stops(robot.skin_stops());
             }
             Ok(())
         }
     }
+}
+
+fn open_timeline(dir: &Path) -> Result<std::io::BufWriter<std::fs::File>, Failure> {
+    let refused = |e: std::io::Error| Failure::Input(format!("--out {}: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(refused)?;
+    let file = std::fs::File::create(dir.join("timeline.jsonl")).map_err(refused)?;
+    Ok(std::io::BufWriter::new(file))
+}
+
+/// A cell run's files, once it ended.
+fn write_run(
+    dir: &Path,
+    log: &RunLog,
+    method: &Method,
+    cell: &CellFile,
+    timeline_failed: Option<std::io::Error>,
+) -> Result<(), Failure> {
+    let failed = |what: &str, e: &dyn std::fmt::Display| {
+        Failure::Run(anyhow::anyhow!("{}: {e}", dir.join(what).display()))
+    };
+    if let Some(e) = timeline_failed {
+        return Err(failed("timeline.jsonl", &e));
+    }
+    let text = serde_json::to_string_pretty(log).map_err(|e| failed("log.json", &e))?;
+    for (name, text) in [
+        ("log.json", text),
+        ("method.toml", method.to_toml()),
+        ("cell.toml", cell.to_toml()),
+    ] {
+        std::fs::write(dir.join(name), text).map_err(|e| failed(name, &e))?;
+    }
+    Ok(())
 }
 
 /// `method` rehearsed on the model of the cell of `path` from where its arm stands: nothing

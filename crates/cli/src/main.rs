@@ -61,7 +61,8 @@ enum Command {
         #[arg(long, value_name = "FILE.mcap")]
         record: Option<PathBuf>,
         /// Run on the cell this file describes (`cell check`), not in the simulator: the
-        /// cell's own table, so no SCENE, --world, --seed, --out or --record.
+        /// cell's own table, so no SCENE, --world, --seed or --record; --out gets the
+        /// timeline as it happens, the method's log, method.toml and cell.toml.
         #[arg(long, value_name = "CELL.toml")]
         cell: Option<PathBuf>,
         /// With --cell: move without asking.
@@ -362,18 +363,19 @@ fn main() -> ExitCode {
             yes,
             dry_run,
         } => on_cell_only(
-            scene.is_none()
-                && world.world == "physical"
-                && seed.is_none()
-                && out.is_none()
-                && record.is_none(),
+            scene.is_none() && world.world == "physical" && seed.is_none() && record.is_none(),
         )
         .and_then(|()| load_method(&workcell, &method))
         .and_then(|method| {
+            let options = cell::RunOptions {
+                yes,
+                json,
+                out: out.as_deref(),
+            };
             if dry_run {
                 cell::rehearse(&workcell, &cell, &method)
             } else {
-                cell::run_on_cell(&workcell, &cell, &method, yes, json)
+                cell::run_on_cell(&workcell, &cell, &method, &options)
             }
         }),
         Command::Run { yes: true, .. } => Err(Failure::Input("--yes: only with --cell".into())),
@@ -492,8 +494,8 @@ fn on_cell_only(simulator_options_absent: bool) -> Result<(), Failure> {
         return Ok(());
     }
     Err(Failure::Input(
-        "--cell: runs on the cell's own table; SCENE, --world, --seed, --out and --record \
-         are the simulator's"
+        "--cell: runs on the cell's own table; SCENE, --world, --seed and --record are the \
+         simulator's"
             .into(),
     ))
 }

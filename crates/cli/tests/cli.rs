@@ -805,6 +805,7 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
     let before: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
     assert_eq!(before["objects"][0]["in_basket"], false);
+    let files = dir.join("run");
     let out = blindgrasp(&[
         "run",
         "--cell",
@@ -812,8 +813,20 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
         "--method",
         "map",
         "--yes",
+        "--out",
+        files.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{out:?}");
+    let timeline = std::fs::read_to_string(files.join("timeline.jsonl")).unwrap();
+    let logged: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(files.join("log.json")).unwrap()).unwrap();
+    assert_eq!(
+        timeline.lines().count(),
+        logged["timeline"].as_array().unwrap().len()
+    );
+    assert_eq!(logged["end"]["kind"], "completed");
+    let written = std::fs::read_to_string(files.join("cell.toml")).unwrap();
+    assert!(written.contains("[geometry]"), "{written}");
     let log = String::from_utf8(out.stdout).unwrap();
     assert!(log.contains("\"event\":\"released\""), "{log}");
     assert!(log.contains("run ended: Completed"), "{log}");
