@@ -16,6 +16,7 @@ use blindgrasp_model::params::{ParamError, overlay};
 use blindgrasp_model::workcell::Workcell;
 use nalgebra::Point2;
 
+use crate::dashboard_client::DashboardLink;
 use crate::rg6_link::Rg6Link;
 use crate::robot::RealRobot;
 use crate::ros1::find_publisher;
@@ -132,6 +133,9 @@ pub struct RobotLink {
     /// No data package for this long and the link counts as lost (the controller sends one
     /// every 2 ms).
     pub silence_s: f64,
+    /// After a protective stop, the backend unlocks it on the dashboard and starts the
+    /// program again by itself. Off by default: on a real cell a person looks first.
+    pub recover_protective_stops: bool,
 }
 
 /// The RG6's Compute Box.
@@ -171,6 +175,7 @@ impl CellFile {
                 dashboard_port: 29999,
                 script_port: 30003,
                 silence_s: 0.5,
+                recover_protective_stops: false,
             },
             gripper: GripperLink {
                 host: host.clone(),
@@ -279,9 +284,14 @@ impl CellFile {
             })?
         };
         let skin = TcprosSkin::connect(publisher, &self.skin.topic, skin_silence)?;
-        RealRobot::connect(workcell, self.rtde_address()?, silence)?
+        let robot = RealRobot::connect(workcell, self.rtde_address()?, silence)?
             .with_gripper(gripper)?
-            .with_skin(Box::new(skin), skin_silence)
+            .with_skin(Box::new(skin), skin_silence)?;
+        if !self.robot.recover_protective_stops {
+            return Ok(robot);
+        }
+        let dashboard = DashboardLink::connect(self.dashboard_address()?, silence)?;
+        Ok(robot.with_recovery(dashboard, self.script_address()?))
     }
 }
 

@@ -12,18 +12,28 @@ use crate::dashboard::{
 /// The line a dashboard server greets a client with (ur_rtde reads one line on connect).
 pub const GREETING: &str = "Connected: Universal Robots Dashboard Server\n";
 
-/// Serves one client until it disconnects; `state` follows the commands.
-pub fn serve(stream: TcpStream, state: &mut DashboardState) -> std::io::Result<()> {
+/// What answers a dashboard's commands: a controller's state, which they change.
+pub trait Controller {
+    /// The reply line to `command`, the command carried out.
+    fn answer(&mut self, command: &Command) -> String;
+}
+
+impl Controller for DashboardState {
+    fn answer(&mut self, command: &Command) -> String {
+        let reply = reply_line(command, self);
+        act(command, self);
+        reply
+    }
+}
+
+/// Serves one client until it disconnects; `controller` answers the commands.
+pub fn serve(stream: TcpStream, controller: &mut dyn Controller) -> std::io::Result<()> {
     let mut writer = stream.try_clone()?;
     writer.write_all(GREETING.as_bytes())?;
     for line in BufReader::new(stream).lines() {
         let line = line?;
         let reply = match Command::from_line(&line) {
-            Some(command) => {
-                let reply = reply_line(&command, state);
-                act(&command, state);
-                reply
-            }
+            Some(command) => controller.answer(&command),
             None => format!("Could not understand: '{line}'\n"),
         };
         writer.write_all(reply.as_bytes())?;

@@ -11,6 +11,7 @@
 
 pub mod cell;
 pub mod dashboard;
+pub mod dashboard_client;
 pub mod dashboard_server;
 pub mod dry_run;
 pub mod frames;

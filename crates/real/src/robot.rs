@@ -23,6 +23,8 @@ use blindgrasp_model::Joints;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::workcell::Workcell;
 
+use crate::dashboard::Command;
+use crate::dashboard_client::DashboardLink;
 use crate::frames::{to_controller, vector_from_controller, vector_to_controller};
 use crate::program::{
     ForceWatch, HEARTBEAT_FIELDS, HEARTBEAT_PERIOD, Motion, ORDER_FIELDS, Order, OrderState,
@@ -47,9 +49,6 @@ const RUNTIME_PLAYING: u32 = 2;
 const PROGRAM_START: Duration = Duration::from_secs(10);
 /// `safety_status_bits`' protective-stop bit (ur_rtde's header).
 const PROTECTIVE_STOPPED: u32 = 1 << 2;
-/// How long a protective stop may take to clear before it counts as one that needs a person:
-/// the simulator's hold (`Workcell::safety.stop_hold_s`, 2 s) and more.
-const PROTECTIVE_STOP_WAIT: Duration = Duration::from_secs(10);
 /// The rate it asks for: the e-Series controller's own (500 Hz).
 const RATE_HZ: f64 = 500.0;
 
@@ -72,6 +71,13 @@ pub struct RealRobot {
     skin_silence: Duration,
     /// Every skin stop so far, as measured.
     skin_stops: Vec<SkinStop>,
+    /// How to recover from a protective stop, when the cell allows the backend to.
+    recovery: Option<Recovery>,
+}
+
+struct Recovery {
+    dashboard: DashboardLink,
+    script: SocketAddr,
 }
 
 /// One stop on a skin touch, measured: from the touching sample's arrival on the host to the
@@ -113,6 +119,7 @@ impl RealRobot {
             skin: None,
             skin_silence: silence,
             skin_stops: Vec::new(),
+            recovery: None,
         })
     }
 
@@ -188,14 +195,38 @@ impl RealRobot {
         }
     }
 
+    /// The same robot allowed to recover from a protective stop itself: the dashboard at
+    /// `dashboard` unlocks it and closes its popup, and our program is uploaded again to
+    /// `script`. Without it a protective stop is an error: a person unlocks it on the pendant.
+    pub fn with_recovery(mut self, dashboard: DashboardLink, script: SocketAddr) -> RealRobot {
+        self.recovery = Some(Recovery { dashboard, script });
+        self
+    }
+
+    /// After a protective stop: the cell unlocked and the program running again, when the cell
+    /// allows it.
+    fn recover(&mut self) -> Result<(), HardwareError> {
+        let Some(recovery) = self.recovery.as_mut() else {
+            return Err(HardwareError::Refused(
+                "the controller protective-stopped: inspect the cell and unlock the stop on \
+                 the pendant (robot.recover_protective_stops lets the backend do it)"
+                    .into(),
+            ));
+        };
+        recovery.dashboard.ask(&Command::UnlockProtectiveStop)?;
+        recovery.dashboard.ask(&Command::CloseSafetyPopup)?;
+        let script = recovery.script;
+        self.start_program(script)
+    }
+
     /// The skin stops of this session, in order.
     pub fn skin_stops(&self) -> &[SkinStop] {
         &self.skin_stops
     }
 
     /// Uploads our program to the controller's script port at `script` and waits until it
-    /// plays and reports (ur_rtde's lesson: an upload is not yet a running program). Nothing
-    /// moves before this; orders before it are not taken.
+    /// plays and reports idle (ur_rtde's lesson: an upload is not yet a running program).
+    /// Nothing moves before this; orders before it are not taken.
     pub fn start_program(&mut self, script: SocketAddr) -> Result<(), HardwareError> {
         let refused = |e: std::io::Error| {
             HardwareError::Refused(format!("uploading the program to {script}: {e}"))
@@ -215,7 +246,10 @@ impl RealRobot {
                 Some(Value::Uint32(RUNTIME_PLAYING))
             );
             let report = self.report_of(&sample)?;
-            if playing && report.state == OrderState::Idle && report.sequence == self.sequence {
+            if playing && report.state == OrderState::Idle {
+                // The program numbers from the last order the registers hold, maybe another
+                // session's: ours go on from there.
+                self.sequence = report.sequence;
                 return Ok(());
             }
             if Instant::now() >= deadline {
@@ -266,27 +300,24 @@ impl RealRobot {
         let mut touch = None;
         let mut skin_stop: Option<SkinStop> = None;
         let mut failure = None;
-        let mut protective: Option<Detection> = None;
-        let mut protective_since = Instant::now();
         loop {
             let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
             after = sample.time_s;
-            let stopped = self.protective_stopped(&sample);
-            if stopped && protective.is_none() {
+            if self.protective_stopped(&sample) {
+                // The controller stopped the arm and halted our program.
                 let force_n = self.wrench().force_n.norm();
                 let cause = StopCause::Protective {
                     stop: ProtectiveStop::ForceLimit { force_n },
                 };
-                protective = Some(self.detection_at(&sample, cause));
-                protective_since = Instant::now();
-            }
-            if stopped {
-                if protective_since.elapsed() > self.silence.max(PROTECTIVE_STOP_WAIT) {
-                    return Err(HardwareError::Refused(
-                        "a protective stop that does not clear: unlock it on the pendant".into(),
-                    ));
-                }
-                continue;
+                let detection = self.detection_at(&sample, cause);
+                self.recover()?;
+                let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
+                return Ok(Carried {
+                    report: self.report_of(&sample)?,
+                    taken_at_s: taken_at_s.unwrap_or(detection.time_s),
+                    sample,
+                    detection: Some(detection),
+                });
             }
             let report = self.report_of(&sample)?;
             if report.sequence == order_sequence {
@@ -297,14 +328,6 @@ impl RealRobot {
                     "order {order_sequence} was not taken within {:?}: is our program running?",
                     self.silence
                 )));
-            }
-            if let Some(detection) = protective.take() {
-                return Ok(Carried {
-                    report,
-                    taken_at_s: taken_at_s.unwrap_or(sample.time_s),
-                    sample,
-                    detection: Some(detection),
-                });
             }
             if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
                 match self.touched_pads(include_gripper_pad) {

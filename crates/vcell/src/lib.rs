@@ -75,8 +75,9 @@ pub struct VirtualCell {
     /// The host's last heartbeat: once it has beaten, a motion outlives its silence by at
     /// most the watchdog's period (`program::WATCHDOG`, wall time, as the beats keep).
     heartbeat: Option<Instant>,
-    /// The last motion ended in a protective stop, whose hold the simulator has already
-    /// run: the controller reports it until its clock catches up.
+    /// The last motion ended in a protective stop: as on a real controller, our program has
+    /// halted and the stop holds until the dashboard unlocks it (the simulator has already
+    /// held the arm for its own stop).
     protective: bool,
 }
 
@@ -146,13 +147,31 @@ impl VirtualCell {
         }
     }
 
-    /// `safety_status_bits`: normal, or protective-stopped while the simulator holds the arm.
-    fn safety_status_bits(&self, time_s: f64) -> u32 {
-        if self.protective && time_s - self.clock_offset_s < self.robot.time_s() {
+    /// `safety_status_bits`: normal, or protective-stopped until unlocked.
+    fn safety_status_bits(&self) -> u32 {
+        if self.protective {
             SAFETY_PROTECTIVE_STOPPED
         } else {
             SAFETY_NORMAL
         }
+    }
+
+    pub fn protective_stopped(&self) -> bool {
+        self.protective
+    }
+
+    pub fn program_running(&self) -> bool {
+        self.program_running
+    }
+
+    /// The dashboard's unlock: motions may start again once the program does.
+    pub fn unlock_protective_stop(&mut self) {
+        self.protective = false;
+    }
+
+    /// The program stopped (the dashboard's `stop`): orders are no longer taken.
+    pub fn stop_program(&mut self) {
+        self.program_running = false;
     }
 
     /// Our program starts, as `blindgrasp.script` does: an order already in the registers is
@@ -180,7 +199,6 @@ impl VirtualCell {
     fn take(&mut self, sequence: i32, order: Order) {
         self.report.sequence = sequence;
         self.order_taken_s = self.robot.time_s();
-        self.protective = false;
         match order {
             Order::Stop => {
                 self.stopping = true;
@@ -251,6 +269,7 @@ impl VirtualCell {
                 ..
             }) => {
                 self.protective = true;
+                self.program_running = false;
                 OrderState::Stopped
             }
             Some(_) => OrderState::Stopped,
@@ -290,7 +309,7 @@ impl State for VirtualCell {
         }
         match name {
             "timestamp" => Value::Double(time_s),
-            "safety_status_bits" => Value::Uint32(self.safety_status_bits(time_s)),
+            "safety_status_bits" => Value::Uint32(self.safety_status_bits()),
             "runtime_state" => Value::Uint32(if self.program_running {
                 RUNTIME_PLAYING
             } else {

@@ -10,7 +10,8 @@ use std::time::Duration;
 
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_real::cell::CellFile;
-use blindgrasp_real::dashboard::{DashboardState, ProgramState, RobotMode, SafetyStatus};
+use blindgrasp_real::dashboard::{Command, DashboardState, ProgramState, RobotMode, SafetyStatus};
+use blindgrasp_real::dashboard_server::Controller;
 use blindgrasp_real::program::SCRIPT;
 use blindgrasp_real::rg6::UNIT_ID;
 use blindgrasp_real::ros1::advertise;
@@ -27,11 +28,11 @@ const IDLE_STEP_S: f64 = 0.002;
 pub type SharedCell = Arc<Mutex<VirtualCell>>;
 
 /// The controller's side of a shared cell: each call holds the cell for its moment.
-struct Controller {
+struct RtdeSide {
     cell: SharedCell,
 }
 
-impl State for Controller {
+impl State for RtdeSide {
     fn advance(&mut self, time_s: f64) {
         self.cell.lock().expect("the cell's lock").advance(time_s);
     }
@@ -125,6 +126,8 @@ impl Served {
     pub fn cell_file(&self, workcell: &Workcell) -> CellFile {
         let mut cell = CellFile::defaults(workcell);
         cell.robot.silence_s = VIRTUAL_SILENCE_S;
+        // Nobody stands beside a simulated arm: the backend may unlock its stops.
+        cell.robot.recover_protective_stops = true;
         cell.skin.silence_s = VIRTUAL_SILENCE_S;
         cell.gripper.timeout_s = VIRTUAL_SILENCE_S;
         cell.robot.host = self.rtde.ip().to_string();
@@ -177,18 +180,21 @@ pub fn serve_cell(
     let skin = SkinPublisher::default();
     cell.lock().expect("the cell's lock").skin = Some(skin.clone());
     std::thread::spawn(move || skin.accept(skin_listener));
-    std::thread::spawn(move || {
-        let mut state = DashboardState {
+    let mut answering = VirtualDashboard {
+        cell: Arc::clone(&cell),
+        state: DashboardState {
             polyscope_version: POLYSCOPE_VERSION.into(),
             robot_mode: RobotMode::Running,
             safety_status: SafetyStatus::Normal,
-            program: ProgramState::Playing,
+            program: ProgramState::Stopped,
             program_name: "blindgrasp".into(),
             remote_control: true,
-        };
+        },
+    };
+    std::thread::spawn(move || {
         for stream in dashboard.incoming().flatten() {
             // A client that leaves ends its session; the next one is served.
-            let _ = blindgrasp_real::dashboard_server::serve(stream, &mut state);
+            let _ = blindgrasp_real::dashboard_server::serve(stream, &mut answering);
         }
     });
     let ticking = Arc::clone(&cell);
@@ -219,7 +225,7 @@ pub fn serve_cell(
             }
         });
     }
-    let mut controller = Controller {
+    let mut controller = RtdeSide {
         cell: Arc::clone(&cell),
     };
     for stream in rtde.incoming().flatten() {
@@ -230,6 +236,36 @@ pub fn serve_cell(
         }
     }
     Ok(())
+}
+
+/// The dashboard of a shared cell: its safety status and program are the cell's, and an
+/// unlock or a stop acts on the cell.
+struct VirtualDashboard {
+    cell: SharedCell,
+    state: DashboardState,
+}
+
+impl Controller for VirtualDashboard {
+    fn answer(&mut self, command: &Command) -> String {
+        let mut cell = self.cell.lock().expect("the cell's lock");
+        self.state.safety_status = if cell.protective_stopped() {
+            SafetyStatus::ProtectiveStop
+        } else {
+            SafetyStatus::Normal
+        };
+        self.state.program = if cell.program_running() {
+            ProgramState::Playing
+        } else {
+            ProgramState::Stopped
+        };
+        let reply = self.state.answer(command);
+        match command {
+            Command::UnlockProtectiveStop => cell.unlock_protective_stop(),
+            Command::Stop => cell.stop_program(),
+            _ => {}
+        }
+        reply
+    }
 }
 
 /// Takes programs on the script port: ours starts, any other is said and ignored (the

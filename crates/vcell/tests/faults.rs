@@ -252,3 +252,53 @@ fn an_order_to_a_controller_without_our_program_is_refused_not_waited_for() {
     assert!(why.contains("program"), "{why}");
     assert!(cell.lock().unwrap().robot().joints().distance(&far()) > 0.1);
 }
+
+/// A straight move into the table from above the can's spot: the simulator's clearance watch
+/// protective-stops it.
+fn into_the_table(
+    robot: &mut dyn Robot,
+) -> Result<blindgrasp_hardware::MotionOutcome, HardwareError> {
+    robot.move_linear(
+        nalgebra::Point3::new(0.0, 0.6, -0.05),
+        blindgrasp_hardware::LinearMoveSettings::at_speed(0.1),
+        StopWhen::NEVER,
+    )
+}
+
+#[test]
+fn a_protective_stop_is_an_error_for_a_person_to_clear_unless_the_cell_allows_recovery() {
+    let workcell = Arc::new(Workcell::default());
+    let start = tool_down_at(0.0, 0.6, 0.10);
+    let (served, cell) = serve_whole(start, vec![], 1.0);
+    let mut robot = RealRobot::connect(Arc::clone(&workcell), served.rtde, SILENCE).unwrap();
+    robot.start_program(served.script).unwrap();
+    let refused = into_the_table(&mut robot);
+    let Err(HardwareError::Refused(why)) = refused else {
+        panic!("{refused:?}");
+    };
+    assert!(why.contains("pendant"), "{why}");
+    assert!(cell.lock().unwrap().protective_stopped());
+    assert!(!cell.lock().unwrap().program_running());
+    drop(robot);
+
+    // The virtual cell's file allows recovery: the stop is the motion's end, and the next
+    // motion runs.
+    let cell_file = served.cell_file(&workcell);
+    let mut robot = cell_file.connect(Arc::clone(&workcell)).unwrap();
+    cell.lock().unwrap().unlock_protective_stop();
+    robot.start_program(served.script).unwrap();
+    let stopped = into_the_table(&mut robot).unwrap();
+    assert!(
+        matches!(
+            stopped.detection.map(|d| d.cause),
+            Some(blindgrasp_hardware::StopCause::Protective { .. })
+        ),
+        "the protective stop ends the motion"
+    );
+    assert!(!cell.lock().unwrap().protective_stopped(), "unlocked");
+    let up = tool_down_at(0.0, 0.6, 0.2);
+    let moved = robot
+        .move_joints(up, JointMoveSettings::default(), StopWhen::NEVER)
+        .unwrap();
+    assert!(moved.end_joints.distance(&up) < 1e-6);
+}
