@@ -288,23 +288,19 @@ impl RealRobot {
     /// Sends `order` and waits for the program's report of it to leave `Moving`. With
     /// `skin` (whether the gripper's channel counts), a touch orders the arm to stop and is
     /// the detection; a skin gone silent stops the arm too, and is the error. A protective
-    /// stop is the detection whatever else came: the controller stopped the arm itself, and
-    /// the order ends when the stop clears (a real controller's stays until it is unlocked:
-    /// the wait is then the link's silence, and an error).
+    /// stop is the detection whatever else came: the controller stopped the arm and halted
+    /// our program, which `recover` starts again when the cell allows it.
     fn carry_out(&mut self, order: Order, skin: Option<bool>) -> Result<Carried, HardwareError> {
         self.send(&order)?;
         let sent = Instant::now();
         let order_sequence = self.sequence;
         let mut taken_at_s = None;
         let mut after = self.time_s();
-        let mut touch = None;
-        let mut skin_stop: Option<SkinStop> = None;
-        let mut failure = None;
+        let mut watch = SkinWatch::default();
         loop {
             let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
             after = sample.time_s;
             if self.protective_stopped(&sample) {
-                // The controller stopped the arm and halted our program.
                 let force_n = self.wrench().force_n.norm();
                 let cause = StopCause::Protective {
                     stop: ProtectiveStop::ForceLimit { force_n },
@@ -329,42 +325,52 @@ impl RealRobot {
                     self.silence
                 )));
             }
-            if let (Some(include_gripper_pad), None, None) = (skin, &touch, &failure) {
-                match self.touched_pads(include_gripper_pad) {
-                    Ok((pads, _)) if pads.is_empty() => {}
-                    Ok((pads, arrived)) => {
-                        touch = Some(self.detection_at(&sample, StopCause::Skin { pads }));
-                        self.send(&Order::Stop)?;
-                        skin_stop = Some(SkinStop {
-                            sample_to_order_s: arrived.elapsed().as_secs_f64(),
-                            ordered_at_s: sample.time_s,
-                            order_to_standstill_s: f64::NAN,
-                        });
-                    }
-                    Err(e) => {
-                        failure = Some(e);
-                        self.send(&Order::Stop)?;
-                    }
-                }
+            if let Some(include_gripper_pad) = skin {
+                self.watch_skin(&sample, include_gripper_pad, &mut watch)?;
             }
             if report.sequence == self.sequence && report.state != OrderState::Moving {
-                if let Some(stop) = skin_stop.take() {
+                if let Some(stop) = watch.stop.take() {
                     self.skin_stops.push(SkinStop {
                         order_to_standstill_s: sample.time_s - stop.ordered_at_s,
                         ..stop
                     });
                 }
-                return match failure {
+                return match watch.failure {
                     Some(e) => Err(e),
                     None => Ok(Carried {
                         report,
                         taken_at_s: taken_at_s.unwrap_or(sample.time_s),
                         sample,
-                        detection: touch,
+                        detection: watch.touch,
                     }),
                 };
             }
         }
+    }
+
+    /// The skin at `sample`, until it has touched or failed: either orders the arm to stop.
+    fn watch_skin(
+        &mut self,
+        sample: &Sample,
+        include_gripper_pad: bool,
+        watch: &mut SkinWatch,
+    ) -> Result<(), HardwareError> {
+        if watch.touch.is_some() || watch.failure.is_some() {
+            return Ok(());
+        }
+        match self.touched_pads(include_gripper_pad) {
+            Ok((pads, _)) if pads.is_empty() => return Ok(()),
+            Ok((pads, arrived)) => {
+                watch.touch = Some(self.detection_at(sample, StopCause::Skin { pads }));
+                watch.stop = Some(SkinStop {
+                    sample_to_order_s: arrived.elapsed().as_secs_f64(),
+                    ordered_at_s: sample.time_s,
+                    order_to_standstill_s: f64::NAN,
+                });
+            }
+            Err(e) => watch.failure = Some(e),
+        }
+        self.send(&Order::Stop)
     }
 
     fn report_of(&self, sample: &Sample) -> Result<Report, HardwareError> {
@@ -457,6 +463,15 @@ impl RealRobot {
             end_joints,
         })
     }
+}
+
+/// What the skin did during one order: the touch that stopped it and the stop's measure, or
+/// the failure that did.
+#[derive(Default)]
+struct SkinWatch {
+    touch: Option<Detection>,
+    stop: Option<SkinStop>,
+    failure: Option<HardwareError>,
 }
 
 /// An order carried out: the program's last report of it, the sample that carried it, what
