@@ -12,6 +12,8 @@ use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_real::cell::CellFile;
+use blindgrasp_real::dashboard::{Command, Reply};
+use blindgrasp_real::dashboard_client::DashboardLink;
 use blindgrasp_real::dry_run::DryRun;
 use blindgrasp_real::robot::{RealRobot, SkinStop};
 use blindgrasp_real::rtde_server::Pace;
@@ -148,8 +150,39 @@ pub fn check(workcell: &Arc<Workcell>, path: &Path, connect: bool) -> Result<(),
         let robot = cell
             .connect(calibrated)
             .map_err(|e| Failure::Run(e.into()))?;
+        print_dashboard(&cell)?;
         print_state(&robot);
     }
+    Ok(())
+}
+
+/// What the controller's dashboard says of it: version, robot mode, safety status, program.
+fn print_dashboard(cell: &CellFile) -> Result<(), Failure> {
+    let silence = std::time::Duration::from_secs_f64(cell.robot.silence_s);
+    let address = cell
+        .dashboard_address()
+        .map_err(|e| Failure::Run(e.into()))?;
+    let mut dashboard =
+        DashboardLink::connect(address, silence).map_err(|e| Failure::Run(e.into()))?;
+    let mut said = Vec::new();
+    for command in [
+        Command::PolyscopeVersion,
+        Command::RobotMode,
+        Command::SafetyStatus,
+        Command::ProgramState,
+    ] {
+        let reply = dashboard
+            .ask(&command)
+            .map_err(|e| Failure::Run(e.into()))?;
+        said.push(match reply {
+            Reply::Version(version) => format!("PolyScope {version}"),
+            Reply::RobotMode(mode) => format!("robot {}", mode.name()),
+            Reply::SafetyStatus(status) => format!("safety {}", status.name()),
+            Reply::ProgramState(state) => format!("program {state:?}"),
+            other => format!("{other:?}"),
+        });
+    }
+    say!("dashboard: {}", said.join(", "));
     Ok(())
 }
 

@@ -759,6 +759,13 @@ fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     };
     let before = blindgrasp(&["cell", "check", cell, "--connect"]);
     assert!(before.status.success(), "{before:?}");
+    let said = String::from_utf8(before.stdout.clone()).unwrap();
+    assert!(
+        said.contains(
+            "dashboard: PolyScope 5.15.0.0, robot RUNNING, safety NORMAL, program Stopped"
+        ),
+        "{said}"
+    );
     // No --yes, and no terminal to answer on: the state printed, nothing moved.
     let refused = blindgrasp(&["run", "--cell", cell, "--method", "map"]);
     assert_eq!(refused.status.code(), Some(2), "{refused:?}");

@@ -180,7 +180,7 @@ pub fn serve_cell(
     let skin = SkinPublisher::default();
     cell.lock().expect("the cell's lock").skin = Some(skin.clone());
     std::thread::spawn(move || skin.accept(skin_listener));
-    let mut answering = VirtualDashboard {
+    let answering = VirtualDashboard {
         cell: Arc::clone(&cell),
         state: DashboardState {
             polyscope_version: POLYSCOPE_VERSION.into(),
@@ -193,8 +193,12 @@ pub fn serve_cell(
     };
     std::thread::spawn(move || {
         for stream in dashboard.incoming().flatten() {
-            // A client that leaves ends its session; the next one is served.
-            let _ = blindgrasp_real::dashboard_server::serve(stream, &mut answering);
+            // Each client its own session, as a controller's dashboard serves several (the
+            // backend keeps one for recovery while `cell check` asks on another).
+            let mut session = answering.clone();
+            std::thread::spawn(move || {
+                let _ = blindgrasp_real::dashboard_server::serve(stream, &mut session);
+            });
         }
     });
     let ticking = Arc::clone(&cell);
@@ -240,6 +244,7 @@ pub fn serve_cell(
 
 /// The dashboard of a shared cell: its safety status and program are the cell's, and an
 /// unlock or a stop acts on the cell.
+#[derive(Clone)]
 struct VirtualDashboard {
     cell: SharedCell,
     state: DashboardState,
