@@ -243,7 +243,7 @@ pub fn serve_cell(
 }
 
 /// The dashboard of a shared cell: its safety status and program are the cell's, and an
-/// unlock or a stop acts on the cell.
+/// unlock, a play (of our program, the virtual controller's one) or a stop acts on the cell.
 #[derive(Clone)]
 struct VirtualDashboard {
     cell: SharedCell,
@@ -266,6 +266,8 @@ impl Controller for VirtualDashboard {
         let reply = self.state.answer(command);
         match command {
             Command::UnlockProtectiveStop => cell.unlock_protective_stop(),
+            // The virtual controller's one program is ours.
+            Command::Play => cell.start_program(),
             Command::Stop => cell.stop_program(),
             _ => {}
         }
