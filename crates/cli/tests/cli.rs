@@ -10,6 +10,35 @@ fn blindgrasp(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// The refusal `args` earn: exit status 2, and one line on stderr that names `named`.
+fn assert_refused(args: &[&str], named: &str) {
+    let out = blindgrasp(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    let message = String::from_utf8(out.stderr).unwrap();
+    assert!(message.contains(named), "{args:?}: {message}");
+    assert_eq!(message.lines().count(), 1, "{args:?}: {message}");
+}
+
+/// `cell serve --any-ports` with `extra`, once the cell file that reaches it is at `cell`.
+fn serve_cell(cell: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    let server = Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
+        .args(["cell", "serve", "--any-ports", "--write-cell"])
+        .arg(cell)
+        .args(extra)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !cell.exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the cell did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    server
+}
+
 /// A scene file with `text`, in a folder of this test's own.
 fn scene_file(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-{}", std::process::id()));
@@ -245,11 +274,7 @@ fn a_method_config_overrides_parameters_and_a_bad_one_is_refused() {
             vec!["run", "--config", bad.to_str().unwrap()],
             vec!["experiment", "table1", "--config", bad.to_str().unwrap()],
         ] {
-            let out = blindgrasp(&args);
-            assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-            let message = String::from_utf8(out.stderr).unwrap();
-            assert!(message.contains(field), "{args:?}: {message}");
-            assert_eq!(message.lines().count(), 1, "{message}");
+            assert_refused(&args, field);
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -618,11 +643,7 @@ fn rough_input_gets_one_escaped_line_and_exit_2() {
         ),
     ];
     for (args, expected) in cases {
-        let out = blindgrasp(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-        let message = String::from_utf8(out.stderr).unwrap();
-        assert!(message.contains(expected), "{args:?}: {message}");
-        assert_eq!(message.lines().count(), 1, "{args:?}: {message}");
+        assert_refused(&args, expected);
     }
 }
 
@@ -721,11 +742,7 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
             "no-such-cell.toml",
         ),
     ] {
-        let out = blindgrasp(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-        let message = String::from_utf8(out.stderr).unwrap();
-        assert!(message.contains(named), "{args:?}: {message}");
-        assert_eq!(message.lines().count(), 1, "{message}");
+        assert_refused(&args, named);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -735,20 +752,7 @@ fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-serve-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cell = dir.join("cell.toml");
-    let mut server = std::process::Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
-        .args(["cell", "serve", "--any-ports", "--write-cell"])
-        .arg(&cell)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
-    while !cell.exists() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the cell did not start"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let mut server = serve_cell(&cell, &[]);
     let cell = cell.to_str().unwrap();
     let joints = |out: &std::process::Output| {
         let text = String::from_utf8(out.stdout.clone()).unwrap();
@@ -792,23 +796,8 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-e2e-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (cell, truth) = (dir.join("cell.toml"), dir.join("truth.json"));
-    let mut server = std::process::Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
-        .args(["cell", "serve", "--any-ports", "--time-scale", "20"])
-        .arg("--write-cell")
-        .arg(&cell)
-        .arg("--truth")
-        .arg(&truth)
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
-    while !cell.exists() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the cell did not start"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let truth_arg = truth.to_str().unwrap();
+    let mut server = serve_cell(&cell, &["--time-scale", "20", "--truth", truth_arg]);
     let before: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
     assert_eq!(before["objects"][0]["in_basket"], false);

@@ -397,7 +397,7 @@ impl Robot for FakeRobot {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let path = Trajectory::joint_move(&self.workcell.arm, self.joints, target, settings)?;
+        let path = self.joint_path(target, settings)?;
         let start_s = self.time_s;
         let found = if stop.skin_touch {
             match self.queued_touch() {
@@ -440,14 +440,7 @@ impl Robot for FakeRobot {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let flange_from_tcp = self.workcell.gripper.flange_from_tcp();
-        let path = Trajectory::linear_move(
-            &self.workcell.arm,
-            self.joints,
-            &flange_from_tcp,
-            target,
-            settings,
-        )?;
+        let path = self.linear_path(target, settings)?;
         let from = Point3::from(self.tcp_at(&self.joints).translation.vector);
         let motion = target - from;
         let watched_force = stop.force_above_n.is_some();

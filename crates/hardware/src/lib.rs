@@ -14,7 +14,9 @@ use serde::Serialize;
 
 pub use blindgrasp_model::clearance::{Collision, Obstacle, RobotPart};
 pub use blindgrasp_model::skin::{GRIPPER_PAD, PAD_COUNT};
-pub use blindgrasp_model::trajectory::{JointMoveSettings, LinearMoveSettings, PlanError};
+pub use blindgrasp_model::trajectory::{
+    JointMoveSettings, LinearMoveSettings, PlanError, Trajectory,
+};
 pub use blindgrasp_model::{Joints, Pose};
 
 use blindgrasp_model::gripper::Rg6;
@@ -224,6 +226,32 @@ pub trait Robot {
     /// Close with at most `force_n` per finger; blocks until the fingers stop.
     fn close_gripper(&mut self, force_n: f64) -> Result<GripperState, HardwareError>;
     fn gripper(&self) -> GripperState;
+
+    /// The joint move from where the arm is to `target`, as the model plans it: every
+    /// backend's check before it moves.
+    fn joint_path(
+        &self,
+        target: Joints,
+        settings: JointMoveSettings,
+    ) -> Result<Trajectory, PlanError> {
+        Trajectory::joint_move(self.arm(), self.joints(), target, settings)
+    }
+
+    /// The tool centre's straight line from where it is to `target`, orientation kept.
+    fn linear_path(
+        &self,
+        target: Point3<f64>,
+        settings: LinearMoveSettings,
+    ) -> Result<Trajectory, PlanError> {
+        let flange_from_tcp = self.gripper_model().flange_from_tcp();
+        Trajectory::linear_move(
+            self.arm(),
+            self.joints(),
+            &flange_from_tcp,
+            target,
+            settings,
+        )
+    }
 
     /// Tool centre point pose at the current joints.
     fn tcp_pose(&self) -> Pose {

@@ -23,6 +23,18 @@ use crate::ros1::find_publisher;
 use crate::skin::TcprosSkin;
 use crate::tcpros::SKIN_TOPIC;
 
+/// A UR controller's ports: RTDE, the dashboard, and the realtime interface our program is
+/// uploaded to (ur_rtde's and urcl's defaults).
+pub const RTDE_PORT: u16 = 30004;
+pub const DASHBOARD_PORT: u16 = 29999;
+pub const SCRIPT_PORT: u16 = 30003;
+/// The virtual cell's RG6: Modbus TCP's 502 needs root, and 5020 is the stand-in pymodbus's
+/// examples use.
+pub const VIRTUAL_RG6_PORT: u16 = 5020;
+/// The virtual cell's skin topic: a publisher's TCPROS port is its own choice (rospy takes any
+/// free one and tells the master); this is a fixed one for a cell file to name.
+pub const VIRTUAL_SKIN_PORT: u16 = 30010;
+
 /// The host's name among a ROS master's nodes.
 const NODE: &str = "/blindgrasp";
 
@@ -171,21 +183,21 @@ impl CellFile {
         CellFile {
             robot: RobotLink {
                 host: host.clone(),
-                rtde_port: 30004,
-                dashboard_port: 29999,
-                script_port: 30003,
+                rtde_port: RTDE_PORT,
+                dashboard_port: DASHBOARD_PORT,
+                script_port: SCRIPT_PORT,
                 silence_s: 0.5,
                 recover_protective_stops: false,
             },
             gripper: GripperLink {
                 host: host.clone(),
-                port: 5020,
+                port: VIRTUAL_RG6_PORT,
                 timeout_s: 10.0,
             },
             skin: SkinLink {
                 master: String::new(),
                 host,
-                port: 30010,
+                port: VIRTUAL_SKIN_PORT,
                 topic: SKIN_TOPIC.into(),
                 silence_s: 0.5,
             },

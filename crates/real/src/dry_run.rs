@@ -75,7 +75,7 @@ impl Robot for DryRun {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let path = Trajectory::joint_move(&self.arm().clone(), self.joints(), target, settings)?;
+        let path = self.joint_path(target, settings)?;
         self.check(&path)?;
         self.model.move_joints(target, settings, stop)
     }
@@ -86,14 +86,7 @@ impl Robot for DryRun {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let flange_from_tcp = self.gripper_model().flange_from_tcp();
-        let path = Trajectory::linear_move(
-            &self.arm().clone(),
-            self.joints(),
-            &flange_from_tcp,
-            target,
-            settings,
-        )?;
+        let path = self.linear_path(target, settings)?;
         self.check(&path)?;
         self.model.move_linear(target, settings, stop)
     }

@@ -20,7 +20,6 @@ use blindgrasp_hardware::{
     Wrench,
 };
 use blindgrasp_model::Joints;
-use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::dashboard::Command;
@@ -33,6 +32,7 @@ use crate::program::{
 use crate::rg6_link::Rg6Link;
 use crate::rtde::Value;
 use crate::rtde_client::{ClientError, RtdeClient, Sample};
+use crate::rtde_fields::{RUNTIME_PLAYING, SAFETY_PROTECTIVE_STOPPED};
 use crate::skin::SkinSource;
 
 /// The outputs the backend reads, the program's report after them.
@@ -43,12 +43,8 @@ const OUTPUTS: [&str; 5] = [
     "safety_status_bits",
     "runtime_state",
 ];
-/// `runtime_state`: the program playing (ur_rtde's header).
-const RUNTIME_PLAYING: u32 = 2;
 /// The longest a program upload may take to be running and reporting.
 const PROGRAM_START: Duration = Duration::from_secs(10);
-/// `safety_status_bits`' protective-stop bit (ur_rtde's header).
-const PROTECTIVE_STOPPED: u32 = 1 << 2;
 /// The rate it asks for: the e-Series controller's own (500 Hz).
 const RATE_HZ: f64 = 500.0;
 
@@ -381,7 +377,7 @@ impl RealRobot {
     fn protective_stopped(&self, sample: &Sample) -> bool {
         matches!(
             self.rtde.field(sample, "safety_status_bits"),
-            Some(Value::Uint32(bits)) if bits & PROTECTIVE_STOPPED != 0
+            Some(Value::Uint32(bits)) if bits & SAFETY_PROTECTIVE_STOPPED != 0
         )
     }
 
@@ -516,7 +512,7 @@ impl Robot for RealRobot {
     ) -> Result<MotionOutcome, HardwareError> {
         // The model's plan first: what it cannot do is the method's `Plan` error, as in the
         // simulator, not a controller's refusal mid-run.
-        Trajectory::joint_move(self.arm(), self.joints(), target, settings)?;
+        self.joint_path(target, settings)?;
         let motion = Motion::Joints { target: target.0 };
         self.motion(motion, settings.speed_rad_s, settings.accel_rad_s2, stop)
     }
@@ -527,14 +523,7 @@ impl Robot for RealRobot {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let flange_from_tcp = self.gripper_model().flange_from_tcp();
-        Trajectory::linear_move(
-            self.arm(),
-            self.joints(),
-            &flange_from_tcp,
-            target,
-            settings,
-        )?;
+        self.linear_path(target, settings)?;
         let mut pose = self.tcp_pose();
         pose.translation.vector = target.coords;
         let motion = Motion::Linear {

@@ -427,6 +427,14 @@ pub const FIELDS: [(&str, FieldType); 419] = [
     ("tool_digital_output", FieldType::Uint8),
 ];
 
+/// `runtime_state`: the program stopped, or playing (ur_rtde's header).
+pub const RUNTIME_STOPPED: u32 = 1;
+pub const RUNTIME_PLAYING: u32 = 2;
+
+/// `safety_status_bits`: bit 0 normal mode, bit 2 protective stopped (ur_rtde's header).
+pub const SAFETY_NORMAL: u32 = 1;
+pub const SAFETY_PROTECTIVE_STOPPED: u32 = 1 << 2;
+
 /// The type of field `name`, if the controller knows it.
 pub fn field_type(name: &str) -> Option<FieldType> {
     FIELDS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)

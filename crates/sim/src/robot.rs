@@ -326,35 +326,6 @@ impl SimRobot {
         Ok(None)
     }
 
-    /// A joint move from where the arm is to `target`.
-    fn joint_path(
-        &self,
-        target: Joints,
-        settings: JointMoveSettings,
-    ) -> Result<Trajectory, HardwareError> {
-        Ok(Trajectory::joint_move(
-            &self.workcell.arm,
-            self.joints,
-            target,
-            settings,
-        )?)
-    }
-
-    /// The tool centre's straight line from where it is to `target`.
-    fn linear_path(
-        &self,
-        target: Point3<f64>,
-        settings: LinearMoveSettings,
-    ) -> Result<Trajectory, HardwareError> {
-        Ok(Trajectory::linear_move(
-            &self.workcell.arm,
-            self.joints,
-            &self.workcell.gripper.flange_from_tcp(),
-            target,
-            settings,
-        )?)
-    }
-
     /// Starts a joint move that [`SimRobot::advance`] carries on, in whatever steps of time a
     /// caller keeps (a virtual controller's cycles): the same motion `move_joints` runs to its
     /// end at once.
@@ -364,7 +335,7 @@ impl SimRobot {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<(), HardwareError> {
-        let trajectory = self.joint_path(target, settings)?;
+        let trajectory = Robot::joint_path(self, target, settings)?;
         self.active = Some(self.begin(trajectory, stop, 0.0, false, true));
         Ok(())
     }
@@ -377,7 +348,7 @@ impl SimRobot {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<(), HardwareError> {
-        let trajectory = self.linear_path(target, settings)?;
+        let trajectory = Robot::linear_path(self, target, settings)?;
         self.active = Some(self.begin(trajectory, stop, 0.0, false, true));
         Ok(())
     }
@@ -1148,7 +1119,7 @@ impl Robot for SimRobot {
         settings: JointMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let trajectory = self.joint_path(target, settings)?;
+        let trajectory = Robot::joint_path(self, target, settings)?;
         self.execute(trajectory, stop, 0.0, false, true)
     }
 
@@ -1158,7 +1129,7 @@ impl Robot for SimRobot {
         settings: LinearMoveSettings,
         stop: StopWhen,
     ) -> Result<MotionOutcome, HardwareError> {
-        let trajectory = self.linear_path(target, settings)?;
+        let trajectory = Robot::linear_path(self, target, settings)?;
         self.execute(trajectory, stop, 0.0, false, true)
     }
 

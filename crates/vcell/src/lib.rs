@@ -21,6 +21,9 @@ use blindgrasp_real::program::{
     WATCHDOG,
 };
 use blindgrasp_real::rtde::{FieldType, Recipe, Value};
+use blindgrasp_real::rtde_fields::{
+    RUNTIME_PLAYING, RUNTIME_STOPPED, SAFETY_NORMAL, SAFETY_PROTECTIVE_STOPPED,
+};
 use blindgrasp_real::rtde_server::{START_TIME_S, State};
 use blindgrasp_sim::SimRobot;
 use nalgebra::Point3;
@@ -37,14 +40,6 @@ use skin::SkinPublisher;
 
 /// An RTDE session that has not moved the clock for this long has stopped streaming.
 const SESSION_GONE: Duration = Duration::from_secs(1);
-
-/// `runtime_state`: the program stopped, or playing (ur_rtde's header).
-const RUNTIME_STOPPED: u32 = 1;
-const RUNTIME_PLAYING: u32 = 2;
-
-/// `safety_status_bits`: bit 0 normal mode, bit 2 protective stopped (ur_rtde's header).
-const SAFETY_NORMAL: u32 = 1;
-const SAFETY_PROTECTIVE_STOPPED: u32 = 1 << 2;
 
 /// How far a straight move's target may turn the tool from where it points: a rounding's
 /// worth, not a turn.

@@ -9,7 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use blindgrasp_model::workcell::Workcell;
-use blindgrasp_real::cell::CellFile;
+use blindgrasp_real::cell::{
+    CellFile, DASHBOARD_PORT, RTDE_PORT, SCRIPT_PORT, VIRTUAL_RG6_PORT, VIRTUAL_SKIN_PORT,
+};
 use blindgrasp_real::dashboard::{Command, DashboardState, ProgramState, RobotMode, SafetyStatus};
 use blindgrasp_real::dashboard_server::Controller;
 use blindgrasp_real::program::SCRIPT;
@@ -73,16 +75,15 @@ pub struct Serving {
 }
 
 impl Serving {
-    /// The real cell's ports on `host` (ur_rtde's and urcl's defaults), but the RG6's on
-    /// 5020: Modbus TCP's 502 needs root, and 5020 is the stand-in pymodbus's examples use.
+    /// The real cell's ports on `host`, and the virtual RG6's and skin's (`cell`'s ports).
     pub fn standard(host: &str) -> Serving {
         Serving {
             host: host.into(),
-            rtde_port: 30004,
-            dashboard_port: 29999,
-            script_port: 30003,
-            rg6_port: 5020,
-            skin_port: SKIN_PORT,
+            rtde_port: RTDE_PORT,
+            dashboard_port: DASHBOARD_PORT,
+            script_port: SCRIPT_PORT,
+            rg6_port: VIRTUAL_RG6_PORT,
+            skin_port: VIRTUAL_SKIN_PORT,
             ros_master: None,
             truth: None,
             pace: Pace::REAL_TIME,
@@ -316,6 +317,3 @@ const UPLOAD_PAUSE: Duration = Duration::from_millis(200);
 const POLYSCOPE_VERSION: &str = "5.15.0.0";
 /// The virtual cell's name among a ROS master's nodes.
 const NODE: &str = "/blindgrasp_vcell";
-/// The skin topic's port: a publisher's TCPROS port is its own choice (rospy takes any free
-/// one and tells the master); this is a fixed one for a cell file to name.
-const SKIN_PORT: u16 = 30010;
