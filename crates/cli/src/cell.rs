@@ -2,10 +2,11 @@
 //! cell that stands in for one.
 
 use std::io::{IsTerminal, Write};
-use std::path::Path;
-use std::sync::Arc;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use blindgrasp_hardware::Robot;
+use blindgrasp_hardware::tap::Tap;
 use blindgrasp_method::{Method, Observer, RunEnd, RunLog, TimedEvent};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::Ur10e;
@@ -17,9 +18,11 @@ use blindgrasp_real::dashboard_client::DashboardLink;
 use blindgrasp_real::dry_run::DryRun;
 use blindgrasp_real::robot::{RealRobot, SkinStop};
 use blindgrasp_real::rtde_server::Pace;
+use blindgrasp_real::skin::SkinLog;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell, truth};
 
+use crate::recording::CellRecording;
 use crate::{Failure, load_scene, one_line, read_text, stdout_failed};
 
 /// The fastest a virtual cell's clock may run against the wall's.
@@ -31,6 +34,7 @@ pub struct ServeArgs<'a> {
     pub time_scale: f64,
     pub write_cell: Option<&'a Path>,
     pub any_ports: bool,
+    pub port_base: Option<u16>,
     pub ros_master: Option<&'a str>,
     pub truth: Option<&'a Path>,
 }
@@ -54,13 +58,19 @@ pub fn serve(
     };
     let robot = SimRobot::new(&scene, workcell, world, SimConfig::default(), Ur10e::HOME)
         .map_err(|e| Failure::Run(e.into()))?;
-    let ports = if args.any_ports {
-        Serving {
+    let ports = match args.port_base {
+        _ if args.any_ports => Serving {
             host: args.host.into(),
             ..Serving::loopback(args.time_scale)
+        },
+        Some(base) if (1024..=u16::MAX - 4).contains(&base) => Serving::from_base(args.host, base),
+        Some(base) => {
+            return Err(Failure::Input(format!(
+                "--port-base {base}: must be from 1024 to {}, five ports in a row",
+                u16::MAX - 4
+            )));
         }
-    } else {
-        Serving::standard(args.host)
+        None => Serving::standard(args.host),
     };
     let serving = Serving {
         pace: Pace {
@@ -269,7 +279,7 @@ pub fn run_on_cell(
     check_method(method, &calibrated, path)?;
     let timeline = options.out.map(open_timeline).transpose()?;
     let mut robot = cell
-        .connect(calibrated)
+        .connect(Arc::clone(&calibrated))
         .map_err(|e| Failure::Run(e.into()))?;
     print_state(&robot);
     if !options.yes && !confirmed(&method.name)? {
@@ -286,9 +296,17 @@ pub fn run_on_cell(
         timeline,
         failed: None,
     };
-    let log = blindgrasp_method::run(&mut robot, &method.config, &mut live);
-    if let Some(dir) = options.out {
+    let mut taps = match options.out {
+        Some(dir) => Some(RunTaps::start(dir, &calibrated, &mut robot)?),
+        None => None,
+    };
+    let log = blindgrasp_method::run(&mut robot, &method.config, &mut (&mut live, &mut taps));
+    if let (Some(dir), Some(taps)) = (options.out, taps) {
         write_run(dir, &log, method, &cell, live.failed)?;
+        let notes = taps.finish(robot.time_s(), &log, method, cell.to_toml())?;
+        if !options.json {
+            notes.iter().for_each(|note| say!("{note}"));
+        }
     }
     if options.json {
         let text = serde_json::to_string_pretty(&log).map_err(|e| Failure::Run(e.into()))?;
@@ -306,6 +324,67 @@ pub fn run_on_cell(
             }
             Ok(())
         }
+    }
+}
+
+/// What a cell run's folder gets from the cell's samples as they come: `skin.csv` (every skin
+/// sample, which `skin.replay` plays again) and, in a build that records, `run.mcap`.
+struct RunTaps {
+    skin_log: Arc<Mutex<SkinLog<std::io::BufWriter<std::fs::File>>>>,
+    skin_path: PathBuf,
+    recording: Option<CellRecording>,
+}
+
+impl RunTaps {
+    fn start(dir: &Path, workcell: &Arc<Workcell>, robot: &mut RealRobot) -> Result<Self, Failure> {
+        let skin_path = dir.join("skin.csv");
+        let file = std::fs::File::create(&skin_path)
+            .map_err(|e| Failure::Input(format!("--out {}: {e}", skin_path.display())))?;
+        let skin_log = Arc::new(Mutex::new(SkinLog::new(std::io::BufWriter::new(file))));
+        let recording = CellRecording::start(dir, workcell)?;
+        let skin_tap: Box<dyn Tap> = Box::new(Arc::clone(&skin_log));
+        match &recording {
+            Some(recording) => robot.tap_into(Box::new((skin_tap, recording.tap()))),
+            None => robot.tap_into(skin_tap),
+        }
+        Ok(RunTaps {
+            skin_log,
+            skin_path,
+            recording,
+        })
+    }
+
+    /// The files closed: what each holds, or why it failed.
+    fn finish(
+        self,
+        end_time_s: f64,
+        log: &RunLog,
+        method: &Method,
+        cell_toml: String,
+    ) -> Result<Vec<String>, Failure> {
+        let skin_log = self.skin_log.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(e) = &skin_log.failed {
+            return Err(Failure::Run(anyhow::anyhow!(
+                "{}: {e}",
+                self.skin_path.display()
+            )));
+        }
+        let mut notes = vec![format!("skin samples in {}", self.skin_path.display())];
+        match self.recording {
+            Some(recording) => notes.push(
+                recording
+                    .finish(end_time_s, log, method, cell_toml)
+                    .map_err(Failure::Run)?,
+            ),
+            None => notes.push("no run.mcap: this binary was built without recording".into()),
+        }
+        Ok(notes)
+    }
+}
+
+impl<R> Observer<R> for RunTaps {
+    fn on_event(&mut self, robot: &R, event: &TimedEvent) {
+        self.recording.on_event(robot, event);
     }
 }
 

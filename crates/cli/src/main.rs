@@ -172,8 +172,12 @@ enum CellCommand {
         write_cell: Option<PathBuf>,
         /// Serve on ports the system picks (printed, and in --write-cell's file), not the
         /// standard ones: for more than one cell on a machine.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "port_base")]
         any_ports: bool,
+        /// Serve on five ports in a row from this one (RTDE, dashboard, script, RG6, skin),
+        /// not the standard ones.
+        #[arg(long, value_name = "PORT")]
+        port_base: Option<u16>,
         /// Register the skin's topic with this ROS master (`http://host:11311`).
         #[arg(long, value_name = "URI")]
         ros_master: Option<String>,
@@ -417,6 +421,7 @@ fn main() -> ExitCode {
                     time_scale,
                     write_cell,
                     any_ports,
+                    port_base,
                     ros_master,
                     truth,
                 },
@@ -426,6 +431,7 @@ fn main() -> ExitCode {
                 time_scale,
                 write_cell: write_cell.as_deref(),
                 any_ports,
+                port_base,
                 ros_master: ros_master.as_deref(),
                 truth: truth.as_deref(),
             };

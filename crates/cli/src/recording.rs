@@ -1,5 +1,6 @@
-//! `--record`: MCAP recordings of a run or of a campaign's runs. Without the cargo feature
-//! `record` the flags stay, and say that this binary cannot record.
+//! `--record`: MCAP recordings of a run or of a campaign's runs, and `run --cell --out DIR`'s
+//! `run.mcap`. Without the cargo feature `record` the flags stay, and say that this binary
+//! cannot record; a cell run says it wrote no recording.
 
 use std::path::{Path, PathBuf};
 
@@ -44,8 +45,75 @@ pub fn parse_campaign_request(
 mod enabled {
     use super::*;
     use blindgrasp_experiments::record::{
-        CampaignRecorder, Keep, RecordError, Recording, partial_path,
+        Attachment, CampaignRecorder, Keep, RecordError, Recording, partial_path,
     };
+    use blindgrasp_experiments::run::COMMIT;
+    use blindgrasp_hardware::tap::Tap;
+    use blindgrasp_method::{Observer, RunLog, TimedEvent};
+    use blindgrasp_model::workcell::Workcell;
+    use std::sync::Arc;
+
+    /// A cell run's recording, `run.mcap` in the run's folder once it is closed.
+    pub struct CellRecording {
+        recording: Recording,
+        path: PathBuf,
+        workcell: Arc<Workcell>,
+    }
+
+    impl CellRecording {
+        pub fn start(dir: &Path, workcell: &Arc<Workcell>) -> Result<Option<Self>, Failure> {
+            let path = dir.join("run.mcap");
+            let recording = Recording::create(&partial_path(&path), workcell, Vec::new())
+                .map_err(|e| Failure::Input(format!("--out {e}")))?;
+            Ok(Some(CellRecording {
+                recording,
+                path,
+                workcell: Arc::clone(workcell),
+            }))
+        }
+
+        pub fn tap(&self) -> Box<dyn Tap> {
+            Box::new(self.recording.clone())
+        }
+
+        /// Closes the recording at `end_time_s` with the files that say what ran on what.
+        pub fn finish(
+            self,
+            end_time_s: f64,
+            log: &RunLog,
+            method: &Method,
+            cell_toml: String,
+        ) -> Result<String, anyhow::Error> {
+            let log_json = serde_json::to_string_pretty(log)?;
+            let attachments = vec![
+                Attachment::urdf(&self.workcell),
+                Attachment::toml("method.toml", method.to_toml()),
+                Attachment::toml("cell.toml", cell_toml),
+                Attachment::json("log.json", log_json),
+            ];
+            let metadata = [
+                ("method", method.name.clone()),
+                ("method_hash", method.parameters_hash()),
+                ("commit", COMMIT.to_string()),
+                ("backend", "cell".to_string()),
+            ];
+            let stats = self.recording.close(end_time_s, attachments, &metadata)?;
+            std::fs::rename(partial_path(&self.path), &self.path)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", self.path.display()))?;
+            Ok(format!(
+                "recorded {} ({} messages, {:.1} MB)",
+                self.path.display(),
+                stats.messages,
+                stats.bytes as f64 / 1e6
+            ))
+        }
+    }
+
+    impl<R> Observer<R> for CellRecording {
+        fn on_event(&mut self, robot: &R, event: &TimedEvent) {
+            self.recording.on_event(robot, event);
+        }
+    }
 
     /// One run into `path`, written beside it as `path.partial` and renamed once closed, so
     /// that a killed run leaves `path` as it was; the note says what was written, or the
@@ -62,9 +130,9 @@ mod enabled {
             path: path.display().to_string(),
             ..e
         };
-        let recording = Recording::create(&partial, simulation, scene)
+        let recording = Recording::of_scene(&partial, simulation, scene)
             .map_err(|e| Failure::Input(format!("--record {}", named(e))))?;
-        let (result, closed) = recording.run(scene, method);
+        let (result, closed) = recording.run(simulation, scene, method);
         let closed = closed
             .map_err(|e| anyhow::Error::from(named(e)))
             .and_then(|stats| {
@@ -121,6 +189,39 @@ mod enabled {
 #[cfg(not(feature = "record"))]
 mod enabled {
     use super::*;
+    use blindgrasp_hardware::tap::Tap;
+    use blindgrasp_method::{Observer, RunLog, TimedEvent};
+    use blindgrasp_model::workcell::Workcell;
+    use std::sync::Arc;
+
+    /// No recording in this build: there is never one.
+    pub enum CellRecording {}
+
+    impl CellRecording {
+        pub fn start(_: &Path, _: &Arc<Workcell>) -> Result<Option<Self>, Failure> {
+            Ok(None)
+        }
+
+        pub fn tap(&self) -> Box<dyn Tap> {
+            match *self {}
+        }
+
+        pub fn finish(
+            self,
+            _: f64,
+            _: &RunLog,
+            _: &Method,
+            _: String,
+        ) -> Result<String, anyhow::Error> {
+            match self {}
+        }
+    }
+
+    impl<R> Observer<R> for CellRecording {
+        fn on_event(&mut self, _: &R, _: &TimedEvent) {
+            match *self {}
+        }
+    }
 
     fn not_built() -> Failure {
         Failure::Input(
@@ -146,4 +247,4 @@ mod enabled {
     }
 }
 
-pub use enabled::{run_campaign, run_recorded};
+pub use enabled::{CellRecording, run_campaign, run_recorded};

@@ -19,10 +19,20 @@ fn assert_refused(args: &[&str], named: &str) {
     assert_eq!(message.lines().count(), 1, "{args:?}: {message}");
 }
 
-/// `cell serve --any-ports` with `extra`, once the cell file that reaches it is at `cell`.
-fn serve_cell(cell: &std::path::Path, extra: &[&str]) -> std::process::Child {
+/// A served cell, ended when the test ends, passed or failed.
+struct Served(std::process::Child);
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `cell serve` with `extra`, once the cell file that reaches it is at `cell`.
+fn serve_cell(cell: &std::path::Path, extra: &[&str]) -> Served {
     let server = Command::new(env!("CARGO_BIN_EXE_blindgrasp"))
-        .args(["cell", "serve", "--any-ports", "--write-cell"])
+        .args(["cell", "serve", "--write-cell"])
         .arg(cell)
         .args(extra)
         .stdout(std::process::Stdio::null())
@@ -36,7 +46,7 @@ fn serve_cell(cell: &std::path::Path, extra: &[&str]) -> std::process::Child {
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    server
+    Served(server)
 }
 
 /// A scene file with `text`, in a folder of this test's own.
@@ -748,11 +758,34 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
 }
 
 #[test]
+fn a_cell_served_from_a_port_base_is_reached_there() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-base-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cell = dir.join("cell.toml");
+    // Off the standard ports and off the kernel's ephemeral range (32768 on).
+    let base = 20000 + (std::process::id() % 5000) as u16 * 2;
+    let server = serve_cell(&cell, &["--port-base", &base.to_string()]);
+    let text = std::fs::read_to_string(&cell).unwrap();
+    for (key, port) in [
+        ("rtde_port", base),
+        ("dashboard_port", base + 1),
+        ("script_port", base + 2),
+    ] {
+        assert!(text.contains(&format!("{key} = {port}\n")), "{key}: {text}");
+    }
+    let checked = blindgrasp(&["cell", "check", cell.to_str().unwrap(), "--connect"]);
+    assert!(checked.status.success(), "{checked:?}");
+    drop(server);
+    assert_refused(&["cell", "serve", "--port-base", "80"], "--port-base 80");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-serve-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cell = dir.join("cell.toml");
-    let mut server = serve_cell(&cell, &[]);
+    let server = serve_cell(&cell, &["--any-ports"]);
     let cell = cell.to_str().unwrap();
     let joints = |out: &std::process::Output| {
         let text = String::from_utf8(out.stdout.clone()).unwrap();
@@ -786,9 +819,50 @@ fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     std::thread::sleep(std::time::Duration::from_millis(200));
     let after = blindgrasp(&["cell", "check", cell, "--connect"]);
     assert_eq!(joints(&after), joints(&before));
-    server.kill().unwrap();
-    let _ = server.wait();
+    drop(server);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A cell run's `run.mcap`: the simulated run's topics, the wrist at the controller's rate,
+/// as many skin samples as `skin.csv` holds, every event, and the files that say what ran.
+#[cfg(feature = "record")]
+fn recorded_like_a_simulated_run(
+    path: &std::path::Path,
+    log: &serde_json::Value,
+    skin_samples: usize,
+) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    let (mut first_ns, mut last_ns) = (u64::MAX, 0);
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == "/wrench/v1" {
+            first_ns = first_ns.min(message.log_time);
+            last_ns = last_ns.max(message.log_time);
+        }
+        *counts.entry(message.channel.topic.clone()).or_default() += 1;
+    }
+    let events = log["timeline"].as_array().unwrap().len();
+    assert_eq!(counts["/method"], events);
+    let wrench_s = (last_ns - first_ns) as f64 * 1e-9;
+    assert!(
+        (counts["/wrench/v1"] as f64 - 500.0 * wrench_s).abs() < 5.0,
+        "{counts:?} over {wrench_s} s"
+    );
+    for topic in ["/skin/v1", "/tf", "/joint_states", "/scene", "/skin/pads"] {
+        assert_eq!(counts[topic], skin_samples, "{topic}");
+    }
+    assert_eq!(counts["/robot_description"], 1);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let attached: Vec<String> = summary
+        .attachment_indexes
+        .iter()
+        .map(|a| a.name.clone())
+        .collect();
+    assert_eq!(
+        attached,
+        ["robot.urdf", "method.toml", "cell.toml", "log.json"]
+    );
 }
 
 #[test]
@@ -797,7 +871,10 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
     std::fs::create_dir_all(&dir).unwrap();
     let (cell, truth) = (dir.join("cell.toml"), dir.join("truth.json"));
     let truth_arg = truth.to_str().unwrap();
-    let mut server = serve_cell(&cell, &["--time-scale", "20", "--truth", truth_arg]);
+    let server = serve_cell(
+        &cell,
+        &["--any-ports", "--time-scale", "20", "--truth", truth_arg],
+    );
     let before: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
     assert_eq!(before["objects"][0]["in_basket"], false);
@@ -823,6 +900,20 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
     assert_eq!(logged["end"]["kind"], "completed");
     let written = std::fs::read_to_string(files.join("cell.toml")).unwrap();
     assert!(written.contains("[geometry]"), "{written}");
+    let skin_lines = std::fs::read_to_string(files.join("skin.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    let event_s = |i: usize| logged["timeline"][i]["time_s"].as_f64().unwrap();
+    let run_s = event_s(logged["timeline"].as_array().unwrap().len() - 1) - event_s(0);
+    // The skin's 30 Hz for the whole run.
+    assert!(
+        skin_lines as f64 > 29.0 * run_s,
+        "{skin_lines} skin samples in {run_s} s"
+    );
+    #[cfg(feature = "record")]
+    recorded_like_a_simulated_run(&files.join("run.mcap"), &logged, skin_lines);
     let log = String::from_utf8(out.stdout).unwrap();
     assert!(log.contains("\"event\":\"released\""), "{log}");
     assert!(log.contains("run ended: Completed"), "{log}");
@@ -837,7 +928,6 @@ fn run_on_a_served_cell_clears_the_default_table_and_the_truth_says_so() {
         std::thread::sleep(std::time::Duration::from_millis(100));
     };
     assert_eq!(in_basket, true);
-    server.kill().unwrap();
-    let _ = server.wait();
+    drop(server);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,12 +7,12 @@ use serde::Serialize;
 use blindgrasp_hardware::Robot;
 
 use crate::judge::{Judge, Outcome, Problem, Sample, Story, Watched, attribute};
+use blindgrasp_hardware::tap::Tap;
 use blindgrasp_method::{Method, Observer, RunEnd, TimedEvent};
 use blindgrasp_model::scene::{Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
-use blindgrasp_sim::tap::Tap;
 use blindgrasp_sim::{SimConfig, SimRobot};
 use std::sync::Arc;
 

@@ -40,8 +40,8 @@ fn a_recorded_run_reads_back_complete_and_changes_nothing() {
     let method = Method::named("tuned").unwrap();
     let path =
         std::env::temp_dir().join(format!("blindgrasp-recording-{}.mcap", std::process::id()));
-    let recording = Recording::create(&path, &simulation, &scene).unwrap();
-    let (recorded, stats) = recording.run(&scene, &method);
+    let recording = Recording::of_scene(&path, &simulation, &scene).unwrap();
+    let (recorded, stats) = recording.run(&simulation, &scene, &method);
     let stats = stats.unwrap();
     assert_eq!(recorded.objects_placed, 1, "the default scene is cleared");
 

@@ -8,6 +8,7 @@
 pub mod detect;
 #[cfg(feature = "fake")]
 pub mod fake;
+pub mod tap;
 
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;

@@ -155,6 +155,15 @@ impl<R, A: Observer<R>, B: Observer<R>> Observer<R> for (A, B) {
     }
 }
 
+/// An observer that may not be there.
+impl<R, O: Observer<R>> Observer<R> for Option<O> {
+    fn on_event(&mut self, robot: &R, event: &TimedEvent) {
+        if let Some(observer) = self {
+            observer.on_event(robot, event);
+        }
+    }
+}
+
 impl<R, O: Observer<R> + ?Sized> Observer<R> for &mut O {
     fn on_event(&mut self, robot: &R, event: &TimedEvent) {
         (**self).on_event(robot, event);

@@ -20,7 +20,7 @@ use crate::dashboard_client::DashboardLink;
 use crate::rg6_link::Rg6Link;
 use crate::robot::RealRobot;
 use crate::ros1::find_publisher;
-use crate::skin::TcprosSkin;
+use crate::skin::{RecordedSkin, ReplaySkin, SkinSource, TcprosSkin};
 use crate::tcpros::SKIN_TOPIC;
 
 /// A UR controller's ports: RTDE, the dashboard, and the realtime interface our program is
@@ -162,7 +162,7 @@ pub struct GripperLink {
 }
 
 /// The skin's topic: found through a ROS master, or straight from its publisher's TCPROS
-/// port.
+/// port; or a recording of pressures played again.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkinLink {
@@ -173,6 +173,9 @@ pub struct SkinLink {
     pub topic: String,
     /// The oldest a skin sample may be while a motion watches the skin (it comes at 30 Hz).
     pub silence_s: f64,
+    /// A recording to play as the skin instead of the topic (`skin.csv` of a cell run's
+    /// folder); empty: the topic. The pads then say what they said then, not what they feel.
+    pub replay: String,
 }
 
 impl CellFile {
@@ -200,6 +203,7 @@ impl CellFile {
                 port: VIRTUAL_SKIN_PORT,
                 topic: SKIN_TOPIC.into(),
                 silence_s: 0.5,
+                replay: String::new(),
             },
             geometry: Geometry::of(workcell),
         }
@@ -236,6 +240,9 @@ impl CellFile {
                 "skin.master",
                 format!("must be an http:// URI or empty, is {:?}", cell.skin.master),
             ));
+        }
+        if !cell.skin.replay.is_empty() {
+            cell.skin.recording()?;
         }
         if !cell.skin.topic.starts_with('/') {
             return Err(ParamError::new(
@@ -280,6 +287,29 @@ impl CellFile {
         resolve("robot.host", &self.robot.host, self.robot.dashboard_port)
     }
 
+    /// The skin: the replay when the file names one, else the topic.
+    fn skin_source(&self, silence: Duration) -> Result<Box<dyn SkinSource>, HardwareError> {
+        if !self.skin.replay.is_empty() {
+            let samples = self
+                .skin
+                .recording()
+                .map_err(|e| HardwareError::Refused(e.to_string()))?;
+            return Ok(Box::new(ReplaySkin::start(samples)));
+        }
+        let publisher = if self.skin.master.is_empty() {
+            resolve("skin.host", &self.skin.host, self.skin.port)?
+        } else {
+            find_publisher(&self.skin.master, NODE, &self.skin.topic).map_err(|e| {
+                HardwareError::LinkLost(format!("skin.master {}: {e}", self.skin.master))
+            })?
+        };
+        Ok(Box::new(TcprosSkin::connect(
+            publisher,
+            &self.skin.topic,
+            silence,
+        )?))
+    }
+
     /// Every device linked: the arm over RTDE, the gripper over Modbus, the skin's topic.
     pub fn connect(&self, workcell: Arc<Workcell>) -> Result<RealRobot, HardwareError> {
         let silence = Duration::from_secs_f64(self.robot.silence_s);
@@ -288,22 +318,25 @@ impl CellFile {
             Duration::from_secs_f64(self.gripper.timeout_s),
         )?;
         let skin_silence = Duration::from_secs_f64(self.skin.silence_s);
-        let publisher = if self.skin.master.is_empty() {
-            resolve("skin.host", &self.skin.host, self.skin.port)?
-        } else {
-            find_publisher(&self.skin.master, NODE, &self.skin.topic).map_err(|e| {
-                HardwareError::LinkLost(format!("skin.master {}: {e}", self.skin.master))
-            })?
-        };
-        let skin = TcprosSkin::connect(publisher, &self.skin.topic, skin_silence)?;
+        let skin = self.skin_source(skin_silence)?;
         let robot = RealRobot::connect(workcell, self.rtde_address()?, silence)?
             .with_gripper(gripper)?
-            .with_skin(Box::new(skin), skin_silence)?;
+            .with_skin(skin, skin_silence)?;
         if !self.robot.recover_protective_stops {
             return Ok(robot);
         }
         let dashboard = DashboardLink::connect(self.dashboard_address()?, silence)?;
         Ok(robot.with_recovery(dashboard, self.script_address()?))
+    }
+}
+
+impl SkinLink {
+    /// The recording `replay` names, read and checked.
+    fn recording(&self) -> Result<Vec<RecordedSkin>, ParamError> {
+        let text = std::fs::read_to_string(&self.replay)
+            .map_err(|e| ParamError::new("skin.replay", format!("{}: {e}", self.replay)))?;
+        ReplaySkin::parse(&text)
+            .map_err(|e| ParamError::new("skin.replay", format!("{}: {e}", self.replay)))
     }
 }
 
@@ -345,6 +378,18 @@ mod tests {
             "skin.master"
         );
         assert!(CellFile::from_toml("[robot]\nspeed = 1\n", &workcell).is_err());
+        assert_eq!(
+            refused("[skin]\nreplay = \"/nowhere/skin.csv\"\n"),
+            "skin.replay"
+        );
+        let bad =
+            std::env::temp_dir().join(format!("blindgrasp-bad-skin-{}.csv", std::process::id()));
+        std::fs::write(&bad, "time_s,pad_0\n0.0,1.0\nlater,2.0\n").unwrap();
+        let bad_replay = format!("[skin]\nreplay = {:?}\n", bad.display().to_string());
+        let refusal = CellFile::from_toml(&bad_replay, &workcell).unwrap_err();
+        assert_eq!(refusal.field, "skin.replay");
+        assert!(refusal.problem.contains("line 3"), "{refusal}");
+        std::fs::remove_file(bad).unwrap();
         assert_eq!(
             refused("[geometry]\ntable_top_z_m = 0.1\n"),
             "geometry.table_top_z_m"

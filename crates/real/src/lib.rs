@@ -5,7 +5,8 @@
 //! registers (`rg6`), its link (`rg6_link`) and a Modbus server for a virtual one
 //! (`modbus_server`); the register protocol of our program on the controller (`program`) and
 //! `robot::RealRobot`, the method's `Robot` over RTDE and that program; the skin's pressures
-//! through a `skin::SkinSource`, over ROS 1's TCPROS (`tcpros`); the cell file that says
+//! through a `skin::SkinSource`, over ROS 1's TCPROS (`tcpros`) or replayed; a recording's
+//! tap on the cell (`tap`); the cell file that says
 //! where each device is and links them all (`cell`). The protocol facts and
 //! their sources are in `docs/real-cell.md`.
 
@@ -26,5 +27,6 @@ pub mod rtde_client;
 pub mod rtde_fields;
 pub mod rtde_server;
 pub mod skin;
+pub mod tap;
 pub mod tcpros;
 pub mod xmlrpc;

@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Point3, Vector3};
 
+use blindgrasp_hardware::tap::Tap;
 use blindgrasp_hardware::{
     Detection, GRIPPER_PAD, GripperState, HardwareError, JointMoveSettings, LinearMoveSettings,
-    MotionOutcome, PAD_COUNT, PadReading, ProtectiveStop, Robot, SkinReading, StopCause, StopWhen,
-    Wrench,
+    MotionOutcome, ProtectiveStop, Robot, SkinReading, StopCause, StopWhen, Wrench,
 };
 use blindgrasp_model::Joints;
 use blindgrasp_model::workcell::Workcell;
@@ -34,6 +34,7 @@ use crate::rtde::Value;
 use crate::rtde_client::{ClientError, RtdeClient, Sample};
 use crate::rtde_fields::{RUNTIME_PLAYING, SAFETY_PROTECTIVE_STOPPED};
 use crate::skin::SkinSource;
+use crate::tap::{SharedTap, Tapped, skin_reading, wrench_of};
 
 /// The outputs the backend reads, the program's report after them.
 const OUTPUTS: [&str; 5] = [
@@ -69,6 +70,8 @@ pub struct RealRobot {
     skin_stops: Vec<SkinStop>,
     /// How to recover from a protective stop, when the cell allows the backend to.
     recovery: Option<Recovery>,
+    /// Where a recording's samples go, once tapped.
+    tapped: Option<SharedTap>,
 }
 
 struct Recovery {
@@ -116,6 +119,7 @@ impl RealRobot {
             skin_silence: silence,
             skin_stops: Vec::new(),
             recovery: None,
+            tapped: None,
         })
     }
 
@@ -168,27 +172,26 @@ impl RealRobot {
         Ok((pads, sample.arrived))
     }
 
-    /// The pads' values and the touch rule's verdict on them; a NaN (or a missing pad) is
-    /// a lost reading.
     fn reading(&self, pressures: &[f32]) -> SkinReading {
-        let threshold = self.workcell.skin.touch_threshold;
-        let mut pads = [PadReading {
-            value: None,
-            touched: false,
-        }; PAD_COUNT];
-        for (pad, pressure) in pads.iter_mut().zip(pressures) {
-            let value = f64::from(*pressure);
-            if value.is_finite() {
-                *pad = PadReading {
-                    value: Some(value),
-                    touched: value > threshold,
-                };
-            }
+        skin_reading(pressures, self.workcell.skin.touch_threshold, self.time_s())
+    }
+
+    /// From now on every sample the cell sends also to `tap`: each wrist sample as the
+    /// controller streams it, each skin sample as it arrives (with the joints and gripper as
+    /// the host last heard them).
+    pub fn tap_into(&mut self, tap: Box<dyn Tap>) {
+        let tapped = Tapped::shared(tap, self.joints(), self.gripper.width_m);
+        let (recipe, on_controller) = (self.rtde.outputs.clone(), Arc::clone(&tapped));
+        self.rtde.on_sample(Box::new(move |sample| {
+            lock(&on_controller).controller_sample(&recipe, sample);
+        }));
+        if let Some(skin) = &self.skin {
+            let (threshold, on_skin) = (self.workcell.skin.touch_threshold, Arc::clone(&tapped));
+            skin.on_sample(Box::new(move |sample| {
+                lock(&on_skin).skin_sample(&sample.pressures, threshold);
+            }));
         }
-        SkinReading {
-            time_s: self.time_s(),
-            pads,
-        }
+        self.tapped = Some(tapped);
     }
 
     /// The same robot allowed to recover from a protective stop itself: the dashboard at
@@ -274,6 +277,9 @@ impl RealRobot {
             .as_mut()
             .ok_or_else(|| HardwareError::Refused("this cell has no gripper link".into()))?;
         self.gripper = rg6.grip(width_m, force_n)?;
+        if let Some(tapped) = &self.tapped {
+            lock(tapped).gripper_width(self.gripper.width_m);
+        }
         Ok(self.gripper)
     }
 
@@ -479,6 +485,12 @@ struct Carried {
     taken_at_s: f64,
 }
 
+fn lock(tapped: &SharedTap) -> std::sync::MutexGuard<'_, Tapped> {
+    tapped
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 fn lost(error: ClientError) -> HardwareError {
     HardwareError::LinkLost(error.to_string())
 }
@@ -545,20 +557,13 @@ impl Robot for RealRobot {
     }
 
     fn wrench(&self) -> Wrench {
-        let latest = self.latest();
-        let time_s = latest.as_ref().map_or(0.0, |s| s.time_s);
-        let force = latest.and_then(|s| self.rtde.field(&s, "actual_TCP_force"));
-        let Some(Value::Vector6d([fx, fy, fz, tx, ty, tz])) = force else {
-            return Wrench {
-                time_s,
+        match self.latest() {
+            Some(sample) => wrench_of(&self.rtde.outputs, &sample),
+            None => Wrench {
+                time_s: 0.0,
                 force_n: Vector3::zeros(),
                 torque_nm: Vector3::zeros(),
-            };
-        };
-        Wrench {
-            time_s,
-            force_n: vector_from_controller([fx, fy, fz]),
-            torque_nm: vector_from_controller([tx, ty, tz]),
+            },
         }
     }
 

@@ -398,6 +398,12 @@ pub struct Recipe {
 }
 
 impl Recipe {
+    /// A sample's value of the field `name`, if the recipe has it.
+    pub fn value(&self, sample: &crate::rtde_client::Sample, name: &str) -> Option<Value> {
+        let at = self.fields.iter().position(|(n, _)| n == name)?;
+        sample.values.get(at).copied()
+    }
+
     /// From the controller's reply to a setup of `names`: the id, then one type per name.
     /// An unknown name (`NOT_FOUND`), a taken input (`IN_USE`) or id 0 is refused, naming it.
     pub fn from_reply(names: &[&str], payload: &[u8]) -> Result<Recipe, RtdeError> {

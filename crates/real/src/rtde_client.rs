@@ -52,9 +52,13 @@ struct Ring {
     closed: Option<String>,
 }
 
+/// Told of every sample as it arrives, in the reader's thread (a recording's tap).
+pub type SampleListener = Box<dyn FnMut(&Sample) + Send>;
+
 struct Shared {
     ring: Mutex<Ring>,
     arrived: Condvar,
+    listener: Mutex<Option<SampleListener>>,
 }
 
 /// A started RTDE session.
@@ -112,6 +116,7 @@ impl RtdeClient {
         let shared = Arc::new(Shared {
             ring: Mutex::new(Ring::default()),
             arrived: Condvar::new(),
+            listener: Mutex::new(None),
         });
         let read_side = stream.try_clone()?;
         let reader_shared = Arc::clone(&shared);
@@ -159,6 +164,16 @@ impl RtdeClient {
         }
     }
 
+    /// From now on every sample, as it arrives, also to `listener` (none is missed, however
+    /// long the ring's reader waits).
+    pub fn on_sample(&self, listener: SampleListener) {
+        *self
+            .shared
+            .listener
+            .lock()
+            .unwrap_or_else(|p| p.into_inner()) = Some(listener);
+    }
+
     /// `values` to input recipe `index` (in the order of `connect`'s `inputs`).
     pub fn send(&mut self, index: usize, values: &[Value]) -> Result<(), ClientError> {
         let package = self.inputs[index].pack(values)?;
@@ -191,8 +206,7 @@ impl RtdeClient {
 
     /// A field of a sample by its name.
     pub fn field(&self, sample: &Sample, name: &str) -> Option<Value> {
-        let at = self.outputs.fields.iter().position(|(n, _)| n == name)?;
-        sample.values.get(at).copied()
+        self.outputs.value(sample, name)
     }
 
     fn ring(&self) -> std::sync::MutexGuard<'_, Ring> {
@@ -290,6 +304,14 @@ fn drain(
             }
         }
         if !fresh.is_empty() {
+            if let Some(listener) = shared
+                .listener
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .as_mut()
+            {
+                fresh.iter().for_each(listener);
+            }
             let mut ring = shared.ring.lock().unwrap_or_else(|p| p.into_inner());
             ring.samples.extend(fresh);
             let excess = ring.samples.len().saturating_sub(RING_SAMPLES);

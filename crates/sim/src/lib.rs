@@ -11,7 +11,6 @@ mod gripper;
 mod noise;
 mod robot;
 mod skin;
-pub mod tap;
 
 pub use config::SimConfig;
-pub use robot::{ObjectTruth, SimRobot, SimStats, StageTimes};
+pub use robot::{SimRobot, SimStats, StageTimes};

@@ -17,7 +17,6 @@ use blindgrasp_hardware::{
 };
 use blindgrasp_model::clearance;
 use blindgrasp_model::geometry::lowest_arm_point;
-use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::{Link, LinkFrames, Ur10e};
@@ -32,19 +31,7 @@ use crate::engine::{Engine, capsules_meet};
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
 use crate::skin::SkinSensor;
-use crate::tap::{CellState, Tap};
-
-/// Where an object is, as only the simulator knows it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObjectTruth {
-    pub kind: ObjectKind,
-    pub pose: Pose,
-    pub in_basket: bool,
-    /// Fallen off the table, and not into the basket: on the floor (or on its way there).
-    pub off_table: bool,
-    /// Tilt of the object's up axis from vertical, rad.
-    pub tilt_rad: f64,
-}
+use blindgrasp_hardware::tap::{CellState, ObjectTruth, Tap};
 
 /// Work done by the simulator so far.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

@@ -90,6 +90,19 @@ impl Serving {
         }
     }
 
+    /// Five ports in a row from `base` on `host`: RTDE, the dashboard, the script port, the
+    /// RG6, the skin, in that order (for a second cell on a machine at known ports).
+    pub fn from_base(host: &str, base: u16) -> Serving {
+        Serving {
+            rtde_port: base,
+            dashboard_port: base + 1,
+            script_port: base + 2,
+            rg6_port: base + 3,
+            skin_port: base + 4,
+            ..Serving::standard(host)
+        }
+    }
+
     /// Ports the system picks on this machine's loopback, the clock `time_scale` times the
     /// wall's: for tests.
     pub fn loopback(time_scale: f64) -> Serving {

@@ -10,6 +10,7 @@ use foxglove::messages::{
 };
 use nalgebra::{Point2, UnitQuaternion, Vector3};
 
+use blindgrasp_hardware::tap::ObjectTruth;
 use blindgrasp_hardware::{PadReading, SkinReading};
 use blindgrasp_method::Event;
 use blindgrasp_method::map::{CELL_M, TableMap};
@@ -17,7 +18,6 @@ use blindgrasp_model::objects::{ObjectKind, ObjectModel, Part};
 use blindgrasp_model::skin::GRIPPER_PAD;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::{Joints, Pose};
-use blindgrasp_sim::ObjectTruth;
 
 use super::robot_model::{ARM_JOINTS, ARM_LINKS, BASE_FRAME, FINGER_JOINTS, GRIPPER_FRAME, frames};
 

@@ -35,12 +35,13 @@ use foxglove::messages::{FrameTransforms, Grid, JointStates, Log, SceneUpdate, l
 use mcap::records::MessageHeader;
 use serde_json::json;
 
+use blindgrasp_hardware::tap::{CellState, Tap};
 use blindgrasp_hardware::{SkinReading, Wrench};
 use blindgrasp_method::map::TableMap;
 use blindgrasp_method::{Event, Method, Observer, TimedEvent};
 use blindgrasp_model::objects::ObjectModel;
 use blindgrasp_model::scene::Scene;
-use blindgrasp_sim::tap::{CellState, Tap};
+use blindgrasp_model::workcell::Workcell;
 
 use crate::run::{RunResult, Simulation, run_observed};
 use messages::{
@@ -85,12 +86,12 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(partial)
 }
 
-/// An open recording of one run.
-pub struct Recording {
+/// A recording being written.
+struct Writing {
     path: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
     channels: Channels,
-    simulation: Simulation,
+    workcell: Arc<Workcell>,
     models: Vec<ObjectModel>,
     messages: u64,
     events: usize,
@@ -98,16 +99,30 @@ pub struct Recording {
     map: TableMap,
     /// The first write that failed; the run goes on, the recording is reported broken.
     error: Option<String>,
+    /// Closed: later samples (a robot still streaming) are not written.
+    closed: bool,
 }
 
+/// A file the recording carries: its name, media type and text.
+pub struct Attachment {
+    pub name: &'static str,
+    pub media_type: &'static str,
+    pub text: String,
+}
+
+/// An open recording of one run. Its clones write to the same file: one is the robot's tap,
+/// one the method's observer, whichever backend the robot is.
+#[derive(Clone)]
+pub struct Recording(Arc<Mutex<Writing>>);
+
 impl Recording {
-    /// A new recording at `path` of `scene` in `simulation`.
+    /// A new recording at `path` of a run in `workcell` whose objects (if anybody knows them)
+    /// are `models`, with the robot's description at 0 s.
     pub fn create(
         path: &Path,
-        simulation: &Simulation,
-        scene: &Scene,
+        workcell: &Arc<Workcell>,
+        models: Vec<ObjectModel>,
     ) -> Result<Recording, RecordError> {
-        let workcell = &simulation.workcell;
         let fail = |message: String| RecordError {
             path: path.display().to_string(),
             message,
@@ -123,95 +138,147 @@ impl Recording {
             .create(BufWriter::new(file))
             .map_err(|e| fail(e.to_string()))?;
         let channels = Channels::add(&mut writer).map_err(|e| fail(e.to_string()))?;
-        let mut recording = Recording {
+        let mut writing = Writing {
             path: path.to_path_buf(),
             writer,
             channels,
-            simulation: simulation.clone(),
-            models: scene.objects.iter().map(|o| o.model.clone()).collect(),
+            workcell: Arc::clone(workcell),
+            models,
             messages: 0,
             events: 0,
             map: TableMap::new(workcell),
             error: None,
+            closed: false,
         };
         let urdf = robot_model::urdf(workcell);
         let description = json!({ "data": urdf }).to_string();
-        recording.write(
-            recording.channels.robot_description,
+        writing.write(
+            writing.channels.robot_description,
             0.0,
             description.as_bytes(),
         );
-        Ok(recording)
+        Ok(Recording(Arc::new(Mutex::new(writing))))
     }
 
-    /// Runs `method` on `scene` into this recording, and closes it.
+    /// A new recording at `path` of a simulated run of `scene`.
+    pub fn of_scene(
+        path: &Path,
+        simulation: &Simulation,
+        scene: &Scene,
+    ) -> Result<Recording, RecordError> {
+        let models = scene.objects.iter().map(|o| o.model.clone()).collect();
+        Recording::create(path, &simulation.workcell, models)
+    }
+
+    /// Runs `method` on `scene` in `simulation` into this recording, and closes it with the
+    /// files that run it again.
     pub fn run(
         self,
+        simulation: &Simulation,
         scene: &Scene,
         method: &Method,
     ) -> (RunResult, Result<RecordingStats, RecordError>) {
-        let simulation = self.simulation.clone();
-        let shared = Arc::new(Mutex::new(self));
-        let tap = Box::new(Shared(Arc::clone(&shared)));
-        let mut events = Shared(Arc::clone(&shared));
-        let result = run_observed(scene, &simulation, method, Some(tap), &mut events);
-        drop(events);
-        let recording = match Arc::try_unwrap(shared) {
-            Ok(cell) => cell
-                .into_inner()
-                .unwrap_or_else(|poisoned| poisoned.into_inner()),
-            Err(_) => unreachable!("the robot and the observer are gone"),
-        };
-        let closed = recording.close(scene, method, &result);
+        let tap = Box::new(self.clone());
+        let result = run_observed(scene, simulation, method, Some(tap), &mut self.clone());
+        let result_json = serde_json::to_string_pretty(&result).unwrap_or_default();
+        let attachments = vec![
+            Attachment::urdf(&simulation.workcell),
+            Attachment::toml("scene.toml", scene.to_toml()),
+            Attachment::toml("method.toml", method.to_toml()),
+            Attachment::toml("world.toml", simulation.world.to_toml()),
+            Attachment::json("result.json", result_json),
+        ];
+        let metadata = [
+            ("method", result.method.clone()),
+            ("method_hash", result.method_hash.clone()),
+            ("world", result.world.clone()),
+            ("world_hash", result.world_hash.clone()),
+            ("commit", result.commit.clone()),
+            ("seed", result.seed.to_string()),
+        ];
+        let closed = self.close(result.sim_time_s, attachments, &metadata);
         (result, closed)
     }
 
-    fn close(
-        mut self,
-        scene: &Scene,
-        method: &Method,
-        result: &RunResult,
+    /// Ends the recording at `end_time_s` with `attachments` and the `metadata` pairs; what
+    /// its clones write after this is dropped.
+    pub fn close(
+        &self,
+        end_time_s: f64,
+        attachments: Vec<Attachment>,
+        metadata: &[(&str, String)],
     ) -> Result<RecordingStats, RecordError> {
-        let end_ns = nanos(result.sim_time_s);
-        let result_json = serde_json::to_string_pretty(result).unwrap_or_default();
-        let attachments = [
-            (
-                "robot.urdf",
-                "application/xml",
-                robot_model::urdf(&self.simulation.workcell),
-            ),
-            ("scene.toml", "application/toml", scene.to_toml()),
-            ("method.toml", "application/toml", method.to_toml()),
-            (
-                "world.toml",
-                "application/toml",
-                self.simulation.world.to_toml(),
-            ),
-            ("result.json", "application/json", result_json),
-        ];
+        self.writing().close(end_time_s, attachments, metadata)
+    }
+
+    fn writing(&self) -> std::sync::MutexGuard<'_, Writing> {
+        self.0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+impl Attachment {
+    pub fn urdf(workcell: &Workcell) -> Attachment {
+        Attachment {
+            name: "robot.urdf",
+            media_type: "application/xml",
+            text: robot_model::urdf(workcell),
+        }
+    }
+
+    pub fn toml(name: &'static str, text: String) -> Attachment {
+        Attachment {
+            name,
+            media_type: "application/toml",
+            text,
+        }
+    }
+
+    pub fn json(name: &'static str, text: String) -> Attachment {
+        Attachment {
+            name,
+            media_type: "application/json",
+            text,
+        }
+    }
+}
+
+impl Writing {
+    fn close(
+        &mut self,
+        end_time_s: f64,
+        attachments: Vec<Attachment>,
+        metadata: &[(&str, String)],
+    ) -> Result<RecordingStats, RecordError> {
+        let fail = |message: String| RecordError {
+            path: self.path.display().to_string(),
+            message,
+        };
+        if self.closed {
+            return Err(fail("closed twice".into()));
+        }
+        self.closed = true;
+        let end_ns = nanos(end_time_s);
         let mut outcome: Result<(), String> = self.error.take().map_or(Ok(()), Err);
-        for (name, media_type, text) in attachments {
+        for attachment in attachments {
             if outcome.is_ok() {
                 outcome = self
                     .writer
                     .attach(&mcap::Attachment {
                         log_time: end_ns,
                         create_time: end_ns,
-                        name: name.into(),
-                        media_type: media_type.into(),
-                        data: text.into_bytes().into(),
+                        name: attachment.name.into(),
+                        media_type: attachment.media_type.into(),
+                        data: attachment.text.into_bytes().into(),
                     })
                     .map_err(|e| e.to_string());
             }
         }
-        let metadata = BTreeMap::from([
-            ("method".to_string(), result.method.clone()),
-            ("method_hash".to_string(), result.method_hash.clone()),
-            ("world".to_string(), result.world.clone()),
-            ("world_hash".to_string(), result.world_hash.clone()),
-            ("commit".to_string(), result.commit.clone()),
-            ("seed".to_string(), result.seed.to_string()),
-        ]);
+        let metadata = metadata
+            .iter()
+            .map(|(key, value)| (key.to_string(), value.clone()))
+            .collect();
         if outcome.is_ok() {
             outcome = self
                 .writer
@@ -222,10 +289,6 @@ impl Recording {
                 .map_err(|e| e.to_string());
         }
         let finished = outcome.and_then(|()| self.writer.finish().map_err(|e| e.to_string()));
-        let fail = |message: String| RecordError {
-            path: self.path.display().to_string(),
-            message,
-        };
         finished.map_err(fail)?;
         let bytes = std::fs::metadata(&self.path)
             .map_err(|e| fail(e.to_string()))?
@@ -237,7 +300,7 @@ impl Recording {
     }
 
     fn write(&mut self, channel_id: u16, time_s: f64, data: &[u8]) {
-        if self.error.is_some() {
+        if self.error.is_some() || self.closed {
             return;
         }
         let time_ns = nanos(time_s);
@@ -265,18 +328,13 @@ impl Recording {
         let t = reading.time_s;
         let c = &self.channels;
         let (tf, joints, scene, pads, skin) = (c.tf, c.joint_states, c.scene, c.skin_pads, c.skin);
-        let frames = transforms(
-            &self.simulation.workcell,
-            t,
-            &state.joints,
-            state.finger_openings_m,
-        );
+        let frames = transforms(&self.workcell, t, &state.joints, state.finger_openings_m);
         self.write_encoded(tf, t, &frames);
         let states = joint_states(t, &state.joints, state.finger_openings_m);
         self.write_encoded(joints, t, &states);
-        let cell = cell_scene(&self.simulation.workcell, t, &self.models, state.objects);
+        let cell = cell_scene(&self.workcell, t, &self.models, state.objects);
         self.write_encoded(scene, t, &cell);
-        let coloured = skin_scene(&self.simulation.workcell, reading);
+        let coloured = skin_scene(&self.workcell, reading);
         self.write_encoded(pads, t, &coloured);
         let values = custom::Skin {
             timestamp: stamp(t),
@@ -287,7 +345,7 @@ impl Recording {
                 .collect(),
             lost: reading.pads.iter().map(|p| p.value.is_none()).collect(),
             touched: reading.pads.iter().map(|p| p.touched).collect(),
-            touch_threshold: self.simulation.workcell.skin.touch_threshold,
+            touch_threshold: self.workcell.skin.touch_threshold,
         };
         self.write_encoded(skin, t, &values);
     }
@@ -370,30 +428,18 @@ fn channel<T: Encode>(
     writer.add_channel(id, topic, &T::get_message_encoding(), &BTreeMap::new())
 }
 
-/// The recording as the simulator's tap and the method's observer at once (a tap may go
-/// with its robot to another thread, as a virtual cell's does).
-struct Shared(Arc<Mutex<Recording>>);
-
-impl Shared {
-    fn recording(&self) -> std::sync::MutexGuard<'_, Recording> {
-        self.0
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-    }
-}
-
-impl Tap for Shared {
+impl Tap for Recording {
     fn skin_sample(&mut self, reading: &SkinReading, state: &CellState) {
-        self.recording().skin_sample(reading, state);
+        self.writing().skin_sample(reading, state);
     }
     fn wrench_sample(&mut self, reading: &Wrench) {
-        self.recording().wrench_sample(reading);
+        self.writing().wrench_sample(reading);
     }
 }
 
-impl<R> Observer<R> for Shared {
+impl<R> Observer<R> for Recording {
     fn on_event(&mut self, _: &R, event: &TimedEvent) {
-        self.recording().event(event);
+        self.writing().event(event);
     }
 }
 
@@ -429,8 +475,8 @@ impl CampaignRecorder {
     pub fn run(&self, run: &crate::campaign::PlannedRun) -> RunResult {
         let path = self.dir.join(format!("{}.mcap", run.name));
         let partial = partial_path(&path);
-        let (result, closed) = match Recording::create(&partial, &self.simulation, run.scene) {
-            Ok(recording) => recording.run(run.scene, run.method),
+        let (result, closed) = match Recording::of_scene(&partial, &self.simulation, run.scene) {
+            Ok(recording) => recording.run(&self.simulation, run.scene, run.method),
             Err(e) => {
                 self.problem(e.to_string());
                 return crate::run::run_scene(run.scene, &self.simulation, run.method);
