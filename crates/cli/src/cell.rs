@@ -32,6 +32,7 @@ const MAX_TIME_SCALE: f64 = 1000.0;
 pub struct ServeArgs<'a> {
     pub host: &'a str,
     pub time_scale: f64,
+    pub lock_step: bool,
     pub write_cell: Option<&'a Path>,
     pub any_ports: bool,
     pub port_base: Option<u16>,
@@ -75,6 +76,7 @@ pub fn serve(
     let serving = Serving {
         pace: Pace {
             time_scale: args.time_scale,
+            lock_step: args.lock_step,
         },
         ros_master: args.ros_master.map(str::to_owned),
         truth: args.truth.map(Path::to_path_buf),

@@ -167,6 +167,10 @@ enum CellCommand {
         /// Controller seconds a wall second, at most (1: a real controller's pace).
         #[arg(long, default_value_t = 1.0)]
         time_scale: f64,
+        /// The controller's clock moves only as its host reads, each run through it the same
+        /// every time (the host's cell file says so: --write-cell).
+        #[arg(long)]
+        lock_step: bool,
         /// Write the cell file that reaches this virtual cell.
         #[arg(long, value_name = "CELL.toml")]
         write_cell: Option<PathBuf>,
@@ -419,6 +423,7 @@ fn main() -> ExitCode {
                     world,
                     host,
                     time_scale,
+                    lock_step,
                     write_cell,
                     any_ports,
                     port_base,
@@ -429,6 +434,7 @@ fn main() -> ExitCode {
             let args = cell::ServeArgs {
                 host: &host,
                 time_scale,
+                lock_step,
                 write_cell: write_cell.as_deref(),
                 any_ports,
                 port_base,

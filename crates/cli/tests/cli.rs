@@ -758,14 +758,15 @@ fn a_bad_cell_file_or_cell_option_is_refused_in_one_line_naming_it() {
 }
 
 #[test]
-fn a_cell_served_from_a_port_base_is_reached_there() {
+fn a_lock_stepped_cell_served_from_a_port_base_is_reached_there() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-base-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cell = dir.join("cell.toml");
     // Off the standard ports and off the kernel's ephemeral range (32768 on).
     let base = 20000 + (std::process::id() % 5000) as u16 * 2;
-    let server = serve_cell(&cell, &["--port-base", &base.to_string()]);
+    let server = serve_cell(&cell, &["--port-base", &base.to_string(), "--lock-step"]);
     let text = std::fs::read_to_string(&cell).unwrap();
+    assert!(text.contains("lock_step = true\n"), "{text}");
     for (key, port) in [
         ("rtde_port", base),
         ("dashboard_port", base + 1),

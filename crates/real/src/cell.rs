@@ -148,6 +148,9 @@ pub struct RobotLink {
     /// After a protective stop, the backend unlocks it on the dashboard and starts the
     /// program again by itself. Off by default: on a real cell a person looks first.
     pub recover_protective_stops: bool,
+    /// A virtual cell whose clock moves only as the host reads (`crate::lock_step`), for
+    /// runs that are the same every time. Off: a real controller streams on its own.
+    pub lock_step: bool,
 }
 
 /// The RG6's Compute Box.
@@ -191,6 +194,7 @@ impl CellFile {
                 script_port: SCRIPT_PORT,
                 silence_s: 0.5,
                 recover_protective_stops: false,
+                lock_step: false,
             },
             gripper: GripperLink {
                 host: host.clone(),
@@ -242,6 +246,12 @@ impl CellFile {
             ));
         }
         if !cell.skin.replay.is_empty() {
+            if cell.robot.lock_step {
+                return Err(ParamError::new(
+                    "skin.replay",
+                    "plays in the wall's time: a lock-stepped cell's skin is its topic",
+                ));
+            }
             cell.skin.recording()?;
         }
         if !cell.skin.topic.starts_with('/') {
@@ -319,9 +329,13 @@ impl CellFile {
         )?;
         let skin_silence = Duration::from_secs_f64(self.skin.silence_s);
         let skin = self.skin_source(skin_silence)?;
-        let robot = RealRobot::connect(workcell, self.rtde_address()?, silence)?
-            .with_gripper(gripper)?
-            .with_skin(skin, skin_silence)?;
+        let address = self.rtde_address()?;
+        let robot = if self.robot.lock_step {
+            RealRobot::connect_lock_stepped(workcell, address, silence)?
+        } else {
+            RealRobot::connect(workcell, address, silence)?
+        };
+        let robot = robot.with_gripper(gripper)?.with_skin(skin, skin_silence)?;
         if !self.robot.recover_protective_stops {
             return Ok(robot);
         }

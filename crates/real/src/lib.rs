@@ -16,6 +16,7 @@ pub mod dashboard_client;
 pub mod dashboard_server;
 pub mod dry_run;
 pub mod frames;
+pub mod lock_step;
 pub mod modbus_server;
 pub mod program;
 pub mod rg6;

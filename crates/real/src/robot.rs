@@ -25,11 +25,12 @@ use blindgrasp_model::workcell::Workcell;
 use crate::dashboard::Command;
 use crate::dashboard_client::DashboardLink;
 use crate::frames::{to_controller, vector_from_controller, vector_to_controller};
+use crate::lock_step::{ACK_FIELDS, SKIN_COUNT_FIELD};
 use crate::program::{
     ForceWatch, HEARTBEAT_FIELDS, HEARTBEAT_PERIOD, Motion, ORDER_FIELDS, Order, OrderState,
     REPORT_FIELDS, Report, SCRIPT,
 };
-use crate::rg6_link::Rg6Link;
+use crate::rg6_link::{GripClock, Rg6Link};
 use crate::rtde::Value;
 use crate::rtde_client::{ClientError, RtdeClient, Sample};
 use crate::rtde_fields::{RUNTIME_PLAYING, SAFETY_PROTECTIVE_STOPPED};
@@ -48,6 +49,10 @@ const OUTPUTS: [&str; 5] = [
 const PROGRAM_START: Duration = Duration::from_secs(10);
 /// The rate it asks for: the e-Series controller's own (500 Hz).
 const RATE_HZ: f64 = 500.0;
+/// The input recipe of lock-step's acknowledgements (after the order's and the heartbeat's).
+const ACK_INPUT: usize = 2;
+/// How often a lock-stepped host looks for the skin samples it waits for.
+const SKIN_POLL: Duration = Duration::from_micros(100);
 
 /// A UR10e driven over its controller's protocols.
 pub struct RealRobot {
@@ -72,6 +77,8 @@ pub struct RealRobot {
     recovery: Option<Recovery>,
     /// Where a recording's samples go, once tapped.
     tapped: Option<SharedTap>,
+    /// The controller is a lock-stepped virtual one (`crate::lock_step`).
+    lock_step: bool,
 }
 
 struct Recovery {
@@ -96,9 +103,32 @@ impl RealRobot {
         address: SocketAddr,
         silence: Duration,
     ) -> Result<RealRobot, HardwareError> {
+        RealRobot::open(workcell, address, silence, false)
+    }
+
+    /// Connects to a lock-stepped virtual controller (`crate::lock_step`): its clock moves
+    /// only as this robot reads it.
+    pub fn connect_lock_stepped(
+        workcell: Arc<Workcell>,
+        address: SocketAddr,
+        silence: Duration,
+    ) -> Result<RealRobot, HardwareError> {
+        RealRobot::open(workcell, address, silence, true)
+    }
+
+    fn open(
+        workcell: Arc<Workcell>,
+        address: SocketAddr,
+        silence: Duration,
+        lock_step: bool,
+    ) -> Result<RealRobot, HardwareError> {
         let mut outputs = OUTPUTS.to_vec();
         outputs.extend(REPORT_FIELDS);
-        let inputs: [&[&str]; 2] = [&ORDER_FIELDS, &HEARTBEAT_FIELDS];
+        let mut inputs: Vec<&[&str]> = vec![&ORDER_FIELDS, &HEARTBEAT_FIELDS];
+        if lock_step {
+            outputs.push(SKIN_COUNT_FIELD);
+            inputs.push(&ACK_FIELDS);
+        }
         let rtde =
             RtdeClient::connect(address, RATE_HZ, &outputs, &inputs, silence).map_err(lost)?;
         rtde.keep_alive(1, HEARTBEAT_PERIOD);
@@ -120,7 +150,54 @@ impl RealRobot {
             skin_stops: Vec::new(),
             recovery: None,
             tapped: None,
+            lock_step,
         })
+    }
+
+    /// The controller's first sample after `after_s`. Lock-stepped, each sample up to it is
+    /// acknowledged in turn (after whatever was ordered on seeing it), and each new one read
+    /// only once the skin samples published before it have come.
+    fn sample_after(&mut self, after_s: f64) -> Result<Sample, HardwareError> {
+        if !self.lock_step {
+            return self.rtde.sample_after(after_s, self.silence).map_err(lost);
+        }
+        loop {
+            let newest = self.latest().expect("connecting waited for a sample");
+            if newest.time_s > after_s {
+                return self.rtde.sample_after(after_s, self.silence).map_err(lost);
+            }
+            let done = i32::try_from(newest.index + 1).unwrap_or(i32::MAX);
+            self.rtde
+                .send(ACK_INPUT, &[Value::Int32(done)])
+                .map_err(lost)?;
+            let next = self
+                .rtde
+                .sample_after(newest.time_s, self.silence)
+                .map_err(lost)?;
+            self.wait_for_skin_of(&next)?;
+        }
+    }
+
+    /// Lock-stepped: until the skin has brought every sample the cell published before
+    /// `sample`.
+    fn wait_for_skin_of(&self, sample: &Sample) -> Result<(), HardwareError> {
+        let (Some(skin), Some(Value::Int32(published))) =
+            (&self.skin, self.rtde.field(sample, SKIN_COUNT_FIELD))
+        else {
+            return Ok(());
+        };
+        let published = u64::try_from(published).unwrap_or(0);
+        let deadline = Instant::now() + self.skin_silence;
+        while skin.latest()?.map_or(0, |s| s.count) < published {
+            if Instant::now() >= deadline {
+                return Err(HardwareError::LinkLost(format!(
+                    "the skin brought fewer samples than the cell published within {:?}",
+                    self.skin_silence
+                )));
+            }
+            std::thread::sleep(SKIN_POLL);
+        }
+        Ok(())
     }
 
     /// The same robot with its skin from `source`, a sample older than `silence` counting as
@@ -233,12 +310,23 @@ impl RealRobot {
         let mut stream = TcpStream::connect_timeout(&script, self.silence).map_err(refused)?;
         stream.write_all(SCRIPT.as_bytes()).map_err(refused)?;
         stream.flush().map_err(refused)?;
+        if self.lock_step {
+            // A lock-stepped cell closes the upload once the program runs: its clock, ours
+            // to move, then moves on with the program running at the same sample every time.
+            stream
+                .shutdown(std::net::Shutdown::Write)
+                .map_err(refused)?;
+            stream
+                .set_read_timeout(Some(self.silence))
+                .map_err(refused)?;
+            std::io::copy(&mut stream, &mut std::io::sink()).map_err(refused)?;
+        }
         // The end of the connection ends the program's text.
         drop(stream);
         let deadline = Instant::now() + PROGRAM_START.max(self.silence);
         let mut after = self.time_s();
         loop {
-            let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
+            let sample = self.sample_after(after)?;
             after = sample.time_s;
             let playing = matches!(
                 self.rtde.field(&sample, "runtime_state"),
@@ -270,13 +358,20 @@ impl RealRobot {
         Ok(self)
     }
 
-    /// The fingers to `width_m` with at most `force_n`, through the RG6's link.
+    /// The fingers to `width_m` with at most `force_n`, through the RG6's link; lock-stepped,
+    /// its waits pass on the controller's clock.
     fn grip(&mut self, width_m: f64, force_n: f64) -> Result<GripperState, HardwareError> {
-        let rg6 = self
+        let mut rg6 = self
             .rg6
-            .as_mut()
+            .take()
             .ok_or_else(|| HardwareError::Refused("this cell has no gripper link".into()))?;
-        self.gripper = rg6.grip(width_m, force_n)?;
+        let gripped = if self.lock_step {
+            rg6.grip_on(width_m, force_n, &mut ControllerClock(self))
+        } else {
+            rg6.grip(width_m, force_n)
+        };
+        self.rg6 = Some(rg6);
+        self.gripper = gripped?;
         if let Some(tapped) = &self.tapped {
             lock(tapped).gripper_width(self.gripper.width_m);
         }
@@ -300,7 +395,7 @@ impl RealRobot {
         let mut after = self.time_s();
         let mut watch = SkinWatch::default();
         loop {
-            let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
+            let sample = self.sample_after(after)?;
             after = sample.time_s;
             if self.protective_stopped(&sample) {
                 let force_n = self.wrench().force_n.norm();
@@ -309,7 +404,7 @@ impl RealRobot {
                 };
                 let detection = self.detection_at(&sample, cause);
                 self.recover()?;
-                let sample = self.rtde.sample_after(after, self.silence).map_err(lost)?;
+                let sample = self.sample_after(after)?;
                 return Ok(Carried {
                     report: self.report_of(&sample)?,
                     taken_at_s: taken_at_s.unwrap_or(detection.time_s),
@@ -376,7 +471,7 @@ impl RealRobot {
     }
 
     fn report_of(&self, sample: &Sample) -> Result<Report, HardwareError> {
-        Report::from_registers(&sample.values[OUTPUTS.len()..])
+        Report::from_registers(&sample.values[OUTPUTS.len()..OUTPUTS.len() + REPORT_FIELDS.len()])
             .ok_or_else(|| HardwareError::LinkLost("the program's report is unreadable".into()))
     }
 
@@ -485,6 +580,19 @@ struct Carried {
     taken_at_s: f64,
 }
 
+/// A lock-stepped controller's clock, moved by reading its samples.
+struct ControllerClock<'a>(&'a mut RealRobot);
+
+impl GripClock for ControllerClock<'_> {
+    fn now_s(&mut self) -> f64 {
+        self.0.time_s()
+    }
+    fn pause(&mut self, duration: Duration) -> Result<(), HardwareError> {
+        let until = self.0.time_s() + duration.as_secs_f64();
+        self.0.sample_after(until).map(|_| ())
+    }
+}
+
 fn lock(tapped: &SharedTap) -> std::sync::MutexGuard<'_, Tapped> {
     tapped
         .lock()
@@ -546,6 +654,10 @@ impl Robot for RealRobot {
 
     fn wait(&mut self, duration_s: f64) -> Result<(), HardwareError> {
         let until = self.time_s() + duration_s;
+        if self.lock_step {
+            self.sample_after(until)?;
+            return Ok(());
+        }
         let timeout = self.silence + Duration::from_secs_f64(duration_s.max(0.0));
         self.rtde.sample_after(until, timeout).map_err(lost)?;
         Ok(())

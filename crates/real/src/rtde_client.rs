@@ -43,6 +43,8 @@ pub struct Sample {
     /// The controller's clock.
     pub time_s: f64,
     pub values: Vec<Value>,
+    /// The package's place in the session, from 0.
+    pub index: u64,
 }
 
 #[derive(Default)]
@@ -272,20 +274,28 @@ fn drain(
     shared: &Shared,
 ) {
     let mut buffer = [0u8; 8192];
+    let mut received: u64 = 0;
+    // The setup's last read may have brought the first data packages with the start's reply:
+    // they are taken before anything more is read (a lock-stepped controller sends no more
+    // until the host has seen them).
+    let mut first = true;
     let why = loop {
-        match stream.read(&mut buffer) {
-            Ok(0) => break "the controller closed the connection".to_string(),
-            Ok(n) => reader.push(&buffer[..n]),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                continue;
+        if !first {
+            match stream.read(&mut buffer) {
+                Ok(0) => break "the controller closed the connection".to_string(),
+                Ok(n) => reader.push(&buffer[..n]),
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    continue;
+                }
+                Err(e) => break e.to_string(),
             }
-            Err(e) => break e.to_string(),
         }
+        first = false;
         let mut fresh = Vec::new();
         while let Some(package) = reader.next_package() {
             match package {
@@ -295,7 +305,12 @@ fn drain(
                             Value::Double(t) => t,
                             _ => f64::NAN,
                         };
-                        fresh.push(Sample { time_s, values });
+                        fresh.push(Sample {
+                            time_s,
+                            values,
+                            index: received,
+                        });
+                        received += 1;
                     }
                     Err(e) => return close(shared, e.to_string()),
                 },
@@ -357,6 +372,53 @@ mod tests {
             let _ = serve(stream, version, &mut Arm, Pace::REAL_TIME);
         });
         (address, server)
+    }
+
+    #[test]
+    fn a_data_package_that_came_with_the_start_s_reply_is_not_held_back() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let address = listener.local_addr().unwrap();
+        // A controller that answers the setup, then sends the start's reply and one data
+        // package in one write, and nothing more (as a lock-stepped one waits).
+        let server = std::thread::spawn(move || {
+            let (mut stream, _) = listener.accept().unwrap();
+            let mut reader = PackageReader::default();
+            let mut buffer = [0u8; 4096];
+            let outputs = Recipe {
+                id: 1,
+                fields: vec![("timestamp".into(), FieldType::Double)],
+            };
+            loop {
+                let n = stream.read(&mut buffer).unwrap();
+                reader.push(&buffer[..n]);
+                while let Some(package) = reader.next_package() {
+                    let package = package.unwrap();
+                    let reply = match package.kind {
+                        PackageType::RequestProtocolVersion => vec![1],
+                        PackageType::GetUrControlVersion => CONTROLLER_VERSION.encode(),
+                        PackageType::SetupOutputs => outputs.reply(),
+                        PackageType::Start => {
+                            let mut both =
+                                Package::new(PackageType::Start, vec![1]).encode().unwrap();
+                            let data = outputs.pack(&[Value::Double(50.0)]).unwrap();
+                            both.extend(data.encode().unwrap());
+                            stream.write_all(&both).unwrap();
+                            std::thread::sleep(Duration::from_secs(2));
+                            return;
+                        }
+                        _ => continue,
+                    };
+                    let encoded = Package::new(package.kind, reply).encode().unwrap();
+                    stream.write_all(&encoded).unwrap();
+                }
+            }
+        });
+        let second = Duration::from_secs(1);
+        let client = RtdeClient::connect(address, 500.0, &["timestamp"], &[], second).unwrap();
+        let sample = client.sample_after(f64::NEG_INFINITY, second).unwrap();
+        assert_eq!((sample.time_s, sample.index), (50.0, 0));
+        drop(client);
+        server.join().unwrap();
     }
 
     #[test]

@@ -23,6 +23,12 @@ pub trait State {
 
     /// An input data package of `recipe`.
     fn receive(&mut self, _recipe: &Recipe, _values: &[Value]) {}
+
+    /// How many of this session's data packages the client is done with (`lock_step`): a
+    /// lock-stepped session sends package n only once this is n.
+    fn acknowledged(&mut self) -> u64 {
+        u64::MAX
+    }
 }
 
 /// The controller a virtual cell says it is: an e-Series on PolyScope 5.15 (500 Hz).
@@ -49,14 +55,23 @@ pub enum SessionError {
 /// How the virtual controller's clock runs against the wall's: `time_scale` controller
 /// seconds a wall second at most (1: a real controller's pace). The clock counts data
 /// packages, so a state that cannot keep up slows the clock, never skips its samples.
+/// Lock-stepped, each package also waits for the client to be done with the one before
+/// (`crate::lock_step`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pace {
     pub time_scale: f64,
+    pub lock_step: bool,
 }
 
 impl Pace {
-    pub const REAL_TIME: Pace = Pace { time_scale: 1.0 };
+    pub const REAL_TIME: Pace = Pace {
+        time_scale: 1.0,
+        lock_step: false,
+    };
 }
+
+/// How long a lock-stepped session waits between looks at its client's acknowledgement.
+const ACK_POLL: Duration = Duration::from_micros(50);
 
 /// How long an idle session waits for its client at a time.
 const IDLE_WAIT: Duration = Duration::from_millis(100);
@@ -137,6 +152,11 @@ pub fn serve(
             };
             send(&mut stream, &Package::new(package.kind, reply).encode()?)?;
         }
+        let waiting_for_client = pace.lock_step && state.acknowledged() < packages_sent;
+        if waiting_for_client && streaming {
+            std::thread::sleep(ACK_POLL);
+            continue;
+        }
         if let (true, Some((recipe, rate_hz))) = (streaming, &outputs)
             && Instant::now() >= next_send
         {
@@ -149,7 +169,13 @@ pub fn serve(
                 .map(|(name, kind)| state.value(name, *kind, time_s))
                 .collect();
             send(&mut stream, &recipe.pack(&values)?.encode()?)?;
-            next_send += Duration::from_secs_f64(1.0 / (rate_hz * pace.time_scale));
+            let period = Duration::from_secs_f64(1.0 / (rate_hz * pace.time_scale));
+            // Lock-stepped, a client's pause is no debt to make up in a burst.
+            next_send = if pace.lock_step {
+                Instant::now() + period
+            } else {
+                next_send + period
+            };
         }
     }
 }

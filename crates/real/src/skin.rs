@@ -19,6 +19,8 @@ use crate::tcpros::{ANY_MD5, decode_header, decode_pressures, encode_header};
 pub struct SkinSample {
     pub arrived: Instant,
     pub pressures: Vec<f32>,
+    /// How many samples the source has received, this one included.
+    pub count: u64,
 }
 
 /// Told of every skin sample as it arrives, in the source's own thread (a recording's tap).
@@ -49,6 +51,7 @@ fn arrive(latest: &SharedLatest, pressures: Vec<f32>) {
     let sample = SkinSample {
         arrived: Instant::now(),
         pressures,
+        count: latest.sample.as_ref().map_or(1, |s| s.count + 1),
     };
     if let Some(listener) = latest.listener.as_mut() {
         listener(&sample);

@@ -16,6 +16,7 @@ use blindgrasp_model::Joints;
 use blindgrasp_real::frames::{
     from_controller, to_controller, vector_from_controller, vector_to_controller,
 };
+use blindgrasp_real::lock_step::{ACK_FIELDS, SKIN_COUNT_FIELD};
 use blindgrasp_real::program::{
     ForceWatch, HEARTBEAT_FIELDS, Motion, ORDER_FIELDS, Order, OrderState, REPORT_FIELDS, Report,
     WATCHDOG,
@@ -70,6 +71,8 @@ pub struct VirtualCell {
     /// The host's last heartbeat: once it has beaten, a motion outlives its silence by at
     /// most the watchdog's period (`program::WATCHDOG`, wall time, as the beats keep).
     heartbeat: Option<Instant>,
+    /// How many of its session's packages the host is done with (`blindgrasp_real::lock_step`).
+    acknowledged: u64,
     /// The last motion ended in a protective stop: as on a real controller, our program has
     /// halted and the stop holds until the dashboard unlocks it (the simulator has already
     /// held the arm for its own stop).
@@ -92,6 +95,7 @@ impl VirtualCell {
             skin: None,
             last_skin_s: f64::NAN,
             heartbeat: None,
+            acknowledged: 0,
             robot,
             report: Report {
                 sequence: 0,
@@ -293,6 +297,7 @@ impl State for VirtualCell {
         if time_s <= START_TIME_S {
             // A session's first package: its clock starts again, the simulator's goes on.
             self.clock_offset_s = time_s - self.robot.time_s();
+            self.acknowledged = 0;
         }
         self.session_advanced = Some(Instant::now());
         self.advance_simulator(time_s - self.clock_offset_s);
@@ -304,6 +309,10 @@ impl State for VirtualCell {
         }
         match name {
             "timestamp" => Value::Double(time_s),
+            SKIN_COUNT_FIELD => {
+                let sent = self.skin.as_ref().map_or(0, SkinPublisher::sent_to_newest);
+                Value::Int32(i32::try_from(sent).unwrap_or(i32::MAX))
+            }
             "safety_status_bits" => Value::Uint32(self.safety_status_bits()),
             "runtime_state" => Value::Uint32(if self.program_running {
                 RUNTIME_PLAYING
@@ -322,10 +331,20 @@ impl State for VirtualCell {
         }
     }
 
+    fn acknowledged(&mut self) -> u64 {
+        self.acknowledged
+    }
+
     fn receive(&mut self, recipe: &Recipe, values: &[Value]) {
         let names: Vec<&str> = recipe.fields.iter().map(|(n, _)| n.as_str()).collect();
         if names == HEARTBEAT_FIELDS {
             self.heartbeat = Some(Instant::now());
+            return;
+        }
+        if names == ACK_FIELDS {
+            if let [Value::Int32(done)] = values {
+                self.acknowledged = u64::try_from(*done).unwrap_or(0);
+            }
             return;
         }
         if names != ORDER_FIELDS {

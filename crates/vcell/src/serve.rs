@@ -1,6 +1,6 @@
 //! Serving a virtual cell: one simulator shared by the threads that answer its devices — the
 //! controller's RTDE, dashboard and script ports, the RG6's Modbus, the skin's topic — and a
-//! clock of its own while no RTDE session streams.
+//! clock of its own while no RTDE session streams (none when lock-stepped).
 
 use std::io::Read;
 use std::net::{SocketAddr, TcpListener};
@@ -49,6 +49,9 @@ impl State for RtdeSide {
             .lock()
             .expect("the cell's lock")
             .receive(recipe, values);
+    }
+    fn acknowledged(&mut self) -> u64 {
+        self.cell.lock().expect("the cell's lock").acknowledged()
     }
 }
 
@@ -115,7 +118,10 @@ impl Serving {
             skin_port: 0,
             ros_master: None,
             truth: None,
-            pace: Pace { time_scale },
+            pace: Pace {
+                time_scale,
+                lock_step: false,
+            },
         }
     }
 }
@@ -128,6 +134,8 @@ pub struct Served {
     pub script: SocketAddr,
     pub rg6: SocketAddr,
     pub skin: SocketAddr,
+    /// The controller's clock moves only as its host reads (`Pace::lock_step`).
+    pub lock_step: bool,
 }
 
 /// How long a virtual cell's links may stay silent, s: the simulator holds the virtual
@@ -152,6 +160,7 @@ impl Served {
         cell.gripper.port = self.rg6.port();
         cell.skin.host = self.skin.ip().to_string();
         cell.skin.port = self.skin.port();
+        cell.robot.lock_step = self.lock_step;
         cell
     }
 
@@ -190,6 +199,7 @@ pub fn serve_cell(
         script: script.local_addr()?,
         rg6: rg6.local_addr()?,
         skin: skin_listener.local_addr()?,
+        lock_step: serving.pace.lock_step,
     });
     let skin = SkinPublisher::default();
     cell.lock().expect("the cell's lock").skin = Some(skin.clone());
@@ -215,17 +225,20 @@ pub fn serve_cell(
             });
         }
     });
-    let ticking = Arc::clone(&cell);
-    let tick = Duration::from_secs_f64(IDLE_STEP_S / serving.pace.time_scale);
-    std::thread::spawn(move || {
-        loop {
-            std::thread::sleep(tick);
-            ticking
-                .lock()
-                .expect("the cell's lock")
-                .idle_tick(IDLE_STEP_S);
-        }
-    });
+    // Lock-stepped, the clock is the host's alone: no clock of the cell's own between sessions.
+    if !serving.pace.lock_step {
+        let ticking = Arc::clone(&cell);
+        let tick = Duration::from_secs_f64(IDLE_STEP_S / serving.pace.time_scale);
+        std::thread::spawn(move || {
+            loop {
+                std::thread::sleep(tick);
+                ticking
+                    .lock()
+                    .expect("the cell's lock")
+                    .idle_tick(IDLE_STEP_S);
+            }
+        });
+    }
     let uploaded = Arc::clone(&cell);
     std::thread::spawn(move || run_uploads(script, &uploaded));
     let mut gripper = VirtualRg6::new(Arc::clone(&cell));

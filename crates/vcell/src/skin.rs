@@ -4,6 +4,7 @@
 
 use std::io::Write;
 use std::net::{TcpListener, TcpStream};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -20,6 +21,8 @@ const WRITE_TIMEOUT: Duration = Duration::from_millis(100);
 #[derive(Clone, Default)]
 pub struct SkinPublisher {
     subscribers: Arc<Mutex<Vec<TcpStream>>>,
+    /// Samples sent to the newest subscriber (a lock-stepped host waits for them).
+    sent_to_newest: Arc<AtomicU64>,
 }
 
 impl SkinPublisher {
@@ -27,11 +30,15 @@ impl SkinPublisher {
     /// skin's topic in a type it may take is answered and sent every later sample.
     pub fn accept(&self, listener: TcpListener) {
         for stream in listener.incoming().flatten() {
-            if let Some(stream) = handshake(stream) {
-                self.subscribers
-                    .lock()
-                    .expect("the skin's lock")
-                    .push(stream);
+            let Some((mut stream, reply, taken)) = handshake(stream) else {
+                continue;
+            };
+            // Answered and listed under one lock: no sample falls between the two, so a
+            // subscriber has every sample from its answer on.
+            let mut subscribers = self.subscribers.lock().expect("the skin's lock");
+            if stream.write_all(&reply).is_ok() && taken {
+                subscribers.push(stream);
+                self.sent_to_newest.store(0, Ordering::SeqCst);
             }
         }
     }
@@ -44,15 +51,22 @@ impl SkinPublisher {
             .map(|pad| pad.value.map_or(f32::NAN, |v| v as f32))
             .collect();
         let message = frame(&encode_pressures(&pressures));
-        self.subscribers
-            .lock()
-            .expect("the skin's lock")
-            .retain_mut(|stream| stream.write_all(&message).is_ok());
+        let mut subscribers = self.subscribers.lock().expect("the skin's lock");
+        subscribers.retain_mut(|stream| stream.write_all(&message).is_ok());
+        if !subscribers.is_empty() {
+            self.sent_to_newest.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+
+    /// How many samples the newest subscriber has been sent.
+    pub fn sent_to_newest(&self) -> u64 {
+        self.sent_to_newest.load(Ordering::SeqCst)
     }
 }
 
-/// A subscriber's connection header answered: the stream, when it asked for the skin.
-fn handshake(mut stream: TcpStream) -> Option<TcpStream> {
+/// A subscriber's connection header read: the stream, the answer to it, and whether it is
+/// taken (it asked for the skin).
+fn handshake(mut stream: TcpStream) -> Option<(TcpStream, Vec<u8>, bool)> {
     stream.set_nodelay(true).ok()?;
     // A subscriber that stops reading is dropped, not waited for: the controller's clock
     // publishes.
@@ -78,6 +92,5 @@ fn handshake(mut stream: TcpStream) -> Option<TcpStream> {
             ("latching", "0"),
         ]),
     };
-    stream.write_all(&reply).ok()?;
-    refusal.is_none().then_some(stream)
+    Some((stream, reply, refusal.is_none()))
 }

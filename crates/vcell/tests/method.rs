@@ -13,13 +13,16 @@ use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_sim::{SimConfig, SimRobot};
+use blindgrasp_vcell::{Served, SharedCell};
 use nalgebra::Point2;
-use support::serve_robot;
+use support::{serve_lock_stepped, serve_robot};
 
 /// The virtual controller's clock against the wall's: fast, and slow enough for the host's
 /// reactions (its reader and the gripper's polls keep wall time) to come within a cycle or
 /// two.
 const TIME_SCALE: f64 = 20.0;
+/// Lock-stepped, the host paces the clock; this only caps it.
+const LOCK_STEPPED_TIME_SCALE: f64 = 1000.0;
 
 fn simulator(scene: &Scene, workcell: &Arc<Workcell>) -> SimRobot {
     SimRobot::new(
@@ -42,9 +45,25 @@ fn in_process(scene: &Scene) -> (Vec<bool>, RunLog) {
 
 fn networked(scene: &Scene) -> (Vec<bool>, RunLog) {
     let workcell = Arc::new(Workcell::default());
-    let (served, cell) = serve_robot(simulator(scene, &workcell), TIME_SCALE);
-    let cell_file = served.cell_file(&workcell);
-    let mut robot = cell_file.connect(Arc::clone(&workcell)).unwrap();
+    run_through(
+        serve_robot(simulator(scene, &workcell), TIME_SCALE),
+        &workcell,
+    )
+}
+
+/// As [`networked`], the virtual controller's clock moved only as the host reads it.
+fn lock_stepped(scene: &Scene) -> (Vec<bool>, RunLog) {
+    let workcell = Arc::new(Workcell::default());
+    let served = serve_lock_stepped(simulator(scene, &workcell), LOCK_STEPPED_TIME_SCALE);
+    run_through(served, &workcell)
+}
+
+fn run_through(
+    (served, cell): (Served, SharedCell),
+    workcell: &Arc<Workcell>,
+) -> (Vec<bool>, RunLog) {
+    let cell_file = served.cell_file(workcell);
+    let mut robot = cell_file.connect(Arc::clone(workcell)).unwrap();
     robot
         .start_program(cell_file.script_address().unwrap())
         .unwrap();
@@ -103,4 +122,17 @@ fn two_objects_are_placed_through_the_network_as_in_process() {
         at(ObjectKind::ChipsCan, 0.0, 0.6),
         at(ObjectKind::WoodBlock, -0.25, 0.85),
     ]);
+}
+
+#[test]
+fn a_lock_stepped_run_through_the_network_is_the_same_every_time() {
+    let scene = Scene::default();
+    let (placed, first) = lock_stepped(&scene);
+    assert_eq!(first.end, RunEnd::Completed, "{:?}", first.end);
+    assert_eq!(placed, [true]);
+    let (placed_again, second) = lock_stepped(&scene);
+    assert_eq!(placed_again, placed);
+    // Event for event, to the bit of every time and pose.
+    let json = |log: &RunLog| serde_json::to_string(log).unwrap();
+    assert_eq!(json(&second), json(&first));
 }

@@ -63,14 +63,23 @@ pub fn serve_whole(
 
 /// The whole virtual cell over `robot`, as [`serve_whole`].
 pub fn serve_robot(robot: SimRobot, time_scale: f64) -> (Served, SharedCell) {
+    serve_as(robot, Serving::loopback(time_scale))
+}
+
+/// The whole virtual cell over `robot`, its clock moved only by its host, at most `time_scale`
+/// times the wall's.
+pub fn serve_lock_stepped(robot: SimRobot, time_scale: f64) -> (Served, SharedCell) {
+    let mut serving = Serving::loopback(time_scale);
+    serving.pace.lock_step = true;
+    serve_as(robot, serving)
+}
+
+fn serve_as(robot: SimRobot, serving: Serving) -> (Served, SharedCell) {
     let cell = VirtualCell::shared(robot);
     let (sender, served) = std::sync::mpsc::channel();
-    let serving = Arc::clone(&cell);
+    let shared = Arc::clone(&cell);
     std::thread::spawn(move || {
-        serve_cell(serving, &Serving::loopback(time_scale), |s| {
-            sender.send(s).unwrap()
-        })
-        .unwrap();
+        serve_cell(shared, &serving, |s| sender.send(s).unwrap()).unwrap();
     });
     (served.recv().unwrap(), cell)
 }
