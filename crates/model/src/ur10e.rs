@@ -206,9 +206,26 @@ impl Ur10e {
             .sum()
     }
 
-    /// The shoulder's axis above the base's foot (the table top).
+    /// The shoulder's axis above the table top (the world's z = 0).
     pub fn shoulder_height_m(&self) -> f64 {
-        self.dh[0].d_m
+        self.dh[0].d_m + self.base_z_m()
+    }
+
+    /// The same arm with its base's foot (`base_link`) at height `base_z_m` in the world: a
+    /// cell whose table top is not at the base's height plans in the table's frame, the
+    /// world's z = 0 on the table top.
+    pub fn mounted_at(&self, base_z_m: f64) -> Ur10e {
+        let base = Isometry3::translation(0.0, 0.0, base_z_m) * world_from_dh_base();
+        Ur10e {
+            world_from_dh_base: base,
+            dh_base_from_world: base.inverse(),
+            ..*self
+        }
+    }
+
+    /// The height of the base's foot (`base_link`) in the world: 0 unless `mounted_at`.
+    pub fn base_z_m(&self) -> f64 {
+        self.world_from_dh_base.translation.z
     }
 
     /// Upper arm up, forearm forward, tool pointing down over the table (pyUR's start pose

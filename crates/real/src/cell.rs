@@ -41,7 +41,7 @@ const NODE: &str = "/blindgrasp";
 /// The farthest a table or basket corner may be from the base: the UR cell's guard, 3 m
 /// square around the robot (docs/workcell.md).
 const MAX_EXTENT_M: f64 = 1.5;
-/// The farthest a rim or safety plane may be from the table top.
+/// The farthest a rim or safety plane may be from the table top, or the table top from the base.
 const MAX_HEIGHT_M: f64 = 1.0;
 
 /// The longest any wait may be set to: a minute.
@@ -61,8 +61,9 @@ pub struct CellFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Geometry {
-    /// The table top's height in `base_link`. Only 0 is supported: the method plans every
-    /// height from the table top at the base's own height, as the paper's cell stands.
+    /// The table top's height in `base_link`. The method plans every height from the table
+    /// top: off the base's height, it plans in the table's frame, the arm's base that far
+    /// below (or above) it.
     pub table_top_z_m: f64,
     /// The table top's corners (x, y).
     pub table_min_m: [f64; 2],
@@ -90,18 +91,24 @@ impl Geometry {
     }
 
     fn check(&self) -> Result<(), ParamError> {
-        if self.table_top_z_m != 0.0 {
+        if !(-MAX_HEIGHT_M..=MAX_HEIGHT_M).contains(&self.table_top_z_m) {
             return Err(ParamError::new(
                 "geometry.table_top_z_m",
                 format!(
-                    "only 0 is supported (the table top at the base's height), is {}",
+                    "must be within ±{MAX_HEIGHT_M} m of the base, is {}",
                     self.table_top_z_m
                 ),
             ));
         }
         let heights = [
-            ("geometry.basket_rim_z_m", self.basket_rim_z_m),
-            ("geometry.safety_plane_z_m", self.safety_plane_z_m),
+            (
+                "geometry.basket_rim_z_m",
+                self.basket_rim_z_m - self.table_top_z_m,
+            ),
+            (
+                "geometry.safety_plane_z_m",
+                self.safety_plane_z_m - self.table_top_z_m,
+            ),
         ];
         for (field, z_m) in heights {
             if !(-MAX_HEIGHT_M..=MAX_HEIGHT_M).contains(&z_m) {
@@ -276,8 +283,10 @@ impl CellFile {
         };
         calibrated.cell.table = rect(g.table_min_m, g.table_max_m);
         calibrated.cell.basket = rect(g.basket_min_m, g.basket_max_m);
-        calibrated.cell.basket_rim_z_m = g.basket_rim_z_m;
-        calibrated.cell.safety_plane_z_m = g.safety_plane_z_m;
+        // Heights are the table top's from here on (the world's z = 0 on it).
+        calibrated.arm = workcell.arm.mounted_at(-g.table_top_z_m);
+        calibrated.cell.basket_rim_z_m = g.basket_rim_z_m - g.table_top_z_m;
+        calibrated.cell.safety_plane_z_m = g.safety_plane_z_m - g.table_top_z_m;
         calibrated
     }
 
@@ -405,8 +414,13 @@ mod tests {
         assert!(refusal.problem.contains("line 3"), "{refusal}");
         std::fs::remove_file(bad).unwrap();
         assert_eq!(
-            refused("[geometry]\ntable_top_z_m = 0.1\n"),
+            refused("[geometry]\ntable_top_z_m = 1.5\n"),
             "geometry.table_top_z_m"
+        );
+        // The rim's height is the base's: 1.2 m over a table 0.3 m below is beyond a metre.
+        assert_eq!(
+            refused("[geometry]\ntable_top_z_m = -0.3\nbasket_rim_z_m = 0.9\n"),
+            "geometry.basket_rim_z_m"
         );
         assert_eq!(
             refused("[geometry]\nbasket_min_m = [1.2, 0.65]\n"),
@@ -431,5 +445,28 @@ mod tests {
         assert_eq!(calibrated.cell.safety_plane_z_m, 0.01);
         assert_eq!(calibrated.cell.table, workcell.cell.table);
         assert_eq!(calibrated.arm, workcell.arm);
+    }
+
+    #[test]
+    fn a_table_top_below_the_base_is_the_world_s_zero_the_arm_raised_over_it() {
+        let workcell = Workcell::default();
+        let text = "[geometry]\ntable_top_z_m = -0.1\nbasket_rim_z_m = 0.05\n\
+                    safety_plane_z_m = -0.09\n";
+        let calibrated = CellFile::from_toml(text, &workcell)
+            .unwrap()
+            .workcell(&workcell);
+        // Heights are the table top's: the rim 15 cm above it, the safety plane 1 cm.
+        assert!((calibrated.cell.basket_rim_z_m - 0.15).abs() < 1e-12);
+        assert!((calibrated.cell.safety_plane_z_m - 0.01).abs() < 1e-12);
+        let q = blindgrasp_model::ur10e::Ur10e::HOME;
+        let (on_table, on_base) = (calibrated.arm.flange_pose(&q), workcell.arm.flange_pose(&q));
+        let raised = on_table.translation.vector - on_base.translation.vector;
+        assert!((raised - nalgebra::Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-12);
+        assert!(
+            (calibrated.arm.shoulder_height_m() - workcell.arm.shoulder_height_m() - 0.1).abs()
+                < 1e-12
+        );
+        let back = calibrated.arm.inverse_nearest(&on_table, &q).unwrap();
+        assert!(back.distance(&q) < 1e-9, "IK round-trips on the raised arm");
     }
 }

@@ -12,7 +12,7 @@ use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Translation3, Vector3};
 
 use blindgrasp_hardware::tap::Tap;
 use blindgrasp_hardware::{
@@ -646,8 +646,10 @@ impl Robot for RealRobot {
         self.linear_path(target, settings)?;
         let mut pose = self.tcp_pose();
         pose.translation.vector = target.coords;
+        // Our world is the table's frame: `base_link` is where the arm's model stands in it.
+        let in_base_link = Translation3::new(0.0, 0.0, -self.workcell.arm.base_z_m()) * pose;
         let motion = Motion::Linear {
-            target: to_controller(&pose),
+            target: to_controller(&in_base_link),
         };
         self.motion(motion, settings.speed_m_s, settings.accel_m_s2, stop)
     }

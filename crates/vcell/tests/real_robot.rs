@@ -135,3 +135,38 @@ fn a_touch_on_the_skin_stops_the_arm_through_the_network_where_it_stops_in_proce
         in_process.tcp
     );
 }
+
+#[test]
+fn on_a_table_below_the_base_the_host_plans_in_the_table_s_frame_and_the_arm_goes_there() {
+    let defaults = Workcell::default();
+    // The real cell's table top 10 cm below the arm's base; the virtual one's arm stands on its
+    // own base plane, so where its tool ends is where the host's frames sent it.
+    let text = "[geometry]\ntable_top_z_m = -0.1\n";
+    let cell = blindgrasp_real::cell::CellFile::from_toml(text, &defaults).unwrap();
+    let calibrated = Arc::new(cell.workcell(&defaults));
+    let start = tool_down_at(0.0, 0.6, 0.44);
+    let (served, virtual_cell) = serve_whole(start, Vec::new(), 1.0);
+    let mut robot =
+        RealRobot::connect(Arc::clone(&calibrated), served.rtde, Duration::from_secs(5)).unwrap();
+    robot.start_program(served.script).unwrap();
+    // The host reads the arm in the table's frame: 10 cm higher than over the base.
+    let tool_z = robot.tcp_pose().translation.z;
+    assert!((tool_z - 0.54).abs() < 1e-6, "{tool_z}");
+    let target = Point3::new(0.05, 0.65, 0.50);
+    let moved = robot
+        .move_linear(target, LinearMoveSettings::at_speed(0.1), StopWhen::NEVER)
+        .unwrap();
+    assert_eq!(moved.detection, None);
+    let there = virtual_cell
+        .lock()
+        .unwrap()
+        .robot()
+        .tcp_pose()
+        .translation
+        .vector;
+    assert!(
+        (there - nalgebra::Vector3::new(0.05, 0.65, 0.40)).norm() < 1e-4,
+        "the tool at {there:?} in base_link"
+    );
+    assert!((robot.tcp_pose().translation.vector - target.coords).norm() < 1e-4);
+}
