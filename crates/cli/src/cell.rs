@@ -20,7 +20,7 @@ use blindgrasp_real::robot::{RealRobot, SkinStop};
 use blindgrasp_real::rtde_server::Pace;
 use blindgrasp_real::skin::SkinLog;
 use blindgrasp_sim::{SimConfig, SimRobot};
-use blindgrasp_vcell::{Served, Serving, VirtualCell, serve_cell, truth};
+use blindgrasp_vcell::{Served, Serving, SharedCell, VirtualCell, serve_cell, truth};
 
 use crate::recording::CellRecording;
 use crate::{Failure, load_scene, one_line, read_text, stdout_failed};
@@ -86,7 +86,11 @@ pub fn serve(
         truth::write(&truth::of(&robot), path)
             .map_err(|e| Failure::Input(format!("--truth {}: {e}", path.display())))?;
     }
-    serve_cell(VirtualCell::shared(robot), &serving, |served| {
+    let cell = VirtualCell::shared(robot);
+    if let Some(path) = args.truth {
+        write_truth_when_stopped(&cell, path)?;
+    }
+    serve_cell(cell, &serving, |served| {
         if let Some(path) = args.write_cell
             && let Err(e) = write_cell_file(path, &served, workcell, args.ros_master)
         {
@@ -109,6 +113,24 @@ pub fn serve(
             one_line(&e.to_string())
         ))
     })
+}
+
+/// On SIGINT or SIGTERM, the truth written once more (the periodic one may be a second old),
+/// then the process ends.
+fn write_truth_when_stopped(cell: &SharedCell, path: &Path) -> Result<(), Failure> {
+    let (cell, path) = (Arc::clone(cell), path.to_path_buf());
+    ctrlc::set_handler(move || {
+        let truth = truth::of(cell.lock().unwrap_or_else(|p| p.into_inner()).robot());
+        let code = match truth::write(&truth, &path) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: --truth {}: {e}", path.display());
+                1
+            }
+        };
+        std::process::exit(code);
+    })
+    .map_err(|e| Failure::Run(anyhow::anyhow!("--truth: the stop signals: {e}")))
 }
 
 /// The cell file that reaches the devices `served` listens on.

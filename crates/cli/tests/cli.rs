@@ -782,6 +782,25 @@ fn a_lock_stepped_cell_served_from_a_port_base_is_reached_there() {
 }
 
 #[test]
+fn a_served_cell_stopped_by_sigterm_writes_its_truth_and_exits_cleanly() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-term-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (cell, truth) = (dir.join("cell.toml"), dir.join("truth.json"));
+    let mut server = serve_cell(&cell, &["--any-ports", "--truth", truth.to_str().unwrap()]);
+    std::fs::remove_file(&truth).unwrap();
+    let pid = server.0.id().to_string();
+    let killed = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    assert!(killed.success());
+    let status = server.0.wait().unwrap();
+    // Ended by its own handler (a status), not by the signal (none).
+    assert_eq!(status.code(), Some(0), "{status:?}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+    assert_eq!(written["objects"][0]["in_basket"], false);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-serve-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
