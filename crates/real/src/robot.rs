@@ -4,8 +4,10 @@
 //! a `SkinSource`, its touches judged on the host by the simulator's rule (a pad's value above
 //! `workcell.skin.touch_threshold`) and a touch during a watching motion stops it with a stop
 //! order. A protective stop (`safety_status_bits`) ends the motion it stopped, reported as a
-//! force limit at the wrist's force: RTDE does not say why. Not here yet: the recovery of a
-//! protective stop that waits for a person (unlock, re-upload).
+//! force limit at the wrist's force: RTDE does not say why; the backend recovers from it
+//! (unlock, re-upload) only when the cell file allows, else a person does. A recording taps
+//! every sample (`tap_into`); a lock-stepped virtual controller moves its clock only as this
+//! robot reads it (`crate::lock_step`).
 
 use std::io::Write;
 use std::net::{SocketAddr, TcpStream};
