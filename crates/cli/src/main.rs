@@ -1142,8 +1142,9 @@ fn check_scene(workcell: &Workcell, world: &World, path: &Path) -> Result<(), Fa
     );
     for (i, object) in scene.objects.iter().enumerate() {
         let physics = world.object(object);
+        let stance = if object.lying { "long, lying" } else { "tall" };
         say!(
-            "  object[{i}] {:<16} at ({:+.3}, {:+.3}) m, yaw {:+.1}°, {:.3} kg, {:.2} m tall, friction {:.2}",
+            "  object[{i}] {:<16} at ({:+.3}, {:+.3}) m, yaw {:+.1}°, {:.3} kg, {:.2} m {stance}, friction {:.2}",
             object.model.kind.name(),
             object.x_m,
             object.y_m,

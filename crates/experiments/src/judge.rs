@@ -13,6 +13,7 @@ use blindgrasp_hardware::{
     Robot, SkinReading, StopWhen, Workcell, Wrench,
 };
 use blindgrasp_method::{Event, Observer, Phase, TimedEvent};
+use blindgrasp_model::scene::Scene;
 use blindgrasp_sim::SimRobot;
 
 /// An object tilted more than this from upright is lying.
@@ -55,14 +56,21 @@ pub struct Sample {
     pub objects: Vec<ObjectState>,
 }
 
-fn states(robot: &SimRobot) -> Vec<ObjectState> {
+/// Each object's state now; `xy` its base's centre, or for an object placed lying its axis's
+/// middle (its base is then an end), half `lying_half_lengths_m[i]` up its axis.
+fn states(robot: &SimRobot, lying_half_lengths_m: &[Option<f64>]) -> Vec<ObjectState> {
     robot
         .objects()
         .iter()
-        .map(|o| {
+        .zip(lying_half_lengths_m)
+        .map(|(o, half_length_m)| {
             let p = o.pose.translation.vector;
+            let xy = match half_length_m {
+                Some(h) => (o.pose * Point3::new(0.0, 0.0, *h)).xy(),
+                None => Point2::new(p.x, p.y),
+            };
             ObjectState {
-                xy: Point2::new(p.x, p.y),
+                xy,
                 z_m: p.z,
                 lying: o.tilt_rad > LYING_TILT_RAD,
                 in_basket: o.in_basket,
@@ -76,26 +84,38 @@ fn states(robot: &SimRobot) -> Vec<ObjectState> {
 pub struct Watched {
     pub robot: SimRobot,
     pub samples: Vec<Sample>,
+    /// Half the length of each object the scene placed lying (`states`).
+    lying_half_lengths_m: Vec<Option<f64>>,
 }
 
 impl Watched {
-    pub fn new(robot: SimRobot) -> Self {
+    pub fn new(robot: SimRobot, scene: &Scene) -> Self {
+        let lying_half_lengths_m: Vec<Option<f64>> = scene
+            .objects
+            .iter()
+            .map(|o| o.lying.then_some(o.model.height_m / 2.0))
+            .collect();
         let first = Sample {
             time_s: robot.time_s(),
             motion: Motion::Wait,
-            objects: states(&robot),
+            objects: states(&robot, &lying_half_lengths_m),
         };
         Watched {
             robot,
             samples: vec![first],
+            lying_half_lengths_m,
         }
+    }
+
+    fn states(&self) -> Vec<ObjectState> {
+        states(&self.robot, &self.lying_half_lengths_m)
     }
 
     fn sampled<T>(&mut self, motion: Motion, result: T) -> T {
         self.samples.push(Sample {
             time_s: self.robot.time_s(),
             motion,
-            objects: states(&self.robot),
+            objects: self.states(),
         });
         result
     }
@@ -252,7 +272,7 @@ fn between_the_fingers(robot: &SimRobot, objects: &[ObjectState]) -> Option<usiz
 impl Observer<Watched> for Judge {
     fn on_event(&mut self, robot: &Watched, event: &TimedEvent) {
         let t = event.time_s;
-        let now = states(&robot.robot);
+        let now = robot.states();
         match &event.event {
             // Localizing a touch keeps the touch; the scan moving on drops it and the target;
             // grasping and placing keep both.

@@ -44,6 +44,9 @@ pub struct ObjectResult {
     pub x: f64,
     pub y: f64,
     pub yaw_deg: f64,
+    /// Placed lying (said only when it was).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub lying: bool,
     /// A centre estimate was made for it.
     pub found: bool,
     /// When the method first met it: a touched pad's footprint held it, or (without the skin)
@@ -118,6 +121,7 @@ fn as_placed(scene: &Scene) -> Vec<ObjectResult> {
             x: o.x_m,
             y: o.y_m,
             yaw_deg: o.yaw_rad.to_degrees(),
+            lying: o.lying,
             found: false,
             met_s: None,
             in_basket: false,
@@ -213,7 +217,7 @@ pub(crate) fn run_observed<O: Observer<Watched>>(
         Ok(robot) => robot,
         Err(e) => return failed_run(scene, world, method, e.to_string()),
     };
-    let mut watched = Watched::new(robot);
+    let mut watched = Watched::new(robot, scene);
     let mut observers = (Judge::new(objects.len()), observer);
     let log = blindgrasp_method::run(&mut watched, &method.config, &mut observers);
     let judge = observers.0;

@@ -1,6 +1,6 @@
 //! Whole runs of the named methods in the simulated workcell, judged on their results.
 
-use blindgrasp_experiments::judge::Outcome;
+use blindgrasp_experiments::judge::{Cause, Outcome};
 use blindgrasp_experiments::{RunResult, Simulation, run_scene};
 use blindgrasp_method::{Event, Method, RunEnd};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
@@ -723,4 +723,29 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_bas
         Some(Cause::LostFromGripper),
         "{block:?}"
     );
+}
+
+#[test]
+fn a_can_placed_lying_is_judged_where_its_middle_lies_and_not_as_knocked_over() {
+    let can = PlacedObject::at(
+        ObjectModel::ycb(ObjectKind::ChipsCan).expect("a YCB kind"),
+        0.0,
+        0.6,
+        90f64.to_radians(),
+    )
+    .lying();
+    let scene = Scene {
+        objects: vec![can],
+        ..Scene::default()
+    };
+    let result = run(&scene, "map");
+    let object = &result.objects[0];
+    assert!(object.lying);
+    assert_eq!(object.outcome, Outcome::LyingOnTable);
+    // It lay so from the start: nothing knocked it over; no pad met it (the pan passed over).
+    let cause = object.problem.as_ref().map(|p| p.cause);
+    assert_eq!(cause, Some(Cause::NeverTouched));
+    // Its middle, not its base's end 12.5 cm along its axis.
+    let off_m = (object.final_x - 0.0).hypot(object.final_y - 0.6);
+    assert!(off_m < 0.01, "judged {off_m} m from where it lies");
 }

@@ -96,6 +96,16 @@ pub enum Footprint {
     },
 }
 
+impl Footprint {
+    /// The radius of the circle about its centre that holds it.
+    pub fn radius_m(&self) -> f64 {
+        match *self {
+            Footprint::Circle { radius_m } => radius_m,
+            Footprint::Rect { half_x_m, half_y_m } => half_x_m.hypot(half_y_m),
+        }
+    }
+}
+
 /// The outline of a container's body seen from above, in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outline {
@@ -325,10 +335,7 @@ impl ObjectModel {
 
     /// Radius of the smallest circle about the origin that holds the footprint.
     pub fn footprint_radius_m(&self) -> f64 {
-        match self.footprint {
-            Footprint::Circle { radius_m } => radius_m,
-            Footprint::Rect { half_x_m, half_y_m } => half_x_m.hypot(half_y_m),
-        }
+        self.footprint.radius_m()
     }
 }
 

@@ -9,7 +9,7 @@ use nalgebra::{Point2, Rotation2, Vector2};
 use serde::Deserialize;
 
 use crate::geometry::{BASE_RADIUS_M, Cell};
-use crate::objects::{Footprint, ObjectKind, ObjectModel};
+use crate::objects::{Footprint, ObjectKind, ObjectModel, Part};
 use crate::params::short;
 
 /// Horizontal reach of the method's grasps from the base axis: nearer than this the base and
@@ -124,10 +124,13 @@ pub struct PlacedObject {
     /// world's for its kind (`crate::world::World::object`).
     pub mass_kg: Option<f64>,
     pub friction: Option<f64>,
+    /// On its side, its long axis (the standing object's height) along `yaw_rad`, resting on
+    /// the face it stands beside (a bottle's flat side, a box's side, a cylinder's curve).
+    pub lying: bool,
 }
 
 impl PlacedObject {
-    /// `model` at (`x_m`, `y_m`) turned by `yaw_rad`, with the world's physics.
+    /// `model` standing at (`x_m`, `y_m`) turned by `yaw_rad`, with the world's physics.
     pub fn at(model: ObjectModel, x_m: f64, y_m: f64, yaw_rad: f64) -> PlacedObject {
         PlacedObject {
             model,
@@ -136,11 +139,51 @@ impl PlacedObject {
             yaw_rad,
             mass_kg: None,
             friction: None,
+            lying: false,
+        }
+    }
+
+    /// The same, lying.
+    pub fn lying(self) -> PlacedObject {
+        PlacedObject {
+            lying: true,
+            ..self
         }
     }
 
     pub fn centre(&self) -> Point2<f64> {
         Point2::new(self.x_m, self.y_m)
+    }
+
+    /// What it covers of the table, in its frame turned by `yaw_rad`: lying, its height along
+    /// x and across it what was its footprint's x extent.
+    pub fn footprint(&self) -> Footprint {
+        if !self.lying {
+            return self.model.footprint;
+        }
+        let across_m = match self.model.footprint {
+            Footprint::Circle { radius_m } => radius_m,
+            Footprint::Rect { half_x_m, .. } => half_x_m,
+        };
+        Footprint::Rect {
+            half_x_m: self.model.height_m / 2.0,
+            half_y_m: across_m,
+        }
+    }
+
+    /// Lying on its -y side, the height of its frame's origin (the standing object's base
+    /// centre) over the table: how far its parts reach along -y.
+    pub fn lying_rest_height_m(&self) -> f64 {
+        self.model
+            .parts
+            .iter()
+            .map(|part| match *part {
+                Part::Cylinder {
+                    radius_m, base_m, ..
+                } => radius_m - base_m[1],
+                Part::Cuboid { half_m, centre_m } => half_m[1] - centre_m[1],
+            })
+            .fold(0.0, f64::max)
     }
 }
 
@@ -194,6 +237,7 @@ struct ObjectEntry {
     height: Option<f64>,
     mass_kg: Option<f64>,
     friction: Option<f64>,
+    lying: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -365,7 +409,7 @@ impl Scene {
                     ),
                 ));
             }
-            if reach - object.model.footprint_radius_m() < BASE_RADIUS_M {
+            if reach - object.footprint().radius_m() < BASE_RADIUS_M {
                 return Err(SceneError::new(field, "overlaps the robot base"));
             }
         }
@@ -476,6 +520,7 @@ fn placed_object(i: usize, entry: &ObjectEntry) -> Result<PlacedObject, SceneErr
         yaw_rad,
         mass_kg,
         friction,
+        lying: entry.lying.unwrap_or(false),
     })
 }
 
@@ -518,10 +563,13 @@ fn object_entry(object: &PlacedObject) -> String {
         }
         _ => String::new(),
     };
-    let overrides: String = [("mass_kg", object.mass_kg), ("friction", object.friction)]
+    let mut overrides: String = [("mass_kg", object.mass_kg), ("friction", object.friction)]
         .iter()
         .filter_map(|(key, value)| value.map(|v| format!("{key} = {v:?}\n")))
         .collect();
+    if object.lying {
+        overrides.push_str("lying = true\n");
+    }
     format!(
         "\n[[object]]\nkind = \"{}\"\nx = {:?}\ny = {:?}\nyaw_rad = {:?}\n{shape}{overrides}",
         model.kind.name(),
@@ -535,7 +583,7 @@ fn object_entry(object: &PlacedObject) -> String {
 /// or 16 points around a circle.
 fn footprint_outline(object: &PlacedObject) -> Vec<Point2<f64>> {
     let rotation = Rotation2::new(object.yaw_rad);
-    let local: Vec<Vector2<f64>> = match object.model.footprint {
+    let local: Vec<Vector2<f64>> = match object.footprint() {
         Footprint::Circle { radius_m } => (0..16)
             .map(|k| {
                 let a = 2.0 * PI * k as f64 / 16.0;
@@ -559,8 +607,8 @@ fn footprint_outline(object: &PlacedObject) -> Vec<Point2<f64>> {
 /// over their bounding circles: only objects whose x ranges meet are tested, so a table of
 /// objects clear of each other takes O(n log n).
 fn first_overlap(objects: &[PlacedObject]) -> Option<(usize, usize)> {
-    let low = |i: usize| objects[i].x_m - objects[i].model.footprint_radius_m();
-    let high = |i: usize| objects[i].x_m + objects[i].model.footprint_radius_m();
+    let low = |i: usize| objects[i].x_m - objects[i].footprint().radius_m();
+    let high = |i: usize| objects[i].x_m + objects[i].footprint().radius_m();
     let mut order: Vec<usize> = (0..objects.len()).collect();
     order.sort_by(|&a, &b| low(a).total_cmp(&low(b)).then(a.cmp(&b)));
     let mut open: Vec<usize> = Vec::new();
@@ -581,7 +629,7 @@ fn first_overlap(objects: &[PlacedObject]) -> Option<(usize, usize)> {
 /// lies inside it, plus its radius along each axis).
 fn footprints_overlap(a: &PlacedObject, b: &PlacedObject) -> bool {
     if let (Footprint::Circle { radius_m: ra }, Footprint::Circle { radius_m: rb }) =
-        (a.model.footprint, b.model.footprint)
+        (a.footprint(), b.footprint())
     {
         return (a.centre() - b.centre()).norm() < ra + rb;
     }
@@ -598,7 +646,7 @@ fn footprints_overlap(a: &PlacedObject, b: &PlacedObject) -> bool {
     );
     let extent = |o: &PlacedObject, axis: &Vector2<f64>| -> (f64, f64) {
         let centre = o.centre().coords.dot(axis);
-        let half = match o.model.footprint {
+        let half = match o.footprint() {
             Footprint::Circle { radius_m } => radius_m,
             Footprint::Rect { half_x_m, half_y_m } => {
                 let r = Rotation2::new(o.yaw_rad);
@@ -651,8 +699,10 @@ mod tests {
         let text = "seed = 7\ntime_limit_s = 900.5\n[sensors]\nskin_dropout = 0.1\nft_noise_n = 7.2\n\
             [[object]]\nkind = \"bleach_cleanser\"\nx = 0.1\ny = 0.6\nyaw_deg = 0.0\n\
             [[object]]\nkind = \"box\"\nx = -0.2\ny = 0.8\nsize = [0.05, 0.07, 0.2]\nfriction = 0.7\n\
-            [[object]]\nkind = \"cylinder\"\nx = 0.25\ny = 0.9\nradius = 0.04\nheight = 0.19\nmass_kg = 0.5\n";
+            [[object]]\nkind = \"cylinder\"\nx = 0.25\ny = 0.9\nradius = 0.04\nheight = 0.19\nmass_kg = 0.5\n\
+            [[object]]\nkind = \"chips_can\"\nx = -0.2\ny = 0.35\nyaw_deg = 10.0\nlying = true\n";
         let mut scene = Scene::from_toml(text, &cell).expect("a valid scene");
+        assert!(scene.objects[3].lying && !scene.objects[2].lying);
         for k in 0..2000 {
             scene.objects[0].yaw_rad = -PI + k as f64 * 0.003_141_7;
             let again = Scene::from_toml(&scene.to_toml(), &cell).expect("its own file");
@@ -661,6 +711,29 @@ mod tests {
         let both =
             "[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\nyaw_deg = 1.0\nyaw_rad = 0.1\n";
         assert_eq!(error_of(both).field, "object[0].yaw_rad");
+    }
+
+    #[test]
+    fn a_lying_object_covers_its_length_along_its_yaw() {
+        let can = |x: f64, yaw_deg: f64, lying: bool| {
+            format!(
+                "[[object]]\nkind = \"chips_can\"\nx = {x}\ny = 0.6\nyaw_deg = {yaw_deg}\nlying = {lying}\n"
+            )
+        };
+        // 25 cm long along x: at x = 0.33 it reaches past the table's edge at 0.4275; standing,
+        // or lying across x, it does not.
+        assert_eq!(error_of(&can(0.33, 0.0, true)).field, "object[0]");
+        for (yaw_deg, lying) in [(0.0, false), (90.0, true)] {
+            Scene::from_toml(&can(0.33, yaw_deg, lying), &Cell::default()).unwrap();
+        }
+        // Two cans 20 cm apart along x: standing they are clear, lying end to end they overlap.
+        let pair = |lying| format!("{}{}", can(-0.1, 0.0, lying), can(0.1, 0.0, lying));
+        Scene::from_toml(&pair(false), &Cell::default()).unwrap();
+        assert_eq!(error_of(&pair(true)).message, "overlaps object[0]");
+        assert_eq!(
+            error_of("[[object]]\nkind = \"chips_can\"\nx = 0.0\ny = 0.6\nlying = 1\n").field,
+            "object[0].lying"
+        );
     }
 
     fn error_of(text: &str) -> SceneError {

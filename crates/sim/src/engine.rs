@@ -766,16 +766,41 @@ struct ObjectSpec<'a> {
     hooked: bool,
 }
 
+/// Where a scene puts an object's frame (its base's centre, z up the standing object): half a
+/// millimetre over the table, so that it settles onto it.
+fn placed_pose(placed: &blindgrasp_model::scene::PlacedObject) -> Pose {
+    const OVER_TABLE_M: f64 = 0.0005;
+    if !placed.lying {
+        return Pose::new(
+            Vector3::new(placed.x_m, placed.y_m, OVER_TABLE_M),
+            Vector3::z() * placed.yaw_rad,
+        );
+    }
+    // Its height along the yaw, resting on its -y side (a spray bottle's trigger, on +y,
+    // clear of the table): turned about x (z to -y, -y to -z), a quarter turn about z (-y to
+    // x), then the yaw.
+    let turn = |axis: Vector3<f64>, angle: f64| {
+        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+    };
+    let rotation = turn(Vector3::z(), placed.yaw_rad)
+        * turn(Vector3::z(), std::f64::consts::FRAC_PI_2)
+        * turn(Vector3::x(), std::f64::consts::FRAC_PI_2);
+    let along = Vector3::new(placed.yaw_rad.cos(), placed.yaw_rad.sin(), 0.0);
+    let base = Vector3::new(
+        placed.x_m,
+        placed.y_m,
+        placed.lying_rest_height_m() + OVER_TABLE_M,
+    ) - along * (placed.model.height_m / 2.0);
+    Pose::from_parts(nalgebra::Translation3::from(base), rotation)
+}
+
 /// The object's body, its mass laid out as the world says, and its colliders.
 fn insert_object(
     physics: &mut PhysicsWorld,
     object: &ObjectSpec,
 ) -> (RigidBodyHandle, Vec<ColliderHandle>) {
     let placed = object.placed;
-    let pose = Pose::new(
-        Vector3::new(placed.x_m, placed.y_m, 0.0005),
-        Vector3::z() * placed.yaw_rad,
-    );
+    let pose = placed_pose(placed);
     let mut builder = RigidBodyBuilder::dynamic()
         .pose(to_engine_pose(&pose))
         // Squeezed between a finger and the table, an object can be shot out fast enough to

@@ -6,7 +6,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopCause, StopWhen};
 use blindgrasp_model::objects::ObjectKind;
-use blindgrasp_model::scene::{Scene, SensorSettings};
+use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::world::World;
 use blindgrasp_sim::{SimConfig, SimRobot};
@@ -39,6 +39,58 @@ fn each_object_settles_upright_and_stays_put() {
             "{:?} drifted {:.2} mm",
             after.kind,
             drift * 1e3
+        );
+    }
+}
+
+#[test]
+fn each_object_placed_lying_rests_on_its_side_where_the_scene_put_it() {
+    let config = SimConfig {
+        free_space_fast_path: false,
+        ..SimConfig::default()
+    };
+    // Each along its yaw, 16 cm apart across the table.
+    let objects: Vec<PlacedObject> = ObjectKind::YCB
+        .iter()
+        .enumerate()
+        .map(|(i, kind)| {
+            placed(*kind, -0.32 + 0.16 * i as f64, 0.75, 90.0 + 5.0 * i as f64).lying()
+        })
+        .collect();
+    let scene = scene(objects.clone(), NO_NOISE, 1);
+    scene.validate_placement(&lab().cell).unwrap();
+    let mut robot = SimRobot::new(&scene, &lab(), &World::physical(), config, Ur10e::HOME).unwrap();
+    robot.wait(2.0).unwrap();
+    for (placed, after) in objects.iter().zip(robot.objects()) {
+        // Its middle, half its height up its own axis from its frame's origin.
+        let middle = after.pose * nalgebra::Point3::new(0.0, 0.0, placed.model.height_m / 2.0);
+        let off_m = (middle.xy() - placed.centre()).norm();
+        assert!(
+            off_m < 0.01,
+            "{:?} {:.1} mm from where it was put",
+            after.kind,
+            off_m * 1e3
+        );
+        assert!(
+            (after.tilt_rad.to_degrees() - 90.0).abs() < 2.0,
+            "{:?} tilts {:.1}°",
+            after.kind,
+            after.tilt_rad.to_degrees()
+        );
+        // Its axis along the yaw, either way.
+        let axis = after.pose.rotation * nalgebra::Vector3::z();
+        let along = nalgebra::Vector3::new(placed.yaw_rad.cos(), placed.yaw_rad.sin(), 0.0);
+        assert!(
+            axis.dot(&along).abs() > 0.999,
+            "{:?} axis {axis:?}",
+            after.kind
+        );
+        let resting_m = middle.z - placed.lying_rest_height_m();
+        assert!(
+            resting_m.abs() < 0.003,
+            "{:?} {:.1} mm off the table",
+            after.kind,
+            resting_m * 1e3
         );
     }
 }
