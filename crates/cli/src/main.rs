@@ -280,6 +280,10 @@ struct CampaignOptions {
     /// Objects on each of `random`'s tables, 1 to 8 (default 5).
     #[arg(long)]
     objects: Option<usize>,
+    /// Each object of `random`'s tables lying on its side with this chance, 0 to 1 in whole
+    /// percent (default 0).
+    #[arg(long, value_name = "P")]
+    lying: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -664,6 +668,7 @@ fn experiment(
         sensors,
         record,
         objects,
+        lying,
     } = options;
     let record = recording::parse_campaign_request(record.as_deref())?;
     let experiments = match name {
@@ -688,6 +693,28 @@ fn experiment(
                 "--objects is for `experiment random`, not `{other}`"
             )));
         }
+    };
+    let lying_percent = match (lying, name) {
+        (None, _) => 0,
+        (Some(p), "random")
+            if (0.0..=1.0).contains(&p) && ((p * 100.0).round() - p * 100.0).abs() < 1e-9 =>
+        {
+            (p * 100.0).round() as u32
+        }
+        (Some(p), "random") => {
+            return Err(Failure::Input(format!(
+                "--lying {p}: a chance from 0 to 1 in whole percent (0.3, not 0.333)"
+            )));
+        }
+        (Some(_), other) => {
+            return Err(Failure::Input(format!(
+                "--lying is for `experiment random`, not `{other}`"
+            )));
+        }
+    };
+    let random_tables = random_tables::Tables {
+        objects: random_objects,
+        lying_percent,
     };
     let shard = shard.as_deref().map(parse_shard).transpose()?;
     if reps == Some(0) || jobs == Some(0) {
@@ -724,7 +751,7 @@ fn experiment(
         jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out,
         max_runs: None,
-        random_objects,
+        random_tables,
         simulation: simulation.clone(),
     };
     let planned = campaign.plan().len() as u64;
@@ -825,7 +852,7 @@ fn sensitivity(
                 jobs,
                 out: out.join(name.as_str()).join(variant.folder()),
                 max_runs: None,
-                random_objects: random_tables::DEFAULT_OBJECTS,
+                random_tables: random_tables::Tables::DEFAULT,
                 simulation: Simulation::new(workcell, variant.world.clone()),
             };
             campaigns.push((name.as_str(), variant, campaign));

@@ -17,7 +17,6 @@ use std::time::Instant;
 use blindgrasp_experiments::Simulation;
 use blindgrasp_experiments::campaign::{Campaign, Sensors};
 use blindgrasp_experiments::protocol::Experiment;
-use blindgrasp_experiments::random_tables::DEFAULT_OBJECTS;
 use blindgrasp_experiments::records::{RunRecord, Runs};
 use blindgrasp_experiments::summary::summarize;
 use blindgrasp_method::Method;
@@ -45,7 +44,7 @@ fn campaign(method: &Method, experiments: &[Experiment], reps: usize, fast: bool
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
         out,
         max_runs: None,
-        random_objects: DEFAULT_OBJECTS,
+        random_tables: blindgrasp_experiments::random_tables::Tables::DEFAULT,
         simulation,
     }
 }

@@ -39,8 +39,8 @@ pub struct Campaign {
     pub out: PathBuf,
     /// Stop after starting this many runs (the rest stay for the next invocation).
     pub max_runs: Option<usize>,
-    /// Objects on each of `random`'s tables.
-    pub random_objects: usize,
+    /// Which of `random`'s tables.
+    pub random_tables: random_tables::Tables,
     /// The cell every run stands in: the workcell (built once) and the world's physics.
     pub simulation: Simulation,
 }
@@ -143,7 +143,7 @@ impl Campaign {
             let mut all = match experiment {
                 Experiment::Random => random_tables::settings(
                     &self.simulation.workcell.cell,
-                    self.random_objects,
+                    self.random_tables,
                     random_tables::TABLES,
                 ),
                 paper => settings(paper),
@@ -403,7 +403,7 @@ mod tests {
             jobs: 2,
             out: dir.to_path_buf(),
             max_runs,
-            random_objects: random_tables::DEFAULT_OBJECTS,
+            random_tables: random_tables::Tables::DEFAULT,
             simulation: Simulation::new(&Arc::new(Workcell::default()), World::physical()),
         }
     }
@@ -592,7 +592,10 @@ mod tests {
     fn random_tables_are_planned_with_the_campaigns_object_count() {
         let dir = temp("random-plan");
         let random = Campaign {
-            random_objects: 7,
+            random_tables: random_tables::Tables {
+                objects: 7,
+                lying_percent: 0,
+            },
             ..campaign(&dir, vec![Experiment::Random], None)
         };
         let plan = random.plan();

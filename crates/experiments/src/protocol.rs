@@ -108,6 +108,9 @@ pub struct Placement {
     /// A generated object's size: a box's sides, a cylinder's diameter (twice) and height;
     /// `None` for a YCB object.
     pub size_m: Option<[f64; 3]>,
+    /// On its side (`PlacedObject::lying`); said only when so.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub lying: bool,
 }
 
 impl Placement {
@@ -160,6 +163,7 @@ pub fn settings(experiment: Experiment) -> Vec<Setting> {
         y_m,
         yaw_deg,
         size_m: None,
+        lying: false,
     };
     let short = |kind: ObjectKind| kind.name();
     match experiment {
@@ -341,12 +345,13 @@ pub fn scene_of(setting: &Setting, repetition: usize) -> Scene {
             .objects
             .iter()
             .map(|p| {
-                PlacedObject::at(
+                let placed = PlacedObject::at(
                     p.model(),
                     p.x_m + JITTER_POSITION_M * unit(),
                     p.y_m + JITTER_POSITION_M * unit(),
                     (p.yaw_deg + JITTER_YAW_DEG * unit()).to_radians(),
-                )
+                );
+                if p.lying { placed.lying() } else { placed }
             })
             .collect(),
         ..Scene::default()

@@ -6,10 +6,12 @@
 //! tables.
 
 use blindgrasp_model::geometry::Cell;
-use blindgrasp_model::objects::ObjectKind;
-use blindgrasp_model::scene::{MAX_REACH_M, MIN_REACH_M, Scene};
+use blindgrasp_model::objects::{Footprint, ObjectKind, ObjectModel};
+use blindgrasp_model::scene::{MAX_REACH_M, MIN_REACH_M, PlacedObject, Scene};
 
-use crate::protocol::{Experiment, JITTER_POSITION_M, MethodRole, Placement, Setting};
+use crate::protocol::{
+    Experiment, JITTER_POSITION_M, JITTER_YAW_DEG, MethodRole, Placement, Setting,
+};
 
 /// Tables per object count: 200 runs of one repetition, the fewest that put a 97 % success
 /// rate's 95 % interval within ±2.5 points.
@@ -29,33 +31,73 @@ const HEIGHT_M: (f64, f64) = (0.191, 0.270);
 /// Poses tried for one object before the table is drawn again from the start.
 const TRIES_PER_OBJECT: usize = 1_000;
 
-/// The first `tables` tables of `objects` objects on `cell`'s table.
-pub fn settings(cell: &Cell, objects: usize, tables: usize) -> Vec<Setting> {
-    (0..tables)
+/// Which random tables: how many objects, and each object's chance of lying on its side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tables {
+    pub objects: usize,
+    /// In whole percent, as the setting ids say it.
+    pub lying_percent: u32,
+}
+
+impl Tables {
+    pub const DEFAULT: Tables = Tables {
+        objects: DEFAULT_OBJECTS,
+        lying_percent: 0,
+    };
+
+    /// The tables' part of a setting id: `n5`, or `n5-lying30` with lying objects.
+    pub fn name(&self) -> String {
+        match self.lying_percent {
+            0 => format!("n{}", self.objects),
+            p => format!("n{}-lying{p}", self.objects),
+        }
+    }
+}
+
+/// The first `count` tables of `tables` on `cell`'s table.
+pub fn settings(cell: &Cell, tables: Tables, count: usize) -> Vec<Setting> {
+    (0..count)
         .map(|index| Setting {
             experiment: Experiment::Random,
-            id: format!("n{objects}/{index:03}"),
+            id: format!("{}/{index:03}", tables.name()),
             method: MethodRole::Chosen,
-            objects: table(cell, objects, index),
+            objects: table(cell, tables, index),
         })
         .collect()
 }
 
-/// The object count of a setting id (`n5/017` → 5).
-pub fn object_count(id: &str) -> Option<usize> {
-    id.strip_prefix('n')?.split('/').next()?.parse().ok()
+/// The tables of a setting id (`n5/017`: 5 objects; `n5-lying30/017`: 5, each lying with a
+/// chance of 30 %).
+pub fn tables_of(id: &str) -> Option<Tables> {
+    let name = id.strip_prefix('n')?.split('/').next()?;
+    let (objects, lying) = match name.split_once("-lying") {
+        Some((objects, percent)) => (objects, percent.parse().ok()?),
+        None => (name, 0),
+    };
+    Some(Tables {
+        objects: objects.parse().ok()?,
+        lying_percent: lying,
+    })
 }
 
-/// Table `index` of `objects` objects: every pose valid on `cell` with the repetitions'
-/// jitter added, clear of the base and of each other.
-fn table(cell: &Cell, objects: usize, index: usize) -> Vec<Placement> {
-    let key = format!("random/n{objects}/{index}");
+/// The object count of a setting id.
+pub fn object_count(id: &str) -> Option<usize> {
+    tables_of(id).map(|t| t.objects)
+}
+
+/// Table `index` of `tables`: every pose valid on `cell` with the repetitions' jitter added,
+/// clear of the base and of each other. Without lying objects, the same draws as before
+/// lying ones existed.
+fn table(cell: &Cell, tables: Tables, index: usize) -> Vec<Placement> {
+    let key = format!("random/{}/{index}", tables.name());
     let mut draw = Draw(blindgrasp_model::fnv1a_64(key.bytes()));
+    let objects = tables.objects;
+    let lying = f64::from(tables.lying_percent) / 100.0;
     loop {
         let mut placed: Vec<Placement> = Vec::with_capacity(objects);
         while placed.len() < objects {
             let Some(next) = (0..TRIES_PER_OBJECT)
-                .map(|_| draw.object(cell))
+                .map(|_| draw.object(cell, lying))
                 .find(|p| fits(cell, &placed, p))
             else {
                 break;
@@ -87,16 +129,61 @@ fn fits(cell: &Cell, placed: &[Placement], candidate: &Placement) -> bool {
         },
         ..*cell
     };
-    let scene = Scene {
-        objects: vec![blindgrasp_model::scene::PlacedObject::at(
-            candidate.model(),
-            candidate.x_m,
-            candidate.y_m,
-            candidate.yaw_deg.to_radians(),
-        )],
+    let as_placed = |p: &Placement| {
+        let object = PlacedObject::at(p.model(), p.x_m, p.y_m, p.yaw_deg.to_radians());
+        if p.lying { object.lying() } else { object }
+    };
+    let alone = Scene {
+        objects: vec![as_placed(candidate)],
         ..Scene::default()
     };
-    scene.validate_placement(&inner).is_ok()
+    if alone.validate_placement(&inner).is_err() {
+        return false;
+    }
+    // A lying object is longer than the centres' distance: its footprint is checked too,
+    // grown by what the jitter may move it (the table's edge is checked above).
+    let anywhere = Cell {
+        table: blindgrasp_model::geometry::Rect {
+            min: cell.table.min - nalgebra::Vector2::repeat(1.0),
+            max: cell.table.max + nalgebra::Vector2::repeat(1.0),
+        },
+        ..*cell
+    };
+    placed
+        .iter()
+        .filter(|p| p.lying || candidate.lying)
+        .all(|p| {
+            let pair = Scene {
+                objects: vec![
+                    jitter_bound(&as_placed(p)),
+                    jitter_bound(&as_placed(candidate)),
+                ],
+                ..Scene::default()
+            };
+            pair.validate_placement(&anywhere).is_ok()
+        })
+}
+
+/// A box over `object`'s footprint, grown by the farthest the repetitions' jitter moves any
+/// of its edges: the shift, and the yaw's turn at its farthest corner.
+fn jitter_bound(object: &PlacedObject) -> PlacedObject {
+    let (half_x_m, half_y_m) = match object.footprint() {
+        Footprint::Circle { radius_m } => (radius_m, radius_m),
+        Footprint::Rect { half_x_m, half_y_m } => (half_x_m, half_y_m),
+    };
+    let turn_m = half_x_m.hypot(half_y_m) * JITTER_YAW_DEG.to_radians();
+    let grow_m = JITTER_POSITION_M * std::f64::consts::SQRT_2 + turn_m;
+    let size = [
+        2.0 * (half_x_m + grow_m),
+        2.0 * (half_y_m + grow_m),
+        object.model.height_m,
+    ];
+    PlacedObject::at(
+        ObjectModel::cuboid(size),
+        object.x_m,
+        object.y_m,
+        object.yaw_rad,
+    )
 }
 
 /// A seeded stream of the tables' draws (64-bit LCG, the top 53 bits).
@@ -115,8 +202,9 @@ impl Draw {
         low + (high - low) * self.unit()
     }
 
-    /// An object of any kind anywhere over the table, at any yaw.
-    fn object(&mut self, cell: &Cell) -> Placement {
+    /// An object of any kind anywhere over the table, at any yaw, lying with the chance
+    /// `lying` (drawn only when there is one, so tables without keep their draws).
+    fn object(&mut self, cell: &Cell, lying: f64) -> Placement {
         // Every kind alike: the five YCB objects, a box and a cylinder.
         let kinds = ObjectKind::ALL;
         let kind = kinds[((self.unit() * kinds.len() as f64) as usize).min(kinds.len() - 1)];
@@ -138,6 +226,7 @@ impl Draw {
             y_m: self.between((cell.table.min.y, cell.table.max.y)),
             yaw_deg: self.between((-180.0, 180.0)),
             size_m,
+            lying: lying > 0.0 && self.unit() < lying,
         }
     }
 }
@@ -151,8 +240,25 @@ mod tests {
     fn every_table_is_valid_with_its_jitter_and_drawn_the_same_every_time() {
         let cell = Cell::default();
         for objects in [1, DEFAULT_OBJECTS, MAX_OBJECTS] {
-            let tables = settings(&cell, objects, 40);
-            assert_eq!(tables, settings(&cell, objects, 40));
+            let tables = settings(
+                &cell,
+                Tables {
+                    objects,
+                    lying_percent: 0,
+                },
+                40,
+            );
+            assert_eq!(
+                tables,
+                settings(
+                    &cell,
+                    Tables {
+                        objects,
+                        lying_percent: 0
+                    },
+                    40
+                )
+            );
             for setting in &tables {
                 assert_eq!(setting.objects.len(), objects);
                 assert_eq!(object_count(&setting.id), Some(objects));
@@ -173,7 +279,7 @@ mod tests {
     #[test]
     fn the_tables_hold_every_kind_and_generated_sizes_of_the_ycb_range() {
         let cell = Cell::default();
-        let tables = settings(&cell, DEFAULT_OBJECTS, TABLES);
+        let tables = settings(&cell, Tables::DEFAULT, TABLES);
         let objects: Vec<&Placement> = tables.iter().flat_map(|s| &s.objects).collect();
         for kind in ObjectKind::ALL {
             let count = objects.iter().filter(|p| p.kind == kind).count();
@@ -190,5 +296,40 @@ mod tests {
         let reaches: Vec<f64> = objects.iter().map(|p| p.x_m.hypot(p.y_m)).collect();
         assert!(xs.iter().any(|&x| x < -0.3) && xs.iter().any(|&x| x > 0.3));
         assert!(reaches.iter().any(|&r| r < 0.35) && reaches.iter().any(|&r| r > 1.0));
+    }
+
+    #[test]
+    fn lying_tables_hold_lying_objects_clear_of_each_other_and_leave_the_others_as_they_were() {
+        let cell = Cell::default();
+        let plain = settings(&cell, Tables::DEFAULT, 20);
+        // The tables without lying objects are drawn as they were before there were any.
+        assert_eq!(plain[17].id, "n5/017");
+        let lying = Tables {
+            objects: DEFAULT_OBJECTS,
+            lying_percent: 30,
+        };
+        let tables = settings(&cell, lying, TABLES);
+        assert_eq!(tables[17].id, "n5-lying30/017");
+        assert_eq!(tables_of(&tables[17].id), Some(lying));
+        assert_eq!(tables_of("n5/017"), Some(Tables::DEFAULT));
+        let crowded = Tables {
+            objects: MAX_OBJECTS,
+            ..lying
+        };
+        let tables: Vec<Setting> = tables
+            .into_iter()
+            .chain(settings(&cell, crowded, TABLES))
+            .collect();
+        let (mut lying_count, mut all) = (0, 0);
+        for setting in &tables {
+            for repetition in 0..3 {
+                let scene = scene_of(setting, repetition);
+                assert_eq!(scene.validate_placement(&cell), Ok(()), "{}", setting.id);
+            }
+            lying_count += setting.objects.iter().filter(|p| p.lying).count();
+            all += setting.objects.len();
+        }
+        let share = lying_count as f64 / all as f64;
+        assert!((0.2..0.4).contains(&share), "{lying_count} of {all} lying");
     }
 }

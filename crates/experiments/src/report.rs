@@ -227,10 +227,21 @@ fn random_tables(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>)
         md,
         "\n## Random tables (ours: `experiment random`)\n\n| objects | placed (95 % interval) | pushed in | tables | failed runs | time (s) |\n|---|---|---|---|---|---|"
     );
-    for (count, g) in &random.by_object_count {
+    let rows = random
+        .by_object_count
+        .iter()
+        .map(|(count, g)| (count.to_string(), g))
+        .chain(random.by_lying_tables.iter().map(|(name, g)| {
+            let t = crate::random_tables::tables_of(&format!("{name}/")).expect("a tables' name");
+            (
+                format!("{}, each lying at {} %", t.objects, t.lying_percent),
+                g,
+            )
+        }));
+    for (tables, g) in rows {
         let _ = writeln!(
             md,
-            "| {count} | {:.1} % ({:.1}–{:.1} %) | {} | {} | {} | {} |",
+            "| {tables} | {:.1} % ({:.1}–{:.1} %) | {} | {} | {} | {} |",
             100.0 * g.success.rate,
             100.0 * g.success.low_95,
             100.0 * g.success.high_95,

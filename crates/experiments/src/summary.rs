@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::protocol::Experiment;
-use crate::random_tables::object_count;
+use crate::random_tables::tables_of;
 use crate::records::{ObjectView, RunRecord};
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -169,6 +169,9 @@ pub struct ExperimentSummary {
     /// settings each hold one count).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub by_object_count: BTreeMap<usize, Group>,
+    /// `random`'s tables with lying objects, by their name (`n5-lying30`).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub by_lying_tables: BTreeMap<String, Group>,
 }
 
 fn group(records: &[&RunRecord]) -> Group {
@@ -230,10 +233,15 @@ pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
                 by_setting.entry(run.setting.clone()).or_default().push(run);
             }
             let mut by_count: BTreeMap<usize, Vec<&RunRecord>> = BTreeMap::new();
+            let mut by_lying: BTreeMap<String, Vec<&RunRecord>> = BTreeMap::new();
             if name == Experiment::Random.name() {
                 for run in &runs {
-                    if let Some(count) = object_count(&run.setting) {
-                        by_count.entry(count).or_default().push(run);
+                    match tables_of(&run.setting) {
+                        Some(t) if t.lying_percent == 0 => {
+                            by_count.entry(t.objects).or_default().push(run);
+                        }
+                        Some(t) => by_lying.entry(t.name()).or_default().push(run),
+                        None => {}
                     }
                 }
             }
@@ -246,6 +254,10 @@ pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
                 by_object_count: by_count
                     .into_iter()
                     .map(|(count, runs)| (count, group(&runs)))
+                    .collect(),
+                by_lying_tables: by_lying
+                    .into_iter()
+                    .map(|(name, runs)| (name, group(&runs)))
                     .collect(),
             };
             (name, summary)

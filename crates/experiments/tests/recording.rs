@@ -314,7 +314,7 @@ fn recorded_shape_campaign(method: &str) -> (Vec<String>, Vec<String>) {
         jobs: 2,
         out: dir.clone(),
         max_runs: Some(2),
-        random_objects: blindgrasp_experiments::random_tables::DEFAULT_OBJECTS,
+        random_tables: blindgrasp_experiments::random_tables::Tables::DEFAULT,
         simulation: simulation.clone(),
     };
     let recorder = CampaignRecorder::new(&recordings, Keep::Failures, &simulation);
