@@ -325,6 +325,7 @@ pub fn run_on_cell(
         None => None,
     };
     let log = blindgrasp_method::run(&mut robot, &method.config, &mut (&mut live, &mut taps));
+    robot.end_tap();
     if let (Some(dir), Some(taps)) = (options.out, taps) {
         write_run(dir, &log, method, &cell, live.failed)?;
         let notes = taps.finish(robot.time_s(), &log, method, cell.to_toml())?;

@@ -273,6 +273,14 @@ impl RealRobot {
         self.tapped = Some(tapped);
     }
 
+    /// The tap of `tap_into` hears nothing more: its files can be closed, each holding the
+    /// same samples.
+    pub fn end_tap(&mut self) {
+        if let Some(tapped) = self.tapped.take() {
+            lock(&tapped).end();
+        }
+    }
+
     /// The same robot allowed to recover from a protective stop itself: the dashboard at
     /// `dashboard` unlocks it and closes its popup, and our program is uploaded again to
     /// `script`. Without it a protective stop is an error: a person unlocks it on the pendant.

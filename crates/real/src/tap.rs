@@ -17,6 +17,8 @@ use crate::rtde_client::Sample;
 /// What the host last heard of the cell, and where it goes.
 pub struct Tapped {
     tap: Box<dyn Tap>,
+    /// Ended: later samples go nowhere.
+    ended: bool,
     time_s: f64,
     joints: Joints,
     finger_openings_m: [f64; 2],
@@ -28,6 +30,7 @@ impl Tapped {
     pub fn shared(tap: Box<dyn Tap>, joints: Joints, gripper_width_m: f64) -> SharedTap {
         let mut tapped = Tapped {
             tap,
+            ended: false,
             time_s: f64::NAN,
             joints,
             finger_openings_m: [0.0; 2],
@@ -41,8 +44,16 @@ impl Tapped {
         self.finger_openings_m = [width_m / 2.0; 2];
     }
 
+    /// No sample goes to the tap from now on.
+    pub fn end(&mut self) {
+        self.ended = true;
+    }
+
     /// A controller sample of `recipe`: the wrist's wrench to the tap, its time and joints kept.
     pub fn controller_sample(&mut self, recipe: &Recipe, sample: &Sample) {
+        if self.ended {
+            return;
+        }
         self.time_s = sample.time_s;
         if let Some(Value::Vector6d(q)) = recipe.value(sample, "actual_q") {
             self.joints = Joints(q);
@@ -53,7 +64,7 @@ impl Tapped {
 
     /// A skin sample's `pressures`, judged with `threshold`, at the controller's newest time.
     pub fn skin_sample(&mut self, pressures: &[f32], threshold: f64) {
-        if self.time_s.is_nan() {
+        if self.ended || self.time_s.is_nan() {
             return;
         }
         let reading = skin_reading(pressures, threshold, self.time_s);
