@@ -284,6 +284,9 @@ struct CampaignOptions {
     /// percent (default 0).
     #[arg(long, value_name = "P")]
     lying: Option<f64>,
+    /// `random`'s objects all beside the base: centres 0.25 to 0.32 m from its axis.
+    #[arg(long)]
+    near_base: bool,
 }
 
 #[derive(clap::Args)]
@@ -669,6 +672,7 @@ fn experiment(
         record,
         objects,
         lying,
+        near_base,
     } = options;
     let record = recording::parse_campaign_request(record.as_deref())?;
     let experiments = match name {
@@ -712,9 +716,15 @@ fn experiment(
             )));
         }
     };
+    if near_base && name != "random" {
+        return Err(Failure::Input(format!(
+            "--near-base is for `experiment random`, not `{name}`"
+        )));
+    }
     let random_tables = random_tables::Tables {
         objects: random_objects,
         lying_percent,
+        near_base,
     };
     let shard = shard.as_deref().map(parse_shard).transpose()?;
     if reps == Some(0) || jobs == Some(0) {

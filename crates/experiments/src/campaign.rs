@@ -594,7 +594,7 @@ mod tests {
         let random = Campaign {
             random_tables: random_tables::Tables {
                 objects: 7,
-                lying_percent: 0,
+                ..random_tables::Tables::DEFAULT
             },
             ..campaign(&dir, vec![Experiment::Random], None)
         };

@@ -31,26 +31,49 @@ const HEIGHT_M: (f64, f64) = (0.191, 0.270);
 /// Poses tried for one object before the table is drawn again from the start.
 const TRIES_PER_OBJECT: usize = 1_000;
 
-/// Which random tables: how many objects, and each object's chance of lying on its side.
+/// Which random tables: how many objects, each one's chance of lying on its side, and
+/// whether they all stand beside the base.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tables {
     pub objects: usize,
     /// In whole percent, as the setting ids say it.
     pub lying_percent: u32,
+    /// Every centre within [`MIN_REACH_M`]..[`NEAR_BASE_REACH_M`] of the base's axis.
+    pub near_base: bool,
 }
+
+/// The farthest a near-base table's centre is from the base's axis: the ring where the
+/// scene's reach begins, up to the paper's position grid's nearest row (y = 0.30 m).
+pub const NEAR_BASE_REACH_M: f64 = 0.32;
 
 impl Tables {
     pub const DEFAULT: Tables = Tables {
         objects: DEFAULT_OBJECTS,
         lying_percent: 0,
+        near_base: false,
     };
 
-    /// The tables' part of a setting id: `n5`, or `n5-lying30` with lying objects.
+    /// The tables' part of a setting id: `n5`; `n5-lying30` with lying objects; `n2-near`
+    /// beside the base.
     pub fn name(&self) -> String {
-        match self.lying_percent {
-            0 => format!("n{}", self.objects),
-            p => format!("n{}-lying{p}", self.objects),
+        let mut name = format!("n{}", self.objects);
+        if self.lying_percent > 0 {
+            name.push_str(&format!("-lying{}", self.lying_percent));
         }
+        if self.near_base {
+            name.push_str("-near");
+        }
+        name
+    }
+
+    /// The reach its centres are drawn in, from the base's axis.
+    fn reach_m(&self) -> (f64, f64) {
+        let farthest_m = if self.near_base {
+            NEAR_BASE_REACH_M
+        } else {
+            MAX_REACH_M
+        };
+        (MIN_REACH_M, farthest_m)
     }
 }
 
@@ -70,6 +93,10 @@ pub fn settings(cell: &Cell, tables: Tables, count: usize) -> Vec<Setting> {
 /// chance of 30 %).
 pub fn tables_of(id: &str) -> Option<Tables> {
     let name = id.strip_prefix('n')?.split('/').next()?;
+    let (name, near_base) = match name.strip_suffix("-near") {
+        Some(rest) => (rest, true),
+        None => (name, false),
+    };
     let (objects, lying) = match name.split_once("-lying") {
         Some((objects, percent)) => (objects, percent.parse().ok()?),
         None => (name, 0),
@@ -77,6 +104,7 @@ pub fn tables_of(id: &str) -> Option<Tables> {
     Some(Tables {
         objects: objects.parse().ok()?,
         lying_percent: lying,
+        near_base,
     })
 }
 
@@ -98,7 +126,7 @@ fn table(cell: &Cell, tables: Tables, index: usize) -> Vec<Placement> {
         while placed.len() < objects {
             let Some(next) = (0..TRIES_PER_OBJECT)
                 .map(|_| draw.object(cell, lying))
-                .find(|p| fits(cell, &placed, p))
+                .find(|p| fits(cell, tables, &placed, p))
             else {
                 break;
             };
@@ -112,13 +140,14 @@ fn table(cell: &Cell, tables: Tables, index: usize) -> Vec<Placement> {
 
 /// Whether `candidate` joins `placed` clear of them, and stays valid wherever the jitter puts
 /// it: checked a jitter's width inside the reach and the table.
-fn fits(cell: &Cell, placed: &[Placement], candidate: &Placement) -> bool {
+fn fits(cell: &Cell, tables: Tables, placed: &[Placement], candidate: &Placement) -> bool {
     let apart = placed
         .iter()
         .all(|p| (p.x_m - candidate.x_m).hypot(p.y_m - candidate.y_m) >= MIN_CENTRE_DISTANCE_M);
     let reach = candidate.x_m.hypot(candidate.y_m);
     let margin = 2.0 * JITTER_POSITION_M;
-    let within = (MIN_REACH_M + margin..=MAX_REACH_M - margin).contains(&reach);
+    let (nearest_m, farthest_m) = tables.reach_m();
+    let within = (nearest_m + margin..=farthest_m - margin).contains(&reach);
     if !(apart && within) {
         return false;
     }
@@ -240,25 +269,12 @@ mod tests {
     fn every_table_is_valid_with_its_jitter_and_drawn_the_same_every_time() {
         let cell = Cell::default();
         for objects in [1, DEFAULT_OBJECTS, MAX_OBJECTS] {
-            let tables = settings(
-                &cell,
-                Tables {
-                    objects,
-                    lying_percent: 0,
-                },
-                40,
-            );
-            assert_eq!(
-                tables,
-                settings(
-                    &cell,
-                    Tables {
-                        objects,
-                        lying_percent: 0
-                    },
-                    40
-                )
-            );
+            let these = Tables {
+                objects,
+                ..Tables::DEFAULT
+            };
+            let tables = settings(&cell, these, 40);
+            assert_eq!(tables, settings(&cell, these, 40));
             for setting in &tables {
                 assert_eq!(setting.objects.len(), objects);
                 assert_eq!(object_count(&setting.id), Some(objects));
@@ -307,6 +323,7 @@ mod tests {
         let lying = Tables {
             objects: DEFAULT_OBJECTS,
             lying_percent: 30,
+            near_base: false,
         };
         let tables = settings(&cell, lying, TABLES);
         assert_eq!(tables[17].id, "n5-lying30/017");
@@ -316,9 +333,15 @@ mod tests {
             objects: MAX_OBJECTS,
             ..lying
         };
+        let near = Tables {
+            objects: 2,
+            near_base: true,
+            ..lying
+        };
         let tables: Vec<Setting> = tables
             .into_iter()
             .chain(settings(&cell, crowded, TABLES))
+            .chain(settings(&cell, near, TABLES))
             .collect();
         let (mut lying_count, mut all) = (0, 0);
         for setting in &tables {
@@ -331,5 +354,31 @@ mod tests {
         }
         let share = lying_count as f64 / all as f64;
         assert!((0.2..0.4).contains(&share), "{lying_count} of {all} lying");
+    }
+
+    #[test]
+    fn near_base_tables_stand_their_objects_beside_the_base() {
+        let cell = Cell::default();
+        let near = Tables {
+            objects: 3,
+            near_base: true,
+            ..Tables::DEFAULT
+        };
+        let tables = settings(&cell, near, TABLES);
+        assert_eq!(tables[3].id, "n3-near/003");
+        assert_eq!(tables_of(&tables[3].id), Some(near));
+        for setting in &tables {
+            for repetition in 0..3 {
+                let scene = scene_of(setting, repetition);
+                assert_eq!(scene.validate_placement(&cell), Ok(()), "{}", setting.id);
+                for object in &scene.objects {
+                    let reach = object.x_m.hypot(object.y_m);
+                    assert!(
+                        (MIN_REACH_M..=NEAR_BASE_REACH_M).contains(&reach),
+                        "{reach}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -231,13 +231,12 @@ fn random_tables(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>)
         .by_object_count
         .iter()
         .map(|(count, g)| (count.to_string(), g))
-        .chain(random.by_lying_tables.iter().map(|(name, g)| {
-            let t = crate::random_tables::tables_of(&format!("{name}/")).expect("a tables' name");
-            (
-                format!("{}, each lying at {} %", t.objects, t.lying_percent),
-                g,
-            )
-        }));
+        .chain(
+            random
+                .by_variant
+                .iter()
+                .map(|(name, g)| (variant_label(name), g)),
+        );
     for (tables, g) in rows {
         let _ = writeln!(
             md,
@@ -251,6 +250,21 @@ fn random_tables(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>)
             mean_time(g)
         );
     }
+}
+
+/// `n5-lying30-near` as a row's first cell: `5, each lying at 30 %, beside the base`.
+fn variant_label(name: &str) -> String {
+    let Some(t) = crate::random_tables::tables_of(&format!("{name}/")) else {
+        return name.to_string();
+    };
+    let mut label = t.objects.to_string();
+    if t.lying_percent > 0 {
+        label.push_str(&format!(", each lying at {} %", t.lying_percent));
+    }
+    if t.near_base {
+        label.push_str(", beside the base");
+    }
+    label
 }
 
 fn lost_objects(md: &mut String, summary: &BTreeMap<String, ExperimentSummary>) {

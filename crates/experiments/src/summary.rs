@@ -169,9 +169,10 @@ pub struct ExperimentSummary {
     /// settings each hold one count).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub by_object_count: BTreeMap<usize, Group>,
-    /// `random`'s tables with lying objects, by their name (`n5-lying30`).
+    /// `random`'s other tables (lying objects, beside the base), by their name
+    /// (`n5-lying30`, `n2-near`).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub by_lying_tables: BTreeMap<String, Group>,
+    pub by_variant: BTreeMap<String, Group>,
 }
 
 fn group(records: &[&RunRecord]) -> Group {
@@ -233,14 +234,14 @@ pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
                 by_setting.entry(run.setting.clone()).or_default().push(run);
             }
             let mut by_count: BTreeMap<usize, Vec<&RunRecord>> = BTreeMap::new();
-            let mut by_lying: BTreeMap<String, Vec<&RunRecord>> = BTreeMap::new();
+            let mut by_variant: BTreeMap<String, Vec<&RunRecord>> = BTreeMap::new();
             if name == Experiment::Random.name() {
                 for run in &runs {
                     match tables_of(&run.setting) {
-                        Some(t) if t.lying_percent == 0 => {
+                        Some(t) if t.lying_percent == 0 && !t.near_base => {
                             by_count.entry(t.objects).or_default().push(run);
                         }
-                        Some(t) => by_lying.entry(t.name()).or_default().push(run),
+                        Some(t) => by_variant.entry(t.name()).or_default().push(run),
                         None => {}
                     }
                 }
@@ -255,7 +256,7 @@ pub fn summarize(records: &[RunRecord]) -> BTreeMap<String, ExperimentSummary> {
                     .into_iter()
                     .map(|(count, runs)| (count, group(&runs)))
                     .collect(),
-                by_lying_tables: by_lying
+                by_variant: by_variant
                     .into_iter()
                     .map(|(name, runs)| (name, group(&runs)))
                     .collect(),
