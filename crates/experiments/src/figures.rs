@@ -452,11 +452,15 @@ where
 }
 
 /// Success against the number of objects on a random table: each count's rate and its 95 %
-/// interval, with the tables it ran.
+/// interval, with the tables it ran; with other kinds of tables (lying objects, beside the
+/// base), every kind a bar of its own.
 fn random<DB: DrawingBackend>(data: &ExperimentSummary, root: &DrawingArea<DB, Shift>) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    if !data.by_variant.is_empty() {
+        return random_kinds(data, root);
+    }
     root.fill(&WHITE)?;
     let counts: Vec<usize> = data.by_object_count.keys().copied().collect();
     let (first, last) = (
@@ -489,6 +493,67 @@ where
         chart.draw_series([Rectangle::new(
             [(x - 0.3, 0.0), (x + 0.3, rate.rate)],
             colour.filled(),
+        )])?;
+        chart.draw_series([PathElement::new(
+            vec![(x, rate.low_95), (x, rate.high_95)],
+            BLACK.stroke_width(2),
+        )])?;
+        chart.draw_series([Text::new(
+            format!("{} tables", group.runs),
+            (x - 0.28, rate.rate.min(0.93) + 0.03),
+            (FONT_FAMILY, 12),
+        )])?;
+    }
+    Ok(())
+}
+
+/// [`random`] with every kind of table a bar: the plain ones by their object count, then each
+/// other kind by its name (`n1-near`, `n5-lying30`).
+fn random_kinds<DB: DrawingBackend>(
+    data: &ExperimentSummary,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let bars: Vec<(String, &crate::summary::Group)> = data
+        .by_object_count
+        .iter()
+        .map(|(count, g)| (format!("n{count}"), g))
+        .chain(data.by_variant.iter().map(|(name, g)| (name.clone(), g)))
+        .collect();
+    let caption = format!(
+        "Random tables: objects placed, {:.1} % of {}",
+        100.0 * data.overall.success.rate,
+        data.overall.success.objects
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT_FAMILY, 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-0.5..bars.len() as f64 - 0.5, 0.0..1.0)?;
+    let labels: Vec<String> = bars.iter().map(|(label, _)| label.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_desc("tables: objects on each (n), lying, beside the base (near)")
+        .y_desc("success rate (95 % interval)")
+        .x_labels(bars.len())
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            let fits = (x - i).abs() < 1e-6 && i >= 0.0;
+            let label = fits.then(|| labels.get(i as usize)).flatten();
+            label.cloned().unwrap_or_default()
+        })
+        .label_style((FONT_FAMILY, 12))
+        .draw()?;
+    for (i, (_, group)) in bars.iter().enumerate() {
+        let x = i as f64;
+        let rate = &group.success;
+        chart.draw_series([Rectangle::new(
+            [(x - 0.3, 0.0), (x + 0.3, rate.rate)],
+            success_colour(rate.rate).filled(),
         )])?;
         chart.draw_series([PathElement::new(
             vec![(x, rate.low_95), (x, rate.high_95)],
