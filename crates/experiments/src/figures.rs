@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use blindgrasp_model::objects::ObjectKind;
@@ -487,23 +488,35 @@ where
         .label_style((FONT_FAMILY, 12))
         .draw()?;
     for (&count, group) in &data.by_object_count {
-        let x = count as f64;
-        let rate = &group.success;
-        let colour = success_colour(rate.rate);
-        chart.draw_series([Rectangle::new(
-            [(x - 0.3, 0.0), (x + 0.3, rate.rate)],
-            colour.filled(),
-        )])?;
-        chart.draw_series([PathElement::new(
-            vec![(x, rate.low_95), (x, rate.high_95)],
-            BLACK.stroke_width(2),
-        )])?;
-        chart.draw_series([Text::new(
-            format!("{} tables", group.runs),
-            (x - 0.28, rate.rate.min(0.93) + 0.03),
-            (FONT_FAMILY, 12),
-        )])?;
+        rate_bar(&mut chart, count as f64, group)?;
     }
+    Ok(())
+}
+
+/// One kind of table's bar at `x`: its success rate in its colour, the 95 % interval, and
+/// how many tables it ran.
+fn rate_bar<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: f64,
+    group: &Group,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let rate = &group.success;
+    chart.draw_series([Rectangle::new(
+        [(x - 0.3, 0.0), (x + 0.3, rate.rate)],
+        success_colour(rate.rate).filled(),
+    )])?;
+    chart.draw_series([PathElement::new(
+        vec![(x, rate.low_95), (x, rate.high_95)],
+        BLACK.stroke_width(2),
+    )])?;
+    chart.draw_series([Text::new(
+        format!("{} tables", group.runs),
+        (x - 0.28, rate.rate.min(0.93) + 0.03),
+        (FONT_FAMILY, 12),
+    )])?;
     Ok(())
 }
 
@@ -517,7 +530,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let bars: Vec<(String, &crate::summary::Group)> = data
+    let bars: Vec<(String, &Group)> = data
         .by_object_count
         .iter()
         .map(|(count, g)| (format!("n{count}"), g))
@@ -549,21 +562,7 @@ where
         .label_style((FONT_FAMILY, 12))
         .draw()?;
     for (i, (_, group)) in bars.iter().enumerate() {
-        let x = i as f64;
-        let rate = &group.success;
-        chart.draw_series([Rectangle::new(
-            [(x - 0.3, 0.0), (x + 0.3, rate.rate)],
-            success_colour(rate.rate).filled(),
-        )])?;
-        chart.draw_series([PathElement::new(
-            vec![(x, rate.low_95), (x, rate.high_95)],
-            BLACK.stroke_width(2),
-        )])?;
-        chart.draw_series([Text::new(
-            format!("{} tables", group.runs),
-            (x - 0.28, rate.rate.min(0.93) + 0.03),
-            (FONT_FAMILY, 12),
-        )])?;
+        rate_bar(&mut chart, i as f64, group)?;
     }
     Ok(())
 }
