@@ -16,6 +16,7 @@ use blindgrasp_real::cell::CellFile;
 use blindgrasp_real::dashboard::{Command, Reply};
 use blindgrasp_real::dashboard_client::DashboardLink;
 use blindgrasp_real::dry_run::DryRun;
+use blindgrasp_real::rg6::Rg6Error;
 use blindgrasp_real::robot::{RealRobot, SkinStop};
 use blindgrasp_real::rtde_server::Pace;
 use blindgrasp_real::skin::SkinLog;
@@ -306,7 +307,7 @@ pub fn run_on_cell(
         .connect(Arc::clone(&calibrated))
         .map_err(|e| Failure::Run(e.into()))?;
     print_state(&robot);
-    if !options.yes && !confirmed(&method.name)? {
+    if !options.yes && !confirmed(&format!("move the arm with method {}", method.name))? {
         return Err(Failure::Input(
             "not moving: give --yes, or answer yes on a terminal".into(),
         ));
@@ -490,12 +491,60 @@ fn print_skin_stops(stops: &[SkinStop]) {
     );
 }
 
-/// Asks on a terminal whether to move; `false` when no terminal can answer.
-fn confirmed(method: &str) -> Result<bool, Failure> {
+/// `cell grip`: the RG6 of the cell of `path` alone, to `width_mm` with at most `force_n`
+/// (the checklist's gripper step): its state printed first, nothing moves unless `yes` or an
+/// answer on a terminal says so; the arm is not linked.
+pub fn grip(
+    workcell: &Workcell,
+    path: &Path,
+    width_mm: f64,
+    force_n: f64,
+    yes: bool,
+) -> Result<(), Failure> {
+    match blindgrasp_real::rg6::grip(width_mm / 1e3, force_n) {
+        Err(Rg6Error::Width(_)) => {
+            return Err(Failure::Input(format!(
+                "WIDTH_MM {width_mm}: the RG6 opens 0 to 160 mm"
+            )));
+        }
+        Err(Rg6Error::Force(_)) => {
+            return Err(Failure::Input(format!(
+                "--force-n {force_n}: the RG6 grips with 0 to 120 N"
+            )));
+        }
+        _ => {}
+    }
+    let cell = load_cell(path, workcell)?;
+    let mut rg6 = cell.connect_gripper().map_err(|e| Failure::Run(e.into()))?;
+    let state = rg6.state().map_err(|e| Failure::Run(e.into()))?;
+    say!(
+        "gripper width {:.1} mm, busy {}, grip detected {}",
+        state.width_m * 1e3,
+        state.busy,
+        state.grip_detected
+    );
+    if !yes && !confirmed(&format!("move the gripper to {width_mm} mm"))? {
+        return Err(Failure::Input(
+            "not moving: give --yes, or answer yes on a terminal".into(),
+        ));
+    }
+    let gripped = rg6
+        .grip(width_mm / 1e3, force_n)
+        .map_err(|e| Failure::Run(e.into()))?;
+    say!(
+        "gripper width {:.1} mm, grip detected {}",
+        gripped.width_m * 1e3,
+        gripped.grip_detected
+    );
+    Ok(())
+}
+
+/// Asks on a terminal whether to do `what`; `false` when no terminal can answer.
+fn confirmed(what: &str) -> Result<bool, Failure> {
     if !std::io::stdin().is_terminal() {
         return Ok(false);
     }
-    say!("move the arm with method {method}? type yes to go on:");
+    say!("{what}? type yes to go on:");
     let mut answer = String::new();
     std::io::stdin()
         .read_line(&mut answer)

@@ -197,6 +197,18 @@ enum CellCommand {
         #[arg(long)]
         connect: bool,
     },
+    /// Move the cell's gripper alone to WIDTH_MM with at most --force-n (the arm is not
+    /// linked); nothing moves without --yes or an answer on a terminal.
+    Grip {
+        cell: PathBuf,
+        #[arg(value_name = "WIDTH_MM", allow_negative_numbers = true)]
+        width_mm: f64,
+        /// The most each finger pushes with, N (the RG6: up to 120).
+        #[arg(long)]
+        force_n: f64,
+        #[arg(long)]
+        yes: bool,
+    },
 }
 
 #[derive(clap::Args)]
@@ -453,6 +465,15 @@ fn main() -> ExitCode {
         Command::Cell {
             command: CellCommand::Check { cell, connect },
         } => cell::check(&workcell, &cell, connect),
+        Command::Cell {
+            command:
+                CellCommand::Grip {
+                    cell,
+                    width_mm,
+                    force_n,
+                    yes,
+                },
+        } => cell::grip(&workcell, &cell, width_mm, force_n, yes),
         Command::World {
             command: WorldCommand::Show { world },
         } => show_world(&world),

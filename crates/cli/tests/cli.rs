@@ -801,6 +801,44 @@ fn a_served_cell_stopped_by_sigterm_writes_its_truth_and_exits_cleanly() {
 }
 
 #[test]
+fn cell_grip_moves_the_gripper_alone_and_only_when_told_to() {
+    let dir = std::env::temp_dir().join(format!("blindgrasp-cli-grip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cell = dir.join("cell.toml");
+    let server = serve_cell(&cell, &["--any-ports"]);
+    let cell = cell.to_str().unwrap();
+    let refused = blindgrasp(&["cell", "grip", cell, "50", "--force-n", "40"]);
+    assert_eq!(refused.status.code(), Some(2), "{refused:?}");
+    let said = String::from_utf8(refused.stdout).unwrap();
+    assert!(
+        said.contains("gripper width 150.0 mm, busy false"),
+        "{said}"
+    );
+    let moved = blindgrasp(&["cell", "grip", cell, "50", "--force-n", "40", "--yes"]);
+    assert!(moved.status.success(), "{moved:?}");
+    let said = String::from_utf8(moved.stdout).unwrap();
+    // The simulated fingers stop within a few tenths of a millimetre of the command.
+    let last = said.lines().last().unwrap_or_default();
+    let width_mm: f64 = last
+        .strip_prefix("gripper width ")
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|w| w.parse().ok())
+        .unwrap_or_else(|| panic!("{said}"));
+    assert!((width_mm - 50.0).abs() < 0.5, "{said}");
+    assert!(last.ends_with("grip detected false"), "{said}");
+    drop(server);
+    assert_refused(
+        &["cell", "grip", cell, "200", "--force-n", "40"],
+        "WIDTH_MM 200",
+    );
+    assert_refused(
+        &["cell", "grip", cell, "50", "--force-n", "500"],
+        "--force-n 500",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_run_on_a_cell_moves_nothing_unless_told_to() {
     let dir = std::env::temp_dir().join(format!("blindgrasp-cli-serve-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

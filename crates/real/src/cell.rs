@@ -306,6 +306,14 @@ impl CellFile {
         resolve("robot.host", &self.robot.host, self.robot.dashboard_port)
     }
 
+    /// The RG6 alone, over its Compute Box's Modbus.
+    pub fn connect_gripper(&self) -> Result<Rg6Link, HardwareError> {
+        Rg6Link::connect(
+            resolve("gripper.host", &self.gripper.host, self.gripper.port)?,
+            Duration::from_secs_f64(self.gripper.timeout_s),
+        )
+    }
+
     /// The skin: the replay when the file names one, else the topic.
     fn skin_source(&self, silence: Duration) -> Result<Box<dyn SkinSource>, HardwareError> {
         if !self.skin.replay.is_empty() {
@@ -332,10 +340,7 @@ impl CellFile {
     /// Every device linked: the arm over RTDE, the gripper over Modbus, the skin's topic.
     pub fn connect(&self, workcell: Arc<Workcell>) -> Result<RealRobot, HardwareError> {
         let silence = Duration::from_secs_f64(self.robot.silence_s);
-        let gripper = Rg6Link::connect(
-            resolve("gripper.host", &self.gripper.host, self.gripper.port)?,
-            Duration::from_secs_f64(self.gripper.timeout_s),
-        )?;
+        let gripper = self.connect_gripper()?;
         let skin_silence = Duration::from_secs_f64(self.skin.silence_s);
         let skin = self.skin_source(skin_silence)?;
         let address = self.rtde_address()?;
