@@ -185,13 +185,15 @@ pub enum WithoutSecondContact {
 pub enum OrthogonalOutOfReach {
     /// As if it had found nothing (`without_second_contact`): the paper has no other case.
     AsNothingFound,
-    /// Ours (with `SurfacesPlusRadius`): the centre from the lines alone — the span's circle
+    /// Ours (with `SurfacesPlusRadius`; refused beside `RayIntersection`, which has no
+    /// circle): the centre from the lines alone — the span's circle
     /// when both touched, else the touching line's front plus `radius_m` — and the grasp
     /// approaches along the lines, the way the probe could reach.
     CentreFromLines,
 }
 
-/// Which two contacts of neighbouring lines `SurfacesPlusRadius` fits one circle through.
+/// Which two contacts of neighbouring lines `SurfacesPlusRadius` fits one circle through
+/// (`WithinDiameter` is refused beside `RayIntersection`, which never reads it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SpanFit {

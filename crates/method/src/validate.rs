@@ -15,8 +15,9 @@ use nalgebra::Point3;
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, MethodConfig, ProbeHeight,
-    RiseAfterContact, ScanPattern, Search, TravelRoute, WideGrasp, WithoutSecondContact,
+    ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
+    MethodConfig, OrthogonalOutOfReach, ProbeHeight, RiseAfterContact, ScanPattern, Search,
+    SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -336,6 +337,7 @@ fn check_localization(config: &MethodConfig, bounds: &CellBounds) -> Result<(), 
             refinement_overrun_m,
         )?;
     }
+    check_circle_only_rules(l)?;
     positive("localization.probe_opening_m", l.probe_opening_m)?;
     bounds.opening("localization.probe_opening_m", l.probe_opening_m)?;
     bounds.tool_speed("localization.sweep_speed_m_s", l.sweep_speed_m_s)?;
@@ -386,6 +388,29 @@ fn check_localization(config: &MethodConfig, bounds: &CellBounds) -> Result<(), 
         pause("localization.force_filter.rest_s", rest_s)?;
         positive("localization.force_filter.rest_s", rest_s)?;
         positive("localization.force_filter.sigmas", sigmas)?;
+    }
+    Ok(())
+}
+
+/// The paper's ray intersection has no circle: a rule that only a circle's estimate reads is
+/// refused beside it, so that no configuration says what its runs do not do.
+fn check_circle_only_rules(l: &LocalizationConfig) -> Result<(), ConfigError> {
+    if l.centre_estimate != CentreEstimate::RayIntersection {
+        return Ok(());
+    }
+    let unread = "is read only by centre_estimate.kind = \"surfaces_plus_radius\", not beside \
+                  \"ray_intersection\"";
+    if l.orthogonal_out_of_reach == OrthogonalOutOfReach::CentreFromLines {
+        return Err(ConfigError::new(
+            "localization.orthogonal_out_of_reach",
+            format!("centre_from_lines {unread}: use as_nothing_found"),
+        ));
+    }
+    if l.span_fit == SpanFit::WithinDiameter {
+        return Err(ConfigError::new(
+            "localization.span_fit",
+            format!("within_diameter {unread}: use any_two"),
+        ));
     }
     Ok(())
 }
@@ -720,6 +745,32 @@ mod tests {
                 "{text}: {message}"
             );
             assert!(message.len() < 160, "{message}");
+        }
+    }
+
+    #[test]
+    fn a_rule_that_ray_intersection_never_reads_is_refused_beside_it() {
+        for (text, field) in [
+            (
+                "[localization.orthogonal_out_of_reach]\nkind = \"centre_from_lines\"",
+                "localization.orthogonal_out_of_reach",
+            ),
+            (
+                "[localization.span_fit]\nkind = \"within_diameter\"",
+                "localization.span_fit",
+            ),
+        ] {
+            for method in ["paper", "baseline"] {
+                let error = refused(method, text);
+                assert!(error.starts_with(field), "{method}: {error}");
+                assert!(error.contains("ray_intersection"), "{error}");
+            }
+            // Beside the circle's estimate it is read, and taken.
+            let tuned = Method::named("tuned").unwrap();
+            assert!(
+                tuned.with_overrides(text, &Workcell::default()).is_ok(),
+                "{text}"
+            );
         }
     }
 
