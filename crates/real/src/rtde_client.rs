@@ -275,66 +275,74 @@ fn drain(
 ) {
     let mut buffer = [0u8; 8192];
     let mut received: u64 = 0;
-    // The setup's last read may have brought the first data packages with the start's reply:
-    // they are taken before anything more is read (a lock-stepped controller sends no more
-    // until the host has seen them).
-    let mut first = true;
     let why = loop {
-        if !first {
-            match stream.read(&mut buffer) {
-                Ok(0) => break "the controller closed the connection".to_string(),
-                Ok(n) => reader.push(&buffer[..n]),
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                    ) =>
-                {
-                    continue;
-                }
-                Err(e) => break e.to_string(),
-            }
+        // What the reader holds first: the setup's last read may have brought the first data
+        // packages with the start's reply (a lock-stepped controller sends no more until the
+        // host has seen them).
+        match take_samples(&mut reader, &recipe, timestamp_at, &mut received) {
+            Ok(fresh) => publish(shared, fresh),
+            Err(why) => break why,
         }
-        first = false;
-        let mut fresh = Vec::new();
-        while let Some(package) = reader.next_package() {
-            match package {
-                Ok(p) if p.kind == PackageType::DataPackage => match recipe.unpack(&p.payload) {
-                    Ok(values) => {
-                        let time_s = match values[timestamp_at] {
-                            Value::Double(t) => t,
-                            _ => f64::NAN,
-                        };
-                        fresh.push(Sample {
-                            time_s,
-                            values,
-                            index: received,
-                        });
-                        received += 1;
-                    }
-                    Err(e) => return close(shared, e.to_string()),
-                },
-                Ok(_) => {}
-                Err(e) => return close(shared, e.to_string()),
-            }
-        }
-        if !fresh.is_empty() {
-            if let Some(listener) = shared
-                .listener
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .as_mut()
-            {
-                fresh.iter().for_each(listener);
-            }
-            let mut ring = shared.ring.lock().unwrap_or_else(|p| p.into_inner());
-            ring.samples.extend(fresh);
-            let excess = ring.samples.len().saturating_sub(RING_SAMPLES);
-            ring.samples.drain(..excess);
-            shared.arrived.notify_all();
+        match stream.read(&mut buffer) {
+            Ok(0) => break "the controller closed the connection".to_string(),
+            Ok(n) => reader.push(&buffer[..n]),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
+            Err(e) => break e.to_string(),
         }
     };
     close(shared, why);
+}
+
+/// Every whole data package `reader` holds, as samples numbered on from `received`.
+fn take_samples(
+    reader: &mut PackageReader,
+    recipe: &Recipe,
+    timestamp_at: usize,
+    received: &mut u64,
+) -> Result<Vec<Sample>, String> {
+    let mut fresh = Vec::new();
+    while let Some(package) = reader.next_package() {
+        let package = package.map_err(|e| e.to_string())?;
+        if package.kind != PackageType::DataPackage {
+            continue;
+        }
+        let values = recipe.unpack(&package.payload).map_err(|e| e.to_string())?;
+        let time_s = match values[timestamp_at] {
+            Value::Double(t) => t,
+            _ => f64::NAN,
+        };
+        fresh.push(Sample {
+            time_s,
+            values,
+            index: *received,
+        });
+        *received += 1;
+    }
+    Ok(fresh)
+}
+
+/// `fresh` samples to the listener, then into the ring for whoever waits.
+fn publish(shared: &Shared, fresh: Vec<Sample>) {
+    if fresh.is_empty() {
+        return;
+    }
+    if let Some(listener) = shared
+        .listener
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .as_mut()
+    {
+        fresh.iter().for_each(listener);
+    }
+    let mut ring = shared.ring.lock().unwrap_or_else(|p| p.into_inner());
+    ring.samples.extend(fresh);
+    let excess = ring.samples.len().saturating_sub(RING_SAMPLES);
+    ring.samples.drain(..excess);
+    shared.arrived.notify_all();
 }
 
 fn close(shared: &Shared, why: String) {
