@@ -32,6 +32,27 @@ pub struct PadReading {
     pub touched: bool,
 }
 
+impl PadReading {
+    /// A reading that did not come (a dropout, a NaN on the topic).
+    pub const LOST: PadReading = PadReading {
+        value: None,
+        touched: false,
+    };
+
+    /// `value` judged by the touch rule every backend shares: a touch above `threshold`.
+    pub fn judged(value: f64, threshold: f64) -> PadReading {
+        PadReading {
+            value: Some(value),
+            touched: value > threshold,
+        }
+    }
+
+    /// The value as the skin's topic carries it: an f32, NaN for a lost reading.
+    pub fn pressure(&self) -> f32 {
+        self.value.map_or(f32::NAN, |v| v as f32)
+    }
+}
+
 /// All pads at one sample time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SkinReading {

@@ -254,7 +254,7 @@ impl<W: Write + Send> SkinLog<W> {
         write!(self.out, "{:.6}", reading.time_s - first_s)?;
         for pad in &reading.pads {
             // f32 is what the topic carries; through f64 and back it is exact.
-            write!(self.out, ",{}", pad.value.map_or(f32::NAN, |v| v as f32))?;
+            write!(self.out, ",{}", pad.pressure())?;
         }
         writeln!(self.out)?;
         self.out.flush()

@@ -98,17 +98,11 @@ pub fn wrench_of(recipe: &Recipe, sample: &Sample) -> Wrench {
 /// The pads' values and the touch rule's verdict on them (a value above `threshold`); a NaN
 /// (or a missing pad) is a lost reading.
 pub fn skin_reading(pressures: &[f32], threshold: f64, time_s: f64) -> SkinReading {
-    let mut pads = [PadReading {
-        value: None,
-        touched: false,
-    }; PAD_COUNT];
+    let mut pads = [PadReading::LOST; PAD_COUNT];
     for (pad, pressure) in pads.iter_mut().zip(pressures) {
         let value = f64::from(*pressure);
         if value.is_finite() {
-            *pad = PadReading {
-                value: Some(value),
-                touched: value > threshold,
-            };
+            *pad = PadReading::judged(value, threshold);
         }
     }
     SkinReading { time_s, pads }

@@ -72,10 +72,7 @@ impl SkinSensor {
         let compression = self.compression_m(frames, engine);
         let pads = compression.map(|depth| {
             if self.noise.chance(self.settings.skin_dropout) {
-                return PadReading {
-                    value: None,
-                    touched: false,
-                };
+                return PadReading::LOST;
             }
             let mut value =
                 self.gain_per_m * depth + self.noise.symmetric(self.settings.skin_noise);
@@ -84,10 +81,7 @@ impl SkinSensor {
                 // A pressure spike in the cushion: twice the threshold, nothing touching.
                 value = value.max(2.0 * self.threshold);
             }
-            PadReading {
-                value: Some(value),
-                touched: value > self.threshold,
-            }
+            PadReading::judged(value, self.threshold)
         });
         self.latest = SkinReading { time_s, pads };
         self.latest

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use blindgrasp_hardware::SkinReading;
+use blindgrasp_hardware::{PadReading, SkinReading};
 use blindgrasp_real::skin::read_frame;
 use blindgrasp_real::tcpros::{
     ANY_MD5, SKIN_DEFINITION, SKIN_MD5, SKIN_TOPIC, SKIN_TYPE, decode_header, encode_header,
@@ -45,11 +45,7 @@ impl SkinPublisher {
 
     /// `reading` to every subscriber; one that has gone is dropped.
     pub fn publish(&self, reading: &SkinReading) {
-        let pressures: Vec<f32> = reading
-            .pads
-            .iter()
-            .map(|pad| pad.value.map_or(f32::NAN, |v| v as f32))
-            .collect();
+        let pressures: Vec<f32> = reading.pads.iter().map(PadReading::pressure).collect();
         let message = frame(&encode_pressures(&pressures));
         let mut subscribers = self.subscribers.lock().expect("the skin's lock");
         subscribers.retain_mut(|stream| stream.write_all(&message).is_ok());
