@@ -273,8 +273,8 @@ fn a_method_config_overrides_parameters_and_a_bad_one_is_refused() {
             "grasp.force_n: must be a finite number",
         ),
         (
-            "[scan]\npan_step_rad = 0.0\n",
-            "scan.pan_step_rad: must be positive",
+            "[scan.pattern]\npan_step_rad = 0.0\n",
+            "scan.pattern.pan_step_rad: must be positive",
         ),
     ] {
         let bad = dir.join("bad.toml");

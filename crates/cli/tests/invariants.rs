@@ -121,6 +121,58 @@ fn algorithm_1_is_planned_in_one_place() {
 }
 
 #[test]
+fn every_type_of_the_method_has_its_methods_in_one_file() {
+    // A stage is one file: its planner's rules and the driver that runs them. A type whose
+    // inherent `impl` blocks spread over files is state written in one and read in another.
+    let mut homes: std::collections::BTreeMap<String, String> = Default::default();
+    for (path, code) in sources("method") {
+        let file = path.file_name().unwrap().to_string_lossy().into_owned();
+        for line in code.lines().map(str::trim_start) {
+            let Some(rest) = line.strip_prefix("impl") else {
+                continue;
+            };
+            if !(rest.starts_with('<') || rest.starts_with(' ')) || rest.contains(" for ") {
+                continue;
+            }
+            // `impl<'a, R: Robot> Session<'a, R> {` → `Session`.
+            let after_generics = match rest.strip_prefix('<') {
+                Some(inner) => closing_angle(inner).map_or("", |end| &inner[end + 1..]),
+                None => rest,
+            };
+            let name: String = after_generics
+                .trim_start()
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            let home = homes.entry(name.clone()).or_insert_with(|| file.clone());
+            assert_eq!(
+                *home, file,
+                "`{name}` has methods in method/src/{home} and method/src/{file}"
+            );
+        }
+    }
+    assert!(homes.contains_key("Session") && homes.contains_key("Algorithm1"));
+}
+
+/// The index of the `>` closing the generics whose `<` came just before `text`.
+fn closing_angle(text: &str) -> Option<usize> {
+    let mut depth = 1;
+    for (i, c) in text.char_indices() {
+        match c {
+            '<' => depth += 1,
+            '>' => {
+                depth -= 1;
+                if depth == 0 {
+                    return Some(i);
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+#[test]
 fn the_table_map_is_built_from_events_alone() {
     // The method keeps the map from the events it emits, and the pictures rebuild it from a
     // run's timeline: it must not read the robot, or the two would differ.
@@ -241,9 +293,8 @@ fn every_dependency_a_manifest_names_is_used() {
 }
 
 /// The method's named numbers outside its config, each with why it is no parameter: the
-/// resolution of a computation, not a rule of the method. One is a rule not yet moved into the
-/// config (issue 26).
-const METHOD_CONSTANTS: [(&str, &str); 6] = [
+/// resolution of a computation, not a rule of the method.
+const METHOD_CONSTANTS: [(&str, &str); 5] = [
     ("MAX_WINDOW_SAMPLES", "a bound on the force mean's buffer"),
     (
         "PAN_CLEAR_STEP_RAD",
@@ -257,10 +308,6 @@ const METHOD_CONSTANTS: [(&str, &str); 6] = [
     (
         "CLEARANCE_CHECK_STEP_S",
         "the time step planned motions are checked at",
-    ),
-    (
-        "EXPLAINED_M",
-        "a rule of `map` (when a touch is explained): to become a parameter",
     ),
 ];
 

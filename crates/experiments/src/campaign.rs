@@ -558,7 +558,7 @@ mod tests {
         let mut too_high = shape.method.clone();
         too_high.config.motion.travel_height_m = 1e9;
         let mut too_wide = shape.method.clone();
-        too_wide.config.scan.pad_margin_m = 1e4;
+        too_wide.config.scan.as_mut().unwrap().pad_margin_m = 1e4;
         let started = AtomicUsize::new(0);
         let progress = shape
             .run_with(

@@ -2,6 +2,7 @@
 
 use blindgrasp_experiments::judge::{Cause, Outcome};
 use blindgrasp_experiments::{RunResult, Simulation, run_scene};
+use blindgrasp_method::config::ScanPattern;
 use blindgrasp_method::{Event, Method, RunEnd};
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene};
@@ -96,8 +97,11 @@ fn an_empty_table_is_scanned_to_the_end_with_nothing_found() {
     let descents = count(&result, |e| matches!(e, Event::Descent { .. }));
     let touches = count(&result, |e| matches!(e, Event::SkinTouch { .. }));
     let grasps = count(&result, |e| matches!(e, Event::GraspAttempt { .. }));
-    let scan = Method::named("tuned").unwrap().config.scan;
-    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize + 1;
+    let scan = Method::named("tuned").unwrap().config.scan.unwrap();
+    let ScanPattern::Descents { pan_step_rad, .. } = scan.pattern else {
+        panic!("the paper's descents");
+    };
+    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / pan_step_rad).floor() as usize + 1;
     assert_eq!((descents, touches, grasps), (steps, 0, 0));
     // The rough scan never takes an arm link below the 10 cm safety height.
     assert!(
@@ -274,7 +278,11 @@ fn a_shadowed_object_is_found_by_descending_again_where_one_was_cleared() {
     );
 
     let mut again = Method::named("tuned").unwrap();
-    again.config.scan.after_clearing = AfterClearing::DescendAgain { max_repeats: 1 };
+    let scan = again.config.scan.as_mut().unwrap();
+    let ScanPattern::Descents { after_clearing, .. } = &mut scan.pattern else {
+        panic!("tuned descends");
+    };
+    *after_clearing = AfterClearing::DescendAgain { max_repeats: 1 };
     let descending_again = run_method(&scene, &again);
     let can = &descending_again.objects[0];
     assert!(can.met_s.is_some(), "{can:?}");

@@ -287,13 +287,15 @@ impl FakeRobot {
         })
     }
 
-    /// Walks `path` in time; the first sample where `contact` fires, if any.
+    /// Walks `path` in time, no further than the run's time limit; the first sample where
+    /// `contact` fires, if any.
     fn first_contact<T>(
         &self,
         path: &Trajectory,
         mut contact: impl FnMut(&Joints) -> Option<T>,
     ) -> Option<(f64, Joints, T)> {
-        let steps = (path.duration() / SAMPLE_S).ceil() as usize;
+        let time_left_s = (self.time_limit_s - self.time_s).max(0.0) + SAMPLE_S;
+        let steps = (path.duration().min(time_left_s) / SAMPLE_S).ceil() as usize;
         (1..=steps.max(1)).find_map(|k| {
             let t = (k as f64 * SAMPLE_S).min(path.duration());
             let q = path.joints_at(t);

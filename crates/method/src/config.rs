@@ -17,7 +17,9 @@ use crate::geometry::{GraspOffset, OrientedRect};
 pub struct MethodConfig {
     /// How objects are found before Algorithm 1 pins them down.
     pub search: Search,
-    pub scan: ScanConfig,
+    /// The skin's rough scan; a whole-table search has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scan: Option<ScanConfig>,
     pub localization: LocalizationConfig,
     pub grasp: GraspConfig,
     pub motion: MotionConfig,
@@ -48,7 +50,6 @@ pub struct ScanConfig {
     /// First (rightmost, +x) and last pan angle of the stretched arm.
     pub pan_start_rad: f64,
     pub pan_end_rad: f64,
-    pub pan_step_rad: f64,
     /// Shoulder raise of the stretched arm between descents, and at the descent's bottom.
     pub raise_rad: f64,
     pub lowest_raise_rad: f64,
@@ -57,8 +58,6 @@ pub struct ScanConfig {
     pub max_touches_per_move: usize,
     /// Inflation of the touched pad's footprint (II-C: "slightly inflated").
     pub pad_margin_m: f64,
-    /// What follows a descent that touched, once its object is handled.
-    pub after_clearing: AfterClearing,
     /// How the stretched arm moves over the table.
     pub pattern: ScanPattern,
 }
@@ -68,16 +67,22 @@ pub struct ScanConfig {
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ScanPattern {
     /// The paper (Fig. 3): at every `pan_step_rad` from `pan_start_rad` to `pan_end_rad`, the
-    /// arm descends from `raise_rad` to `lowest_raise_rad` at `descent`.
-    Descents,
+    /// arm descends from `raise_rad` to `lowest_raise_rad` at `descent`; `after_clearing`
+    /// says what follows a descent that touched, once its object is handled.
+    Descents {
+        pan_step_rad: f64,
+        after_clearing: AfterClearing,
+    },
     /// Ours: the arm, lowered to `lowest_raise_rad`, pans from `pan_start_rad` to
     /// `pan_end_rad` at `speed` in one motion, watching every pad: an object taller than the
     /// pads' floor meets the side of a pad. Once a touch's object is handled the arm comes
     /// down again `resume_back_rad` back from where it stopped, on ground it has swept (the
     /// pads would come down on what stands beside them where they stopped), and pans on; if
     /// nothing was placed, it comes down at the first pan where no pad is over the touched
-    /// area. While a pass touched something, another runs the other way, up
-    /// to `max_passes` in all. An object met by a pad's leading side has its centre about
+    /// area. While a pass touched more than once, or the table map holds what the method has
+    /// not dealt with — an object left behind, or a surface felt farther than
+    /// `explained_within_m` from every object it localized — another runs the other way, up to
+    /// `max_passes` in all. An object met by a pad's leading side has its centre about
     /// `side_depth_m` beyond that side: the area searched is the pad's length, and
     /// `scan.pad_margin_m` either side of that line across.
     Pan {
@@ -85,6 +90,7 @@ pub enum ScanPattern {
         max_passes: usize,
         side_depth_m: f64,
         resume_back_rad: f64,
+        explained_within_m: f64,
     },
 }
 

@@ -3,11 +3,9 @@
 
 use nalgebra::Vector3;
 
-use blindgrasp_hardware::{Robot, StopWhen};
+use blindgrasp_hardware::StopWhen;
 
-use crate::config::ForceFilter;
-use crate::events::{Event, Observer};
-use crate::session::{Session, Step};
+use crate::config::HoldCheck;
 
 /// Longest force mean the method asks for: a second at 500 Hz. Longer, a sweep at 5 cm/s
 /// pushes an object several centimetres before the mean has risen.
@@ -76,54 +74,54 @@ impl Weighing {
     }
 }
 
-impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
-    /// Measures the wrist's noise at rest and sets the force mean every later force stop
-    /// uses, when the method asks for it.
-    pub fn adapt_force_filter(&mut self) -> Step<()> {
-        let ForceFilter::FromRestNoise { rest_s, sigmas } = self.config.localization.force_filter
-        else {
-            return Ok(());
-        };
-        let ft = self.robot.workcell().ft;
-        let samples = self.forces_at_rest(rest_s, usize::MAX)?;
-        let sigma_n = noise_sigma_n(&samples);
-        let window = window_samples(
-            sigma_n,
-            sigmas,
-            self.config.smallest_force_threshold_n(),
-            ft.filter_window_samples,
-        );
-        self.force_window_samples = Some(window);
-        self.force_sigma_n = Some(sigma_n);
-        self.emit(Event::ForceNoise {
-            sigma_n,
-            samples: samples.len(),
-            window_samples: window,
-        });
-        Ok(())
-    }
+/// The wrist's noise measured at rest, and the force mean it sets for every later force stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestNoise {
+    /// Per sample, its noisiest axis.
+    pub sigma_n: f64,
+    /// Samples in the mean that keeps the smallest threshold `sigmas` times the mean's noise.
+    pub window_samples: usize,
+}
 
-    /// New wrist force samples, the arm still, until there are `count` or `max_s` has passed.
-    pub fn forces_at_rest(&mut self, max_s: f64, count: usize) -> Step<Vec<Vector3<f64>>> {
-        let period_s = 1.0 / self.robot.workcell().ft.rate_hz;
-        let mut samples = Vec::new();
-        let mut last_time_s = f64::NEG_INFINITY;
-        let end_s = self.robot.time_s() + max_s;
-        while self.robot.time_s() < end_s && samples.len() < count {
-            self.robot.wait(period_s)?;
-            let wrench = self.robot.wrench();
-            if wrench.time_s > last_time_s {
-                last_time_s = wrench.time_s;
-                samples.push(wrench.force_n);
-            }
+impl RestNoise {
+    /// The noise of `samples` taken at rest, and the mean that keeps `threshold_n` at
+    /// `sigmas` times it, at least the sensor's own `sensor_window`.
+    pub fn of(
+        samples: &[Vector3<f64>],
+        sigmas: f64,
+        threshold_n: f64,
+        sensor_window: usize,
+    ) -> RestNoise {
+        let sigma_n = noise_sigma_n(samples);
+        RestNoise {
+            sigma_n,
+            window_samples: window_samples(sigma_n, sigmas, threshold_n, sensor_window),
         }
-        Ok(samples)
     }
+}
 
-    /// `stop` with the force mean this run chose.
-    pub fn force_stop(&self, stop: StopWhen) -> StopWhen {
-        stop.with_force_window(self.force_window_samples)
-    }
+/// One side of a weighing under `hold`: at most `max_window_s` of samples at rest, and as many
+/// as `weighing_samples` asks for at the measured `noise` (all the window holds where the run
+/// measured none); `None` where the grasp is trusted, not weighed.
+pub fn weighing_window(hold: HoldCheck, noise: Option<RestNoise>) -> Option<(f64, usize)> {
+    let HoldCheck::Weigh {
+        max_window_s,
+        min_weight_n,
+        sigmas,
+        ..
+    } = hold
+    else {
+        return None;
+    };
+    let count = noise.map_or(usize::MAX, |n| {
+        weighing_samples(n.sigma_n, sigmas, min_weight_n)
+    });
+    Some((max_window_s, count))
+}
+
+/// `stop` with the force mean `noise` set; the sensor's own where the run did not measure it.
+pub fn with_force_mean(stop: StopWhen, noise: Option<RestNoise>) -> StopWhen {
+    stop.with_force_window(noise.map(|n| n.window_samples))
 }
 
 #[cfg(test)]
@@ -182,5 +180,35 @@ mod tests {
         assert_eq!(window_samples(7.2, 4.0, 3.0, 25), 93);
         assert_eq!(window_samples(0.0, 4.0, 3.0, 25), 25);
         assert_eq!(window_samples(1000.0, 4.0, 3.0, 25), MAX_WINDOW_SAMPLES);
+    }
+
+    #[test]
+    fn a_weighing_samples_as_the_measured_noise_asks_within_its_window() {
+        let weigh = HoldCheck::Weigh {
+            settle_s: 0.3,
+            max_window_s: 1.0,
+            min_weight_n: 2.2,
+            sigmas: 4.0,
+        };
+        assert_eq!(weighing_window(HoldCheck::Trust, None), None);
+        assert_eq!(weighing_window(weigh, None), Some((1.0, usize::MAX)));
+        let ur10e = RestNoise {
+            sigma_n: 3.6,
+            window_samples: 25,
+        };
+        assert_eq!(weighing_window(weigh, Some(ur10e)), Some((1.0, 86)));
+    }
+
+    #[test]
+    fn the_noise_measured_at_rest_sets_the_mean_of_every_stop() {
+        let stop = StopWhen::force_above(3.0);
+        assert_eq!(with_force_mean(stop, None), stop);
+        let noisy = RestNoise::of(&samples_around(0.5, 7.2, 1000), 4.0, 3.0, 25);
+        assert!((noisy.sigma_n - 7.2).abs() < 0.01, "{noisy:?}");
+        assert_eq!(noisy.window_samples, 93);
+        assert_eq!(
+            with_force_mean(stop, Some(noisy)).force_window_samples,
+            Some(93)
+        );
     }
 }

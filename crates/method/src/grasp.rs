@@ -1,19 +1,25 @@
-//! Grasping with retries and placing in the basket (paper II-D).
+//! Grasping with retries (paper II-D): `Grasper` drives the lateral grasps around an estimate
+//! and hands what holds to the carry; the rules (the grasp's height and side, what counts as
+//! closed on something, where to look again, which turned grasp to keep) are the pure
+//! functions and types here.
 
 use nalgebra::{Point2, Point3, Vector2, Vector3};
 use serde::Serialize;
 
-use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopCause, StopWhen};
+use blindgrasp_hardware::{LinearMoveSettings, Robot, StopCause, StopWhen};
+use blindgrasp_model::gripper::{Rg6, lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
+use crate::carry::Carrier;
 use crate::config::{
     AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, GraspConfig, GraspHeight,
     HoldCheck, WideGrasp,
 };
-use crate::events::{Event, FreeMove, Observer, Phase};
-use crate::force_filter::{Weighing, weighing_samples};
+use crate::events::{Event, Observer, Phase};
 use crate::geometry::{GraspOffset, GraspPose, OrientedRect};
+use crate::localize::Localizer;
+use crate::map::TableMap;
 use crate::session::{Session, Step, is_unreachable};
 
 /// The initial grasp: jaws centred on the estimate, approaching along v2 (II-D), at a height.
@@ -59,9 +65,9 @@ pub struct Reprobe {
 
 /// Where the fingers stopped, and the wrist's forces at rest before the approach when the
 /// grasp is to be weighed.
-struct Closed {
-    width_m: f64,
-    empty_forces: Option<Vec<Vector3<f64>>>,
+pub(crate) struct Closed {
+    pub width_m: f64,
+    pub empty_forces: Option<Vec<Vector3<f64>>>,
 }
 
 /// How one driven grasp closed.
@@ -89,44 +95,176 @@ pub enum GraspOutcome {
     GaveUp,
 }
 
-impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
-    pub fn emit_estimate(&mut self, found: &Localization, plan: &GraspPlan) {
-        self.emit(Event::CentreEstimate {
-            p1: found.p1.point,
-            v1: found.p1.direction,
-            p2: found.p2.point,
-            v2: found.p2.direction,
-            centre: found.centre,
-            grasp_height_m: plan.height_m,
-        });
+/// The event that reports a localization's estimate and the grasp planned on it.
+pub fn estimate_event(found: &Localization, plan: &GraspPlan) -> Event {
+    Event::CentreEstimate {
+        p1: found.p1.point,
+        v1: found.p1.direction,
+        p2: found.p2.point,
+        v2: found.p2.direction,
+        centre: found.centre,
+        grasp_height_m: plan.height_m,
+    }
+}
+
+/// `initial` turned to come from the side the rule wants: under `ApproachSide::FreerSide`,
+/// from the opposite side when the map knows more of that way in to be free.
+pub fn approach_side(
+    config: &GraspConfig,
+    gripper: &Rg6,
+    map: &TableMap,
+    initial: GraspPose,
+) -> GraspPose {
+    if config.approach_side == ApproachSide::AlongV2 {
+        return initial;
+    }
+    let half_width_m = gripper.max_opening_m / 2.0 + 2.0 * gripper.finger_half_m.y;
+    let distance_m = config.approach_distance_m;
+    let way_in = |pose: &GraspPose| OrientedRect {
+        centre: pose.centre - pose.approach * (distance_m / 2.0),
+        rear: pose.approach,
+        half_length_m: distance_m / 2.0,
+        half_width_m,
+    };
+    let turned = GraspPose {
+        approach: -initial.approach,
+        ..initial
+    };
+    if map.known_free_share(&way_in(&turned)) > map.known_free_share(&way_in(&initial)) {
+        turned
+    } else {
+        initial
+    }
+}
+
+/// Whether fingers that stopped `width_m` apart with the grip bit `grip_detected` closed on
+/// something (II-D: the width and the bit).
+pub fn closed_on_something(config: &GraspConfig, width_m: f64, grip_detected: bool) -> bool {
+    width_m >= config.min_grip_width_m && grip_detected
+}
+
+/// The stop of a grasp's approach along `approach`, as the rule says.
+pub fn approach_stop(rule: ApproachStop, approach: Vector2<f64>) -> StopWhen {
+    match rule {
+        ApproachStop::Never => StopWhen::NEVER,
+        ApproachStop::ForceAgainst { force_n } => {
+            StopWhen::force_against(Vector3::new(approach.x, approach.y, 0.0), force_n)
+        }
+    }
+}
+
+/// How often an object is localized again after a grasp that did not hold, and over what
+/// square (half its side): never under the paper's rule.
+pub fn relocalizations(rule: AfterFailedGrasp) -> (usize, f64) {
+    match rule {
+        AfterFailedGrasp::NextOffset => (0, 0.0),
+        AfterFailedGrasp::Relocalize {
+            half_size_m,
+            max_times,
+        } => (max_times, half_size_m),
+    }
+}
+
+/// The square `half_size_m` either side of `centre` that a relocalization sweeps, its rear
+/// away from the base.
+pub fn relocalization_area(centre: Point2<f64>, half_size_m: f64) -> OrientedRect {
+    OrientedRect {
+        centre,
+        rear: centre.coords.try_normalize(1e-9).unwrap_or_else(Vector2::y),
+        half_length_m: half_size_m,
+        half_width_m: half_size_m,
+    }
+}
+
+/// `WideGrasp::TryTurned`'s choice among a grasp that closed too wide (across a corner) and
+/// the same grasp turned either way: the first narrow enough, else the narrowest (the
+/// earliest of equals).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TurnedGrasps {
+    wider_than_m: f64,
+    narrowest: (GraspPose, f64),
+}
+
+impl TurnedGrasps {
+    /// The choice after `pose` closed `width_m` wide, when that is too wide to lift; `None`
+    /// when it is narrow enough, or the rule lifts whatever closed.
+    pub fn after(rule: WideGrasp, pose: GraspPose, width_m: f64) -> Option<(Self, [GraspPose; 2])> {
+        let WideGrasp::TryTurned {
+            wider_than_m,
+            turn_rad,
+        } = rule
+        else {
+            return None;
+        };
+        if width_m <= wider_than_m {
+            return None;
+        }
+        let turned = |turn_rad| {
+            GraspOffset {
+                turn_rad,
+                ..GraspOffset::NONE
+            }
+            .apply(&pose)
+        };
+        let choice = TurnedGrasps {
+            wider_than_m,
+            narrowest: (pose, width_m),
+        };
+        Some((choice, [turned(turn_rad), turned(-turn_rad)]))
+    }
+
+    pub fn wider_than_m(&self) -> f64 {
+        self.wider_than_m
+    }
+
+    /// A turned grasp closed `width_m` wide at `pose`: whether it is narrow enough to lift.
+    pub fn closed(&mut self, pose: GraspPose, width_m: f64) -> bool {
+        if width_m < self.narrowest.1 {
+            self.narrowest = (pose, width_m);
+        }
+        width_m <= self.wider_than_m
+    }
+
+    /// The narrowest grasp so far.
+    pub fn narrowest(&self) -> GraspPose {
+        self.narrowest.0
+    }
+}
+
+/// Runs the grasps on one object, with its retries, and carries what holds to the basket.
+pub(crate) struct Grasper<'s, 'a, R: Robot, O: Observer<R>> {
+    session: &'s mut Session<'a, R, O>,
+    /// Where a relocalization sweeps.
+    reprobe: Reprobe,
+}
+
+impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
+    pub fn new(session: &'s mut Session<'a, R, O>, reprobe: Reprobe) -> Self {
+        Grasper { session, reprobe }
     }
 
     /// The initial lateral grasp, then the refinements in order until one holds; after a
     /// grasp that did not hold, the object probed again where the rule says so.
-    pub fn grasp_and_place(&mut self, plan: GraspPlan, reprobe: Reprobe) -> Step<GraspOutcome> {
-        self.emit(Event::Phase {
+    pub fn grasp_and_place(&mut self, plan: GraspPlan) -> Step<GraspOutcome> {
+        self.session.emit(Event::Phase {
             phase: Phase::Grasping,
         });
-        let (half_size_m, max_times) = match self.config.grasp.after_failure {
-            AfterFailedGrasp::NextOffset => (0.0, 0),
-            AfterFailedGrasp::Relocalize {
-                half_size_m,
-                max_times,
-            } => (half_size_m, max_times),
-        };
+        let config = &self.session.config.grasp;
+        let (max_times, half_size_m) = relocalizations(config.after_failure);
         let mut plan = plan;
         for relocalized in 0..=max_times {
-            plan.initial = self.approach_side(plan.initial);
+            let gripper = self.session.robot.gripper_model();
+            plan.initial = approach_side(config, gripper, &self.session.map, plan.initial);
             match self.grasps_in_turn(&plan, relocalized < max_times)? {
                 Tried::Placed => return Ok(GraspOutcome::Placed),
                 Tried::Exhausted => break,
-                Tried::NotHeld => match self.relocalize(&plan, half_size_m, reprobe)? {
+                Tried::NotHeld => match self.relocalize(&plan, half_size_m)? {
                     Some(fresh) => plan = fresh,
                     None => break,
                 },
             }
         }
-        self.emit(Event::GaveUp);
+        self.session.emit(Event::GaveUp);
         self.probe_top(plan.initial.centre)?;
         Ok(GraspOutcome::GaveUp)
     }
@@ -137,18 +275,18 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         let AfterGivingUp::ProbeTop {
             lying_below_m,
             fingertip_clearance_m,
-        } = self.config.grasp.after_giving_up
+        } = self.session.config.grasp.after_giving_up
         else {
             return Ok(());
         };
-        let gripper = self.robot.gripper_model();
+        let gripper = self.session.robot.gripper_model();
         let (tips_below_tcp_m, max_opening) = (gripper.finger_half_m.z, gripper.max_opening_m);
-        self.rise()?;
-        self.robot.open_gripper(0.0)?;
-        let down = self.place_tool(
+        self.session.rise()?;
+        self.session.robot.open_gripper(0.0)?;
+        let down = self.session.place_tool(
             centre,
             tips_below_tcp_m + fingertip_clearance_m,
-            Self::probe_rotation(Vector2::x()),
+            tool_down(Vector2::x()),
         );
         let landed = match down.map(|outcome| outcome.detection) {
             Ok(None) => Some(None),
@@ -161,10 +299,10 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             Err(e) if is_unreachable(&e) => None,
             Err(e) => return Err(e),
         };
-        self.rise()?;
-        self.robot.open_gripper(max_opening)?;
+        self.session.rise()?;
+        self.session.robot.open_gripper(max_opening)?;
         if let Some(top_m) = landed {
-            self.emit(Event::ObjectTop {
+            self.session.emit(Event::ObjectTop {
                 centre,
                 top_m,
                 lying: top_m.is_some_and(|z| z < lying_below_m),
@@ -173,49 +311,20 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         Ok(())
     }
 
-    /// The initial grasp turned to come from the side the rule wants.
-    fn approach_side(&self, initial: GraspPose) -> GraspPose {
-        if self.config.grasp.approach_side == ApproachSide::AlongV2 {
-            return initial;
-        }
-        let gripper = self.robot.gripper_model();
-        let half_width_m = gripper.max_opening_m / 2.0 + 2.0 * gripper.finger_half_m.y;
-        let distance_m = self.config.grasp.approach_distance_m;
-        let way_in = |pose: &GraspPose| OrientedRect {
-            centre: pose.centre - pose.approach * (distance_m / 2.0),
-            rear: pose.approach,
-            half_length_m: distance_m / 2.0,
-            half_width_m,
-        };
-        let turned = GraspPose {
-            approach: -initial.approach,
-            ..initial
-        };
-        if self.map.known_free_share(&way_in(&turned))
-            > self.map.known_free_share(&way_in(&initial))
-        {
-            turned
-        } else {
-            initial
-        }
-    }
-
     /// The grasps of the offset list around `plan`'s estimate, in order, until one holds (and
     /// is placed), or, when `stop_when_not_held`, until the first driven one did not hold.
     fn grasps_in_turn(&mut self, plan: &GraspPlan, stop_when_not_held: bool) -> Step<Tried> {
-        for (attempt, offset) in self.config.grasp.offsets.iter().enumerate() {
-            let pose = offset
-                .seen_as(self.config.grasp.behind)
-                .apply(&plan.initial);
+        let config = &self.session.config.grasp;
+        for (attempt, offset) in config.offsets.iter().enumerate() {
+            let pose = offset.seen_as(config.behind).apply(&plan.initial);
             match self.close_at(attempt, pose, plan.height_m)? {
                 Closing::Unreachable => continue,
                 Closing::OnNothing => {}
                 Closing::OnSomething(closed) => {
                     if let Some(closed) =
                         self.narrowest_turn(attempt, pose, plan.height_m, closed)?
-                        && self.lift(closed.empty_forces.as_deref())?
+                        && Carrier::new(self.session).lift_and_place(closed.empty_forces)?
                     {
-                        self.carry_and_release()?;
                         return Ok(Tried::Placed);
                     }
                 }
@@ -231,9 +340,10 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     fn close_at(&mut self, attempt: usize, pose: GraspPose, height_m: f64) -> Step<Closing> {
         match self.try_grasp(pose, height_m) {
             Ok(Some(closed)) => {
-                let success = closed.width_m >= self.config.grasp.min_grip_width_m
-                    && self.robot.gripper().grip_detected;
-                self.emit(Event::GraspAttempt {
+                let grip_detected = self.session.robot.gripper().grip_detected;
+                let config = &self.session.config.grasp;
+                let success = closed_on_something(config, closed.width_m, grip_detected);
+                self.session.emit(Event::GraspAttempt {
                     attempt,
                     pose,
                     width_m: closed.width_m,
@@ -246,21 +356,20 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 Ok(Closing::OnNothing)
             }
             Ok(None) => {
-                self.emit(Event::GraspUnreachable { attempt, pose });
+                self.session.emit(Event::GraspUnreachable { attempt, pose });
                 Ok(Closing::Unreachable)
             }
             Err(e) if is_unreachable(&e) => {
-                self.emit(Event::GraspUnreachable { attempt, pose });
-                self.rise()?;
+                self.session.emit(Event::GraspUnreachable { attempt, pose });
+                self.session.rise()?;
                 Ok(Closing::Unreachable)
             }
             Err(e) => Err(e),
         }
     }
 
-    /// The grasp to lift, where `closed` (at `pose`) may be across a corner: itself, or under
-    /// `WideGrasp::TryTurned` when too wide, the first turned grasp narrow enough, else the
-    /// narrowest of the three. `None`: the fingers stand open and withdrawn, nothing held.
+    /// The grasp to lift, where `closed` (at `pose`) may be across a corner: itself, or what
+    /// `TurnedGrasps` chooses. `None`: the fingers stand open and withdrawn, nothing held.
     fn narrowest_turn(
         &mut self,
         attempt: usize,
@@ -268,49 +377,34 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         height_m: f64,
         closed: Closed,
     ) -> Step<Option<Closed>> {
-        let WideGrasp::TryTurned {
-            wider_than_m,
-            turn_rad,
-        } = self.config.grasp.wide_grasp
-        else {
+        let rule = self.session.config.grasp.wide_grasp;
+        let Some((mut choice, turned)) = TurnedGrasps::after(rule, pose, closed.width_m) else {
             return Ok(Some(closed));
         };
-        if closed.width_m <= wider_than_m {
-            return Ok(Some(closed));
-        }
-        self.emit(Event::GraspTooWide {
+        self.session.emit(Event::GraspTooWide {
             width_m: closed.width_m,
-            wider_than_m,
+            wider_than_m: choice.wider_than_m(),
         });
-        let mut narrowest = (pose, closed.width_m);
         // The grasp the fingers are closed on, if any.
         let mut holding = Some((pose, closed));
-        for turn_rad in [turn_rad, -turn_rad] {
+        for turned in turned {
             if let Some((at, _)) = holding.take() {
                 self.withdraw(at)?;
             }
-            let turned = GraspOffset {
-                turn_rad,
-                ..GraspOffset::NONE
-            }
-            .apply(&pose);
             let Closing::OnSomething(closed) = self.close_at(attempt, turned, height_m)? else {
                 continue;
             };
-            if closed.width_m <= wider_than_m {
+            if choice.closed(turned, closed.width_m) {
                 return Ok(Some(closed));
-            }
-            if closed.width_m < narrowest.1 {
-                narrowest = (turned, closed.width_m);
             }
             holding = Some((turned, closed));
         }
         match holding {
-            Some((at, closed)) if at == narrowest.0 => return Ok(Some(closed)),
+            Some((at, closed)) if at == choice.narrowest() => return Ok(Some(closed)),
             Some((at, _)) => self.withdraw(at)?,
             None => {}
         }
-        match self.close_at(attempt, narrowest.0, height_m)? {
+        match self.close_at(attempt, choice.narrowest(), height_m)? {
             Closing::OnSomething(closed) => Ok(Some(closed)),
             Closing::OnNothing | Closing::Unreachable => Ok(None),
         }
@@ -318,23 +412,17 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Algorithm 1 again over a square `half_size_m` either side of `plan`'s estimate; the
     /// grasp on what it finds, if it finds anything.
-    fn relocalize(
-        &mut self,
-        plan: &GraspPlan,
-        half_size_m: f64,
-        reprobe: Reprobe,
-    ) -> Step<Option<GraspPlan>> {
-        self.emit(Event::Phase {
+    fn relocalize(&mut self, plan: &GraspPlan, half_size_m: f64) -> Step<Option<GraspPlan>> {
+        self.session.emit(Event::Phase {
             phase: Phase::Localization,
         });
-        let centre = plan.initial.centre;
-        let area = OrientedRect {
-            centre,
-            rear: centre.coords.try_normalize(1e-9).unwrap_or_else(Vector2::y),
-            half_length_m: half_size_m,
-            half_width_m: half_size_m,
-        };
-        let Some(found) = self.localize(&area, reprobe.height_m, reprobe.objects_top_m)? else {
+        let area = relocalization_area(plan.initial.centre, half_size_m);
+        let Reprobe {
+            height_m,
+            objects_top_m,
+        } = self.reprobe;
+        let Some(found) = Localizer::new(self.session).localize(&area, height_m, objects_top_m)?
+        else {
             return Ok(None);
         };
         let fresh = GraspPlan {
@@ -344,8 +432,8 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
             },
             height_m: plan.height_m,
         };
-        self.emit_estimate(&found, &fresh);
-        self.emit(Event::Phase {
+        self.session.emit(estimate_event(&found, &fresh));
+        self.session.emit(Event::Phase {
             phase: Phase::Grasping,
         });
         Ok(Some(fresh))
@@ -353,55 +441,48 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Approach and close; where the fingers stopped, or `None` if out of reach.
     fn try_grasp(&mut self, pose: GraspPose, height_m: f64) -> Step<Option<Closed>> {
-        let config = self.config;
-        let config = &config.grasp;
-        let rotation = Self::grasp_rotation(pose.approach);
+        let session = &mut *self.session;
+        let config = &session.config.grasp;
+        let rotation = lateral(pose.approach);
         let centre = Point3::new(pose.centre.x, pose.centre.y, height_m);
         let start = pose.centre - pose.approach * config.approach_distance_m;
         let approach_speed = LinearMoveSettings::at_speed(config.approach_speed_m_s);
         // The whole approach must be drivable before the arm goes anywhere near the object.
-        let Ok(at_start) = self.reach(Point3::new(start.x, start.y, height_m), rotation) else {
+        let Ok(at_start) = session.reach(Point3::new(start.x, start.y, height_m), rotation) else {
             return Ok(None);
         };
         let approach = Trajectory::linear_move(
-            self.robot.arm(),
+            session.robot.arm(),
             at_start,
-            &self.robot.gripper_model().flange_from_tcp(),
+            &session.robot.gripper_model().flange_from_tcp(),
             centre,
             approach_speed,
         );
         match approach {
-            Ok(path) if self.check_clearance(&path).is_ok() => {}
+            Ok(path) if session.check_clearance(&path).is_ok() => {}
             _ => return Ok(None),
         }
-        let max_opening = self.robot.gripper_model().max_opening_m;
-        self.robot.open_gripper(max_opening)?;
-        if self
+        let max_opening = session.robot.gripper_model().max_opening_m;
+        session.robot.open_gripper(max_opening)?;
+        if session
             .place_tool(start, height_m, rotation)?
             .detection
             .is_some()
         {
             // Landed on something on the way down: not a place to grasp from.
-            self.rise()?;
+            session.rise()?;
             return Ok(None);
         }
         let empty_forces = match config.hold_check {
             HoldCheck::Trust => None,
             HoldCheck::Weigh { settle_s, .. } => {
-                self.robot.wait(settle_s)?;
-                Some(self.forces_to_weigh()?)
+                session.robot.wait(settle_s)?;
+                Some(session.forces_to_weigh()?)
             }
         };
-        let stop = match config.approach_stop {
-            ApproachStop::Never => StopWhen::NEVER,
-            ApproachStop::ForceAgainst { force_n } => StopWhen::force_against(
-                Vector3::new(pose.approach.x, pose.approach.y, 0.0),
-                force_n,
-            ),
-        };
-        self.robot
-            .move_linear(centre, approach_speed, self.force_stop(stop))?;
-        let width_m = self.robot.close_gripper(config.force_n)?.width_m;
+        let stop = session.force_stop(approach_stop(config.approach_stop, pose.approach));
+        session.robot.move_linear(centre, approach_speed, stop)?;
+        let width_m = session.robot.close_gripper(config.force_n)?.width_m;
         Ok(Some(Closed {
             width_m,
             empty_forces,
@@ -410,113 +491,150 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Open, back out along the approach and rise.
     fn withdraw(&mut self, pose: GraspPose) -> Step<()> {
-        let config = self.config;
-        let config = &config.grasp;
-        let max_opening = self.robot.gripper_model().max_opening_m;
-        self.robot.open_gripper(max_opening)?;
-        self.back_from(
-            self.tcp(),
+        let session = &mut *self.session;
+        let config = &session.config.grasp;
+        let max_opening = session.robot.gripper_model().max_opening_m;
+        session.robot.open_gripper(max_opening)?;
+        let tcp = session.tcp();
+        session.back_from(
+            tcp,
             pose.approach,
             config.approach_distance_m,
             config.approach_speed_m_s,
         )?;
-        self.rise()
+        session.rise()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use blindgrasp_model::workcell::Workcell;
+
+    use super::*;
+    use crate::algorithm1::Contact;
+    use crate::presets::Method;
+
+    fn grasp_of(method: &str) -> GraspConfig {
+        Method::named(method).unwrap().config.grasp
     }
 
-    /// Lift what the fingers closed on; weighed against `empty_forces` (the wrist at the
-    /// approach's start) when given. Whether it holds: if not, the gripper opened there.
-    fn lift(&mut self, empty_forces: Option<&[Vector3<f64>]>) -> Step<bool> {
-        self.emit(Event::Phase {
-            phase: Phase::Placing,
-        });
-        let config = self.config;
-        let tcp = self.robot.tcp_pose().translation.vector;
-        let lifted = Point3::new(
-            tcp.x,
-            tcp.y,
-            (tcp.z + config.grasp.lift_m).max(config.motion.travel_height_m),
-        );
-        self.robot.move_linear(
-            lifted,
-            LinearMoveSettings::at_speed(config.motion.descend_speed_m_s),
-            StopWhen::NEVER,
-        )?;
-        let (
-            Some(empty),
-            HoldCheck::Weigh {
-                settle_s,
-                min_weight_n,
-                ..
+    fn pose() -> GraspPose {
+        GraspPose {
+            centre: Point2::new(0.1, 0.7),
+            approach: Vector2::y(),
+        }
+    }
+
+    #[test]
+    fn the_grasp_is_centred_on_the_estimate_along_v2_at_the_height_the_rule_gives() {
+        let found = Localization {
+            p1: Contact {
+                point: Point2::new(0.08, 0.7),
+                direction: Vector2::x(),
             },
-        ) = (empty_forces, config.grasp.hold_check)
-        else {
-            return Ok(true);
+            p2: Contact {
+                point: Point2::new(0.1, 0.68),
+                direction: Vector2::y(),
+            },
+            centre: Point2::new(0.1, 0.7),
         };
-        self.robot.wait(settle_s)?;
-        let lifted_forces = self.forces_to_weigh()?;
-        let weighing = Weighing::of(empty, &lifted_forces);
-        let held = weighing.holds(min_weight_n);
-        self.emit(Event::Weighed {
-            load_n: weighing.load_n,
-            noise_n: weighing.noise_n,
-            held,
-        });
-        if !held {
-            let max_opening = self.robot.gripper_model().max_opening_m;
-            self.robot.open_gripper(max_opening)?;
-            self.emit(Event::Phase {
-                phase: Phase::Grasping,
-            });
-        }
-        Ok(held)
-    }
-
-    /// The wrist's forces at rest over one side of a weighing.
-    fn forces_to_weigh(&mut self) -> Step<Vec<Vector3<f64>>> {
-        let HoldCheck::Weigh {
-            max_window_s,
-            min_weight_n,
-            sigmas,
-            ..
-        } = self.config.grasp.hold_check
-        else {
-            return Ok(Vec::new());
+        let paper = grasp_of("paper");
+        let plan = GraspPlan::new(&found, Some(0.11), &paper).unwrap();
+        assert_eq!(plan.initial, pose());
+        assert_eq!(plan.height_m, 0.11);
+        assert_eq!(GraspPlan::new(&found, None, &paper), None);
+        let baseline = GraspPlan::new(&found, None, &grasp_of("baseline")).unwrap();
+        assert_eq!(baseline.height_m, 0.10);
+        let Event::CentreEstimate { grasp_height_m, .. } = estimate_event(&found, &plan) else {
+            panic!("an estimate");
         };
-        let count = self.force_sigma_n.map_or(usize::MAX, |sigma_n| {
-            weighing_samples(sigma_n, sigmas, min_weight_n)
+        assert_eq!(grasp_height_m, 0.11);
+    }
+
+    #[test]
+    fn a_grasp_closed_on_something_is_wide_enough_with_the_grip_bit_set() {
+        let paper = grasp_of("paper");
+        let wide = paper.min_grip_width_m + 0.01;
+        assert!(closed_on_something(&paper, wide, true));
+        assert!(!closed_on_something(&paper, wide, false));
+        assert!(!closed_on_something(
+            &paper,
+            paper.min_grip_width_m - 1e-4,
+            true
+        ));
+    }
+
+    #[test]
+    fn the_map_turns_the_approach_to_the_freer_side() {
+        let cell = Workcell::default();
+        let map_grasp = grasp_of("map");
+        assert_ne!(map_grasp.approach_side, ApproachSide::AlongV2);
+        let mut map = TableMap::new(&cell);
+        // Nothing known either way: the estimate's side.
+        assert_eq!(
+            approach_side(&map_grasp, &cell.gripper, &map, pose()),
+            pose()
+        );
+        // The pads swept the far side (+y of the object): come from there.
+        map.observe(&Event::Pan {
+            from_rad: 80f64.to_radians(),
+            to_rad: 100f64.to_radians(),
+            touched: false,
+            raise_rad: 0.0,
         });
-        self.forces_at_rest(max_window_s, count)
+        let far = GraspPose {
+            centre: Point2::new(0.0, 0.7),
+            approach: Vector2::y(),
+        };
+        let chosen = approach_side(&map_grasp, &cell.gripper, &map, far);
+        assert_eq!(chosen.approach, -Vector2::y(), "{chosen:?}");
+        // The paper's rule keeps v2.
+        let paper = grasp_of("paper");
+        assert_eq!(approach_side(&paper, &cell.gripper, &map, far), far);
     }
 
-    /// The held object carried over the basket and let go.
-    fn carry_and_release(&mut self) -> Step<()> {
-        let config = self.config;
-        let drop_point = config.grasp.drop_point;
-        self.free_move(FreeMove::Carry, |session, watch| {
-            session.carry_to(drop_point, watch)
-        })?;
-        let max_opening = self.robot.gripper_model().max_opening_m;
-        self.robot.open_gripper(max_opening)?;
-        self.robot.wait(config.grasp.release_wait_s)?;
-        self.emit(Event::Released);
-        Ok(())
+    #[test]
+    fn a_grasp_too_wide_tries_both_turns_and_keeps_the_first_narrow_one_or_the_narrowest() {
+        let rule = WideGrasp::TryTurned {
+            wider_than_m: 0.09,
+            turn_rad: 0.5,
+        };
+        assert_eq!(TurnedGrasps::after(WideGrasp::Lift, pose(), 0.14), None);
+        assert_eq!(TurnedGrasps::after(rule, pose(), 0.08), None);
+        let (mut choice, [left, right]) = TurnedGrasps::after(rule, pose(), 0.14).unwrap();
+        assert!((left.approach.angle(&pose().approach) - 0.5).abs() < 1e-9);
+        assert!((right.approach.angle(&pose().approach) - 0.5).abs() < 1e-9);
+        assert_ne!(left, right);
+        assert!(!choice.closed(left, 0.12));
+        assert!(!choice.closed(right, 0.12));
+        // Equals keep the earlier.
+        assert_eq!(choice.narrowest(), left);
+        assert!(choice.closed(right, 0.07));
     }
 
-    /// The held object to `drop_point`, stopping as `stop` says. A straight line at the
-    /// carry height keeps the object level and high (a joint move dips between its ends, and
-    /// a wide object then clips the table's edge); a joint move only where the line cannot
-    /// be driven.
-    fn carry_to(&mut self, drop_point: Point3<f64>, stop: StopWhen) -> Step<MotionOutcome> {
-        let config = self.config;
-        match self
-            .robot
-            .move_linear(drop_point, config.motion.carry, stop)
-        {
-            Err(e) if is_unreachable(&e) => {
-                let drop = self.reach(drop_point, Self::grasp_rotation(Vector2::x()))?;
-                self.robot.move_joints(drop, config.motion.travel, stop)
-            }
-            carried => carried,
-        }
+    #[test]
+    fn a_grasp_that_did_not_hold_is_searched_again_around_its_estimate_when_the_rule_says() {
+        assert_eq!(relocalizations(grasp_of("paper").after_failure), (0, 0.0));
+        let (times, half_size_m) = relocalizations(grasp_of("map").after_failure);
+        assert!(times > 0 && half_size_m > 0.0);
+        let area = relocalization_area(Point2::new(0.0, 0.7), 0.06);
+        assert!(area.contains(Point2::new(0.05, 0.75)));
+        assert!(!area.contains(Point2::new(0.07, 0.7)));
+        assert_eq!(area.rear, Vector2::y());
+        assert_eq!(
+            relocalization_area(Point2::origin(), 0.06).rear,
+            Vector2::y()
+        );
+    }
+
+    #[test]
+    fn an_approach_stops_on_a_force_against_it_only_where_the_rule_says() {
+        assert_eq!(
+            approach_stop(ApproachStop::Never, Vector2::y()),
+            StopWhen::NEVER
+        );
+        let stop = approach_stop(ApproachStop::ForceAgainst { force_n: 8.0 }, Vector2::y());
+        assert_eq!(stop.force_above_n, Some(8.0));
+        assert_eq!(stop.force_along, Some(-Vector3::y()));
     }
 }

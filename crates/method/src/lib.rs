@@ -9,12 +9,14 @@
 
 pub mod algorithm1;
 mod baseline;
+pub mod carry;
 pub mod config;
 pub mod events;
 pub mod force_filter;
+pub mod free_moves;
 pub mod geometry;
 pub mod grasp;
-mod localize;
+pub mod localize;
 pub mod map;
 pub mod presets;
 pub mod scan;
@@ -29,6 +31,7 @@ pub use config::{ConfigError, MethodConfig, Search};
 pub use events::{Event, Observer, Phase, TimedEvent};
 pub use presets::{METHOD_NAMES, Method};
 
+use scan::Scanner;
 use session::Session;
 
 /// How a run ended.
@@ -68,12 +71,21 @@ pub fn run<R: Robot, O: Observer<R>>(
     let result = session
         .adapt_force_filter()
         .and_then(|()| match &config.search {
-            Search::Skin => session.rough_scan(),
+            Search::Skin => match &config.scan {
+                Some(scan) => Scanner::new(&mut session, scan).run(),
+                // Validation gives a skin search its scan.
+                None => Ok(()),
+            },
             Search::WholeTable {
                 area,
                 max_finds_per_line,
                 min_object_height_m,
-            } => session.clear_whole_table(area, *max_finds_per_line, *min_object_height_m),
+            } => baseline::clear_whole_table(
+                &mut session,
+                area,
+                *max_finds_per_line,
+                *min_object_height_m,
+            ),
         });
     let end = match result {
         Ok(()) => RunEnd::Completed,

@@ -19,9 +19,6 @@ use crate::geometry::{OrientedRect, pad_footprint};
 pub const CELL_M: f64 = 0.01;
 /// A pan is carved every degree: 2 cm at the forearm's end, inside any pad's 13 cm width.
 const PAN_CARVE_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
-/// A surface point this near a localized object's centre is that object's (the largest
-/// object's half diagonal, 7 cm, plus the estimate's error).
-const EXPLAINED_M: f64 = 0.10;
 
 /// What became of an object the method localized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,8 +162,9 @@ impl TableMap {
     }
 
     /// Whether the map holds something the method has not dealt with: an object left behind,
-    /// evidence of an object it never localized, or a felt surface no known object explains.
-    pub fn needs_another_look(&self) -> bool {
+    /// evidence of an object it never localized, or a felt surface farther than
+    /// `explained_within_m` from every object it localized.
+    pub fn needs_another_look(&self, explained_within_m: f64) -> bool {
         self.unexplained_evidence > 0
             || self
                 .objects
@@ -176,7 +174,7 @@ impl TableMap {
                 !self
                     .objects
                     .iter()
-                    .any(|o| (o.centre - c).norm() <= EXPLAINED_M)
+                    .any(|o| (o.centre - c).norm() <= explained_within_m)
             })
     }
 
@@ -344,14 +342,14 @@ mod tests {
             grasp_height_m: 0.1,
         };
         let placed = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::Released];
-        assert!(!TableMap::from_events(&workcell, &placed).needs_another_look());
+        assert!(!TableMap::from_events(&workcell, &placed).needs_another_look(0.10));
         // A surface felt far from the object that was placed.
         let elsewhere = [sweep_to(0.4, Some(0.7)), estimate(0.3), Event::Released];
-        assert!(TableMap::from_events(&workcell, &elsewhere).needs_another_look());
+        assert!(TableMap::from_events(&workcell, &elsewhere).needs_another_look(0.10));
         let left = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::GaveUp];
         let map = TableMap::from_events(&workcell, &left);
         assert_eq!(map.objects[0].state, ObjectState::LeftBehind);
-        assert!(map.needs_another_look());
-        assert!(TableMap::from_events(&workcell, &[Event::NothingFound]).needs_another_look());
+        assert!(map.needs_another_look(0.10));
+        assert!(TableMap::from_events(&workcell, &[Event::NothingFound]).needs_another_look(0.10));
     }
 }

@@ -125,13 +125,10 @@ pub fn paper() -> MethodConfig {
 /// departure measured in BENCHMARKS.md ("The map method") and listed in docs/fidelity.md.
 pub fn map() -> MethodConfig {
     let tuned = tuned();
+    // tuned's scan.
+    let tuned_scan = scan();
     MethodConfig {
-        scan: ScanConfig {
-            // Departure: the paper moves on after clearing (Fig. 3). In the triples the upper
-            // arm's pads meet the centre object at the pan where the forearm's would meet the
-            // right-hand one, which was then never touched in 100 of 600 runs; descending once
-            // more where an object was cleared finds it (10 left).
-            after_clearing: AfterClearing::DescendAgain { max_repeats: 1 },
+        scan: Some(ScanConfig {
             // The map of an empty table's pan from 35° leaves the table's near right corner
             // (x > 0.1 m, y < 0.5 m) unswept, where the position grid has cans; from 14° the
             // pads sweep all of it from y = 0.2 m on, for 3 s more.
@@ -144,16 +141,19 @@ pub fn map() -> MethodConfig {
             // shells, do. A second pass, the other way, finds what the handling of an object
             // moved onto swept ground.
             pattern: ScanPattern::Pan {
-                speed: tuned.scan.descent,
+                speed: tuned_scan.descent,
                 max_passes: 2,
                 // The objects' radii (3.3–5 cm) less the cushion's compression at the stop.
                 side_depth_m: 0.03,
                 // 1.3 cm at the nearest objects (0.25 m out), 6 cm at the forearm's end: past
                 // the stop's overshoot and the cushion.
                 resume_back_rad: 3.0 * DEG,
+                // A surface point this near a localized object's centre is that object's: the
+                // largest object's half diagonal, 7 cm, plus the estimate's error.
+                explained_within_m: 0.10,
             },
-            ..tuned.scan
-        },
+            ..tuned_scan
+        }),
         grasp: GraspConfig {
             // Departure: the paper's refinements all approach from the orthogonal sweep's start
             // side. There, the approach start often lies on a neighbour or cannot be driven,
@@ -286,7 +286,7 @@ pub fn map() -> MethodConfig {
 pub fn tuned() -> MethodConfig {
     MethodConfig {
         search: Search::Skin,
-        scan: scan(),
+        scan: Some(scan()),
         localization: LocalizationConfig {
             // Departure: the paper probes at the pad's lowest point, near the object's top;
             // pushed that high, every object here topples before its resistance reaches a
@@ -413,10 +413,6 @@ fn scan() -> ScanConfig {
         // table (x ±0.43 m from y ≈ 0.25 m on), the forearm's pads reaching past its sides.
         pan_start_rad: 35.0 * DEG,
         pan_end_rad: 145.0 * DEG,
-        // The stretched arm's pads sense a strip 13–15 cm wide; an object at least 6 cm
-        // across is under some descent if the strips' gaps at the farthest pad (1.24 m from
-        // the base) stay below 13 + 6 cm: ≤ 8.8°.
-        pan_step_rad: 8.0 * DEG,
         // The pads near the elbow clear the tallest object (27 cm) by 4 cm at 0.6 m from the
         // base; sideways moves also stop on a touch.
         raise_rad: 0.5,
@@ -433,10 +429,15 @@ fn scan() -> ScanConfig {
         max_touches_per_move: 3,
         // II-C: "slightly inflated"; a typical object radius.
         pad_margin_m: 0.04,
-        // Fig. 3: on to the next step.
-        after_clearing: AfterClearing::NextStep,
         // Fig. 3: descents.
-        pattern: ScanPattern::Descents,
+        pattern: ScanPattern::Descents {
+            // The stretched arm's pads sense a strip 13–15 cm wide; an object at least 6 cm
+            // across is under some descent if the strips' gaps at the farthest pad (1.24 m
+            // from the base) stay below 13 + 6 cm: ≤ 8.8°.
+            pan_step_rad: 8.0 * DEG,
+            // Fig. 3: on to the next step.
+            after_clearing: AfterClearing::NextStep,
+        },
     }
 }
 
@@ -472,6 +473,8 @@ pub fn baseline() -> MethodConfig {
             height: GraspHeight::Fixed { height_m: 0.10 },
             ..paper.grasp
         },
+        // No skin, no scan.
+        scan: None,
         ..paper
     }
 }
@@ -537,11 +540,12 @@ mod tests {
                 .starts_with("localization.line_spacing.step_m: must be positive")
         );
         assert!(
-            error("[scan]\npan_step_rad = 0.0").starts_with("scan.pan_step_rad: must be positive")
+            error("[scan.pattern]\npan_step_rad = 0.0")
+                .starts_with("scan.pattern.pan_step_rad: must be positive")
         );
         assert!(
-            error("[scan]\npan_step_rad = 1e-9")
-                .starts_with("scan.pan_step_rad: 1.000e-9 makes more")
+            error("[scan.pattern]\npan_step_rad = 1e-9")
+                .starts_with("scan.pattern.pan_step_rad: 1.000e-9 makes more")
         );
         let unknown_rule = error("[localization.probe_height]\nkind = \"high\"");
         assert!(

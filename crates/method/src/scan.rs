@@ -1,17 +1,20 @@
 //! The whole-body rough scan with the skin: the paper's (II-B, Fig. 3), where the stretched
 //! arm steps from right to left and descends at every step, or ours, where the lowered arm
-//! pans over the table in one motion; either watches every pad.
+//! pans over the table in one motion; either watches every pad. `Scanner` drives it; the rules
+//! (where it descends, what a touch means, where a pass goes on) are the pure functions here.
 
 use serde::Serialize;
 
 use blindgrasp_hardware::{Detection, JointMoveSettings, Robot, StopCause, StopWhen};
 use blindgrasp_model::Joints;
+use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 
-use crate::config::ScanPattern;
+use crate::config::{ScanConfig, ScanPattern};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{OrientedRect, beside_footprint, pad_footprint, pan_clear_of};
-use crate::grasp::{GraspOutcome, GraspPlan, Reprobe};
+use crate::grasp::{GraspOutcome, GraspPlan, Grasper, Reprobe, estimate_event};
+use crate::localize::{Localizer, objects_top_m, probe_height_m};
 use crate::session::{Session, Step};
 
 /// A pad touched something: where to search, and the pad's lowest and highest points at the
@@ -27,90 +30,164 @@ pub struct Touch {
 
 /// How the arm met what it touched.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Met {
+pub enum Met {
     /// Coming down on it: the object is under the pad.
     FromAbove,
     /// Panning into it, towards increasing pan angles (`true`) or decreasing ones.
     Sideways { increasing_pan: bool },
 }
 
-impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
-    pub fn rough_scan(&mut self) -> Step<()> {
-        self.emit(Event::Phase {
-            phase: Phase::RoughScan,
-        });
-        let config = self.config;
-        let scan = &config.scan;
-        if let ScanPattern::Pan {
-            speed,
-            max_passes,
-            resume_back_rad,
-            ..
-        } = scan.pattern
-        {
-            return self.pan_scan(speed, max_passes, resume_back_rad);
+/// The pans the paper's stretched arm descends at: every `pan_step_rad` from `pan_start_rad`
+/// up to `pan_end_rad`.
+pub fn descent_pans(scan: &ScanConfig, pan_step_rad: f64) -> impl Iterator<Item = f64> + use<> {
+    let start = scan.pan_start_rad;
+    let steps = ((scan.pan_end_rad - start) / pan_step_rad).floor() as usize;
+    (0..=steps).map(move |k| start + k as f64 * pan_step_rad)
+}
+
+/// The pad a skin stop on `pads` means: the one that read the most (`value`).
+pub fn strongest_pad(pads: &[usize], value: impl Fn(usize) -> f64) -> Option<usize> {
+    pads.iter()
+        .copied()
+        .max_by(|&a, &b| value(a).total_cmp(&value(b)))
+}
+
+/// Where the object a pad met can be, from the pad's `footprint` at the touch: under it,
+/// inflated (II-C), or beside its leading side when the pan met it sideways.
+pub fn touch_area(footprint: &OrientedRect, met: Met, scan: &ScanConfig) -> OrientedRect {
+    match (met, scan.pattern) {
+        (Met::Sideways { increasing_pan }, ScanPattern::Pan { side_depth_m, .. }) => {
+            beside_footprint(footprint, increasing_pan, side_depth_m, scan.pad_margin_m)
         }
-        let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize;
-        for k in 0..=steps {
-            let pan = scan.pan_start_rad + k as f64 * scan.pan_step_rad;
-            for _ in 0..scan.after_clearing.max_descents() {
-                if !self.descend_and_clear(pan)? {
-                    break;
-                }
+        _ => footprint.inflated(scan.pad_margin_m),
+    }
+}
+
+/// Where a pass over `(from, to)` that stopped at `stopped` goes on once the touch there was
+/// handled: `resume_back_rad` back on swept ground if its object was placed (never behind
+/// where the pass began), else at the first pan where no pad of the lowered arm is over the
+/// area searched.
+pub fn resume_pan_at(
+    outcome: GraspOutcome,
+    area: &OrientedRect,
+    stopped: f64,
+    (from, to): (f64, f64),
+    resume_back_rad: f64,
+    scan: &ScanConfig,
+    (arm, pads): (&Ur10e, &[PadBox]),
+) -> f64 {
+    match outcome {
+        GraspOutcome::Placed => {
+            let back = stopped - (to - from).signum() * resume_back_rad;
+            if (back - from) * (to - from) > 0.0 {
+                back
+            } else {
+                from
             }
         }
-        Ok(())
+        GraspOutcome::GaveUp => pan_clear_of(arm, pads, area, scan.lowest_raise_rad, stopped, to),
+    }
+}
+
+/// Whether the pan looks again after a pass that touched `touches` times: more than once
+/// (handling one object may move another onto swept ground), or the map holds what the method
+/// has not dealt with (`TableMap::needs_another_look`).
+pub fn another_pass(touches: usize, map_needs_another_look: bool) -> bool {
+    touches > 1 || map_needs_another_look
+}
+
+/// How the lowered arm pans (`ScanPattern::Pan`).
+#[derive(Debug, Clone, Copy)]
+struct PanPass {
+    speed: JointMoveSettings,
+    resume_back_rad: f64,
+    explained_within_m: f64,
+}
+
+/// Runs the rough scan on the robot, clearing what each touch found.
+pub(crate) struct Scanner<'s, 'a, R: Robot, O: Observer<R>> {
+    session: &'s mut Session<'a, R, O>,
+    scan: &'a ScanConfig,
+}
+
+impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
+    pub fn new(session: &'s mut Session<'a, R, O>, scan: &'a ScanConfig) -> Self {
+        Scanner { session, scan }
+    }
+
+    pub fn run(&mut self) -> Step<()> {
+        self.session.emit(Event::Phase {
+            phase: Phase::RoughScan,
+        });
+        let scan = self.scan;
+        match scan.pattern {
+            ScanPattern::Pan {
+                speed,
+                max_passes,
+                resume_back_rad,
+                explained_within_m,
+                ..
+            } => {
+                let pass = PanPass {
+                    speed,
+                    resume_back_rad,
+                    explained_within_m,
+                };
+                self.pan_scan(pass, max_passes)
+            }
+            ScanPattern::Descents {
+                pan_step_rad,
+                after_clearing,
+            } => {
+                for pan in descent_pans(scan, pan_step_rad) {
+                    for _ in 0..after_clearing.max_descents() {
+                        if !self.descend_and_clear(pan)? {
+                            break;
+                        }
+                    }
+                }
+                Ok(())
+            }
+        }
     }
 
     /// One descent of the stretched arm at `pan`, and the search and grasp of what it
     /// touched; whether it touched.
     fn descend_and_clear(&mut self, pan: f64) -> Step<bool> {
-        let config = self.config;
-        let scan = &config.scan;
+        let (config, scan) = (self.session.config, self.scan);
         let raised = Ur10e::stretched(pan, scan.raise_rad);
         let lowest = Ur10e::stretched(pan, scan.lowest_raise_rad);
         self.reach_scan_pose(raised)?;
-        let down = self
-            .robot
-            .move_joints(lowest, scan.descent, StopWhen::skin())?;
-        self.emit(Event::Descent {
+        let robot = &mut *self.session.robot;
+        let down = robot.move_joints(lowest, scan.descent, StopWhen::skin())?;
+        self.session.emit(Event::Descent {
             pan_rad: pan,
             touched: down.detection.is_some(),
             raise_rad: scan.lowest_raise_rad,
         });
-        match down.detection {
-            Some(detection) => {
-                let touch = self.touch_of(&detection, Met::FromAbove);
-                self.robot
-                    .move_joints(raised, scan.descent, StopWhen::NEVER)?;
-                if let Some(touch) = touch {
-                    self.search_and_clear(touch)?;
-                }
-                self.emit(Event::Phase {
-                    phase: Phase::RoughScan,
-                });
-                Ok(true)
-            }
-            None => {
-                self.robot
-                    .move_joints(raised, config.motion.travel, StopWhen::NEVER)?;
-                Ok(false)
-            }
+        let Some(detection) = down.detection else {
+            let robot = &mut *self.session.robot;
+            robot.move_joints(raised, config.motion.travel, StopWhen::NEVER)?;
+            return Ok(false);
+        };
+        let touch = self.touch_of(&detection, Met::FromAbove);
+        let robot = &mut *self.session.robot;
+        robot.move_joints(raised, scan.descent, StopWhen::NEVER)?;
+        if let Some(touch) = touch {
+            self.search_and_clear(touch)?;
         }
+        self.session.emit(Event::Phase {
+            phase: Phase::RoughScan,
+        });
+        Ok(true)
     }
 
     /// Passes of the lowered arm over the table, turning back while the last one may have
     /// moved something behind it.
-    fn pan_scan(
-        &mut self,
-        speed: JointMoveSettings,
-        max_passes: usize,
-        resume_back_rad: f64,
-    ) -> Step<()> {
-        let scan = &self.config.scan;
-        let (mut from, mut to) = (scan.pan_start_rad, scan.pan_end_rad);
+    fn pan_scan(&mut self, pass: PanPass, max_passes: usize) -> Step<()> {
+        let (mut from, mut to) = (self.scan.pan_start_rad, self.scan.pan_end_rad);
         for _ in 0..max_passes {
-            if !self.pan_pass(from, to, speed, resume_back_rad)? {
+            if !self.pan_pass(from, to, pass)? {
                 break;
             }
             (from, to) = (to, from);
@@ -119,29 +196,22 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     }
 
     /// One pass of the lowered arm from pan `from` to `to`, handling what it touches on the
-    /// way; whether another pass should look again: it touched more than once (handling one
-    /// object may move another onto swept ground), or the map holds what was not dealt with.
-    fn pan_pass(
-        &mut self,
-        from: f64,
-        to: f64,
-        speed: JointMoveSettings,
-        resume_back_rad: f64,
-    ) -> Step<bool> {
-        let scan = &self.config.scan;
+    /// way; whether another pass should look again (`another_pass`).
+    fn pan_pass(&mut self, from: f64, to: f64, pass: PanPass) -> Step<bool> {
+        let (config, scan) = (self.session.config, self.scan);
         let mut at = from;
         let mut touches = 0;
         while (to - at) * (to - from) > 0.0 {
-            let Some((detection, met)) = self.lower_and_pan(at, to, speed)? else {
+            let Some((detection, met)) = self.lower_and_pan(at, to, pass.speed)? else {
                 break;
             };
             touches += 1;
-            let stopped = self.robot.joints()[0];
+            let stopped = self.session.robot.joints()[0];
             let touch = self.touch_of(&detection, met);
             // Straight up, away from what stopped it and from everything else.
-            self.robot.move_joints(
+            self.session.robot.move_joints(
                 Ur10e::stretched(stopped, scan.raise_rad),
-                self.config.motion.travel,
+                config.motion.travel,
                 StopWhen::NEVER,
             )?;
             // Not a pad's touch (a protective stop): nothing to search, and no way on.
@@ -149,47 +219,25 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 return Ok(true);
             };
             let outcome = self.search_and_clear(touch)?;
-            at = self.resume_pan_at(outcome, &touch, stopped, (from, to), resume_back_rad);
-            self.emit(Event::Phase {
+            let workcell = self.session.robot.workcell();
+            at = resume_pan_at(
+                outcome,
+                &touch.area,
+                stopped,
+                (from, to),
+                pass.resume_back_rad,
+                scan,
+                (&workcell.arm, &workcell.pads),
+            );
+            self.session.emit(Event::Phase {
                 phase: Phase::RoughScan,
             });
         }
-        Ok(touches > 1 || self.map.needs_another_look())
-    }
-
-    /// Where a pass over `(from, to)` that stopped at `stopped` goes on once the touch there
-    /// was handled: a little back on swept ground if its object was placed, else past the
-    /// area searched.
-    fn resume_pan_at(
-        &self,
-        outcome: GraspOutcome,
-        touch: &Touch,
-        stopped: f64,
-        (from, to): (f64, f64),
-        resume_back_rad: f64,
-    ) -> f64 {
-        match outcome {
-            GraspOutcome::Placed => {
-                let back = stopped - (to - from).signum() * resume_back_rad;
-                // Never behind where this pass began.
-                if (back - from) * (to - from) > 0.0 {
-                    back
-                } else {
-                    from
-                }
-            }
-            GraspOutcome::GaveUp => {
-                let workcell = self.robot.workcell();
-                pan_clear_of(
-                    &workcell.arm,
-                    &workcell.pads,
-                    &touch.area,
-                    self.config.scan.lowest_raise_rad,
-                    stopped,
-                    to,
-                )
-            }
-        }
+        let map = &self.session.map;
+        Ok(another_pass(
+            touches,
+            map.needs_another_look(pass.explained_within_m),
+        ))
     }
 
     /// Lowers the arm at pan `at` and pans it to `to`; what stopped it, if anything did.
@@ -199,26 +247,24 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
         to: f64,
         speed: JointMoveSettings,
     ) -> Step<Option<(Detection, Met)>> {
-        let scan = &self.config.scan;
+        let scan = self.scan;
         let lowered = |pan| Ur10e::stretched(pan, scan.lowest_raise_rad);
         self.reach_scan_pose(Ur10e::stretched(at, scan.raise_rad))?;
-        let down = self
-            .robot
-            .move_joints(lowered(at), scan.descent, StopWhen::skin())?;
+        let robot = &mut *self.session.robot;
+        let down = robot.move_joints(lowered(at), scan.descent, StopWhen::skin())?;
         if let Some(detection) = down.detection {
-            self.emit(Event::Descent {
+            self.session.emit(Event::Descent {
                 pan_rad: at,
                 touched: true,
                 raise_rad: scan.lowest_raise_rad,
             });
             return Ok(Some((detection, Met::FromAbove)));
         }
-        let moved = self
-            .robot
-            .move_joints(lowered(to), speed, StopWhen::skin())?;
-        self.emit(Event::Pan {
+        let robot = &mut *self.session.robot;
+        let moved = robot.move_joints(lowered(to), speed, StopWhen::skin())?;
+        self.session.emit(Event::Pan {
             from_rad: at,
-            to_rad: self.robot.joints()[0],
+            to_rad: self.session.robot.joints()[0],
             touched: moved.detection.is_some(),
             raise_rad: scan.lowest_raise_rad,
         });
@@ -230,9 +276,12 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
 
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
     fn reach_scan_pose(&mut self, raised: Joints) -> Step<()> {
-        let travel = self.config.motion.travel;
-        for _ in 0..self.config.scan.max_touches_per_move {
-            let moved = self.robot.move_joints(raised, travel, StopWhen::skin())?;
+        let travel = self.session.config.motion.travel;
+        for _ in 0..self.scan.max_touches_per_move {
+            let moved = self
+                .session
+                .robot
+                .move_joints(raised, travel, StopWhen::skin())?;
             let Some(detection) = moved.detection else {
                 return Ok(());
             };
@@ -240,39 +289,27 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
                 self.search_and_clear(touch)?;
             }
         }
-        self.robot.move_joints(raised, travel, StopWhen::NEVER)?;
+        self.session
+            .robot
+            .move_joints(raised, travel, StopWhen::NEVER)?;
         Ok(())
     }
 
-    /// The touch a detection means: the pad that read the most at the stop, its footprint
-    /// and height. Read before the arm moves on: the pads' values are then gone.
+    /// The touch a detection means: the strongest pad, its footprint and height. Read before
+    /// the arm moves on: the pads' values are then gone.
     fn touch_of(&self, detection: &Detection, met: Met) -> Option<Touch> {
         let StopCause::Skin { pads } = &detection.cause else {
             return None;
         };
-        let reading = self.robot.skin();
-        let value = |p: usize| reading.pads[p].value.unwrap_or(0.0);
-        let &pad = pads
-            .iter()
-            .max_by(|a, b| value(**a).total_cmp(&value(**b)))?;
-        let layout = self
-            .robot
-            .workcell()
-            .pads
-            .into_iter()
-            .find(|p| p.index == pad)?;
+        let robot = &*self.session.robot;
+        let reading = robot.skin();
+        let pad = strongest_pad(pads, |p| reading.pads[p].value.unwrap_or(0.0))?;
+        let layout = robot.workcell().pads.into_iter().find(|p| p.index == pad)?;
         let (footprint, [pad_lowest_m, pad_highest_m]) =
-            pad_footprint(self.robot.arm(), &layout, &detection.joints);
-        let scan = &self.config.scan;
-        let area = match (met, scan.pattern) {
-            (Met::Sideways { increasing_pan }, ScanPattern::Pan { side_depth_m, .. }) => {
-                beside_footprint(&footprint, increasing_pan, side_depth_m, scan.pad_margin_m)
-            }
-            _ => footprint.inflated(scan.pad_margin_m),
-        };
+            pad_footprint(robot.arm(), &layout, &detection.joints);
         Some(Touch {
             pad,
-            area,
+            area: touch_area(&footprint, met, self.scan),
             pad_lowest_m,
             pad_highest_m,
         })
@@ -281,40 +318,171 @@ impl<R: Robot, O: Observer<R>> Session<'_, R, O> {
     /// A pad fired: search where its object can be with the probe, grasp what is there, then
     /// go back over the table by way of the home pose; whether an object was placed.
     fn search_and_clear(&mut self, touch: Touch) -> Step<GraspOutcome> {
-        self.emit(Event::SkinTouch {
+        self.session.emit(Event::SkinTouch {
             pad: touch.pad,
             area: touch.area,
             pad_lowest_m: touch.pad_lowest_m,
             pad_highest_m: touch.pad_highest_m,
         });
-        self.go_home()?;
-        self.emit(Event::Phase {
+        self.session.go_home()?;
+        self.session.emit(Event::Phase {
             phase: Phase::Localization,
         });
-        let config = self.config;
-        let height = self.probe_height_m(Some(touch.pad_lowest_m));
-        let objects_top_m = self.objects_top_m(&touch);
+        let config = self.session.config;
+        let l = &config.localization;
+        let gripper = self.session.robot.gripper_model();
+        let height = probe_height_m(l, gripper, Some(touch.pad_lowest_m));
+        let objects_top_m = objects_top_m(l, touch.pad_lowest_m, touch.pad_highest_m);
         let mut outcome = GraspOutcome::GaveUp;
         if let Some(height_m) = height
-            && let Some(found) = self.localize(&touch.area, height_m, objects_top_m)?
+            && let Some(found) =
+                Localizer::new(self.session).localize(&touch.area, height_m, objects_top_m)?
             && let Some(plan) = GraspPlan::new(&found, Some(touch.pad_lowest_m), &config.grasp)
         {
-            self.emit_estimate(&found, &plan);
+            self.session.emit(estimate_event(&found, &plan));
             let reprobe = Reprobe {
                 height_m,
                 objects_top_m,
             };
-            outcome = self.grasp_and_place(plan, reprobe)?;
+            outcome = Grasper::new(self.session, reprobe).grasp_and_place(plan)?;
         }
-        self.go_home()?;
+        self.session.go_home()?;
         Ok(outcome)
     }
+}
 
-    /// Up, then to the home pose above the table: a safe way between the stretched scan
-    /// poses and the tool-down probing poses.
-    pub fn go_home(&mut self) -> Step<()> {
-        self.rise()?;
-        self.travel_to(Ur10e::HOME)?;
-        Ok(())
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Point2, Vector2};
+
+    use blindgrasp_model::workcell::Workcell;
+
+    use super::*;
+    use crate::presets::Method;
+
+    fn scan_of(method: &str) -> ScanConfig {
+        Method::named(method).unwrap().config.scan.unwrap()
+    }
+
+    fn footprint() -> OrientedRect {
+        OrientedRect {
+            centre: Point2::new(0.0, 0.8),
+            rear: Vector2::y(),
+            half_length_m: 0.10,
+            half_width_m: 0.065,
+        }
+    }
+
+    #[test]
+    fn the_paper_s_arm_descends_at_every_step_from_its_first_pan_to_its_last() {
+        let scan = scan_of("paper");
+        let step = 8f64.to_radians();
+        assert_eq!(
+            scan.pattern,
+            ScanPattern::Descents {
+                pan_step_rad: step,
+                after_clearing: crate::config::AfterClearing::NextStep
+            }
+        );
+        let pans: Vec<f64> = descent_pans(&scan, step).collect();
+        // 35°…145° every 8°: 14 steps, the last at 139°.
+        assert_eq!(pans.len(), 14);
+        assert_eq!(pans[0], scan.pan_start_rad);
+        assert!(pans.windows(2).all(|w| (w[1] - w[0] - step).abs() < 1e-12));
+        assert!(*pans.last().unwrap() <= scan.pan_end_rad);
+        assert!(*pans.last().unwrap() + step > scan.pan_end_rad);
+    }
+
+    #[test]
+    fn a_touch_is_the_pad_that_read_the_most() {
+        let readings = [0.0, 0.3, 0.9, 0.2];
+        assert_eq!(strongest_pad(&[1, 2, 3], |p| readings[p]), Some(2));
+        assert_eq!(strongest_pad(&[3], |p| readings[p]), Some(3));
+        assert_eq!(strongest_pad(&[], |p| readings[p]), None);
+    }
+
+    #[test]
+    fn an_object_met_from_above_is_under_the_pad_and_one_met_sideways_beside_it() {
+        let scan = scan_of("map");
+        let below = touch_area(&footprint(), Met::FromAbove, &scan);
+        assert_eq!(below, footprint().inflated(scan.pad_margin_m));
+        let ScanPattern::Pan { side_depth_m, .. } = scan.pattern else {
+            panic!("map pans");
+        };
+        let left = touch_area(
+            &footprint(),
+            Met::Sideways {
+                increasing_pan: true,
+            },
+            &scan,
+        );
+        // Increasing pan turns the arm to its left (−x here): the object is on that side.
+        let beyond = footprint().half_width_m + side_depth_m;
+        assert!(
+            (left.centre - Point2::new(-beyond, 0.8)).norm() < 1e-12,
+            "{left:?}"
+        );
+        assert_eq!(left.half_width_m, scan.pad_margin_m);
+        let right = touch_area(
+            &footprint(),
+            Met::Sideways {
+                increasing_pan: false,
+            },
+            &scan,
+        );
+        assert!((right.centre - Point2::new(beyond, 0.8)).norm() < 1e-12);
+        // The paper's descents never meet anything sideways.
+        let paper = scan_of("paper");
+        let sideways = touch_area(
+            &footprint(),
+            Met::Sideways {
+                increasing_pan: true,
+            },
+            &paper,
+        );
+        assert_eq!(sideways, footprint().inflated(paper.pad_margin_m));
+    }
+
+    #[test]
+    fn a_pass_resumes_back_on_swept_ground_after_a_placed_object_and_past_the_area_otherwise() {
+        let scan = scan_of("map");
+        let cell = Workcell::default();
+        let arm_pads = (&cell.arm, &cell.pads[..]);
+        let pass = (0.6, 2.5);
+        let resume = |outcome, stopped| {
+            resume_pan_at(outcome, &footprint(), stopped, pass, 0.2, &scan, arm_pads)
+        };
+        assert!((resume(GraspOutcome::Placed, 1.5) - 1.3).abs() < 1e-12);
+        // Never behind where the pass began.
+        assert_eq!(resume(GraspOutcome::Placed, 0.7), 0.6);
+        // The other way, back is towards the larger pans.
+        let back = resume_pan_at(
+            GraspOutcome::Placed,
+            &footprint(),
+            1.5,
+            (2.5, 0.6),
+            0.2,
+            &scan,
+            arm_pads,
+        );
+        assert!((back - 1.7).abs() < 1e-12);
+        // Left behind: on past the area, at a pan where no pad is over it.
+        let touched_at = std::f64::consts::FRAC_PI_2;
+        let past = resume(GraspOutcome::GaveUp, touched_at);
+        assert!(past > touched_at && past <= pass.1, "{past}");
+        let lowered = Ur10e::stretched(past, scan.lowest_raise_rad);
+        let area = footprint();
+        assert!(cell.pads.iter().all(|pad| {
+            let (pad_area, _) = pad_footprint(&cell.arm, pad, &lowered);
+            !pad_area.overlaps(&area)
+        }));
+    }
+
+    #[test]
+    fn another_pass_follows_a_pass_that_touched_twice_or_left_the_map_unexplained() {
+        assert!(!another_pass(0, false));
+        assert!(!another_pass(1, false));
+        assert!(another_pass(2, false));
+        assert!(another_pass(1, true));
     }
 }

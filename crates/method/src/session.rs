@@ -1,20 +1,24 @@
-//! One run of the method on one robot: the robot, the parameters, the timeline, and the tool
-//! motions every phase uses.
+//! The executor: one run of the method on one robot — the robot, the parameters, the
+//! timeline and what the run has learnt (the map, the force mean) — and the tool motions every
+//! stage uses, each the thin layer that turns a rule (`free_moves`, the stages' planners) into
+//! `Robot` calls and events. The stages (`scan`, `localize`, `grasp`, `carry`, `baseline`)
+//! drive it; none of them holds state of its own beyond one call.
 
-use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2};
+use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use blindgrasp_hardware::{
     Detection, HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
 use blindgrasp_model::clearance::{first_collision_along, lowest_gripper_over_table_along};
 use blindgrasp_model::geometry::lowest_arm_point;
-use blindgrasp_model::gripper::{lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 
-use crate::config::{FreeMoveWatch, MethodConfig, TravelRoute};
+use crate::config::{ForceFilter, FreeMoveWatch, MethodConfig, TravelRoute};
 use crate::events::{Event, FreeMove, Observer, TimedEvent};
+use crate::force_filter::{RestNoise, weighing_window, with_force_mean};
+use crate::free_moves;
 use crate::map::TableMap;
 
 pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
@@ -22,10 +26,9 @@ pub(crate) struct Session<'a, R: Robot, O: Observer<R>> {
     pub config: &'a MethodConfig,
     observer: &'a mut O,
     pub timeline: Vec<TimedEvent>,
-    /// The force mean every force stop uses; `None`: the sensor's own.
-    pub force_window_samples: Option<usize>,
-    /// The wrist's noise per sample measured at rest, when the method measures it.
-    pub force_sigma_n: Option<f64>,
+    /// The wrist's noise at rest, once the run has measured it: the force mean of every
+    /// force stop after, and the weighings' sample counts.
+    pub rest_noise: Option<RestNoise>,
     /// What the run has learnt of the table, from every event so far.
     pub map: TableMap,
 }
@@ -51,8 +54,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             config,
             observer,
             timeline: Vec::new(),
-            force_window_samples: None,
-            force_sigma_n: None,
+            rest_noise: None,
         }
     }
 
@@ -122,24 +124,16 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         go(self, StopWhen::NEVER)
     }
 
-    /// What a free move of kind `motion` watches, starting now. The pads only in travels
-    /// that start clear of every touch: a move off a touch would stop at once, and a held
-    /// object can rest against the arm's own pads.
+    /// What a free move of kind `motion` watches, starting now (`free_moves::watch`).
     fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
-        let FreeMoveWatch::SkinAndForce { force_n, .. } = self.config.motion.free_move_watch else {
-            return StopWhen::NEVER;
-        };
-        StopWhen {
-            skin_touch: motion == FreeMove::Travel && self.robot.skin().touched_pads().is_empty(),
-            ..StopWhen::force_above(force_n)
-        }
+        let pads_clear = self.robot.skin().touched_pads().is_empty();
+        free_moves::watch(self.config.motion.free_move_watch, motion, pads_clear)
     }
 
     /// The tool `climb_m` straight up, out of whatever stopped it; skipped where the arm
     /// cannot drive it.
     fn climb(&mut self, climb_m: f64) -> Step<()> {
-        let tcp = self.tcp();
-        let up = Point3::new(tcp.x, tcp.y, tcp.z + climb_m);
+        let up = free_moves::climb_target(self.tcp(), climb_m);
         let speed = LinearMoveSettings::at_speed(self.config.motion.descend_speed_m_s);
         match self.robot.move_linear(up, speed, StopWhen::NEVER) {
             Err(e) if !is_unreachable(&e) => Err(e),
@@ -180,12 +174,8 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// the joints of the lowest pose above `target`'s tool centre, in its orientation, that
     /// the arm reaches with the gripper clear and comes down from in a straight line.
     fn way_above_objects(&self, path: &Trajectory, target: Joints) -> Option<Joints> {
-        let TravelRoute::AboveObjects {
-            clear_height_m,
-            raise_step_m,
-            max_height_m,
-        } = self.config.motion.travel_route
-        else {
+        let route = self.config.motion.travel_route;
+        let TravelRoute::AboveObjects { clear_height_m, .. } = route else {
             return None;
         };
         let (workcell, opening_m) = (self.robot.workcell(), self.robot.gripper().width_m / 2.0);
@@ -199,8 +189,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let flange_from_tcp = self.robot.gripper_model().flange_from_tcp();
         let end = workcell.arm.flange_pose(&target) * flange_from_tcp;
         let down_speed = LinearMoveSettings::at_speed(self.config.motion.rise_speed_m_s);
-        let heights = (1..).map(|k| end.translation.z + k as f64 * raise_step_m);
-        heights.take_while(|&z| z <= max_height_m).find_map(|z| {
+        free_moves::heights_above(route, end.translation.z).find_map(|z| {
             let above = Point3::new(end.translation.x, end.translation.y, z);
             let q = self.reach(above, end.rotation).ok()?;
             let up = Trajectory::joint_move(
@@ -239,11 +228,9 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// be driven (near the base, or at the edge of reach), back to the home pose instead.
     pub fn rise(&mut self) -> Step<()> {
         let motion = &self.config.motion;
-        let tcp = self.robot.tcp_pose().translation.vector;
-        if tcp.z >= motion.travel_height_m - 1e-3 {
+        let Some(up) = free_moves::rise_target(self.tcp(), motion.travel_height_m) else {
             return Ok(());
-        }
-        let up = Point3::new(tcp.x, tcp.y, motion.travel_height_m);
+        };
         match self.robot.move_linear(
             up,
             LinearMoveSettings::at_speed(motion.rise_speed_m_s),
@@ -264,13 +251,8 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         distance_m: f64,
         speed_m_s: f64,
     ) -> Step<()> {
-        let back = Point3::new(
-            from.x - direction.x * distance_m,
-            from.y - direction.y * distance_m,
-            from.z,
-        );
         match self.robot.move_linear(
-            back,
+            free_moves::behind(from, direction, distance_m),
             LinearMoveSettings::at_speed(speed_m_s),
             StopWhen::NEVER,
         ) {
@@ -323,14 +305,65 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         )
     }
 
-    /// The probe orientation for a sweep along `direction`: tool down, fingers opening along
-    /// the sweep so one leads.
-    pub fn probe_rotation(direction: Vector2<f64>) -> UnitQuaternion<f64> {
-        tool_down(direction)
+    /// Up, then to the home pose above the table: a safe way between the stretched scan
+    /// poses and the tool-down probing poses.
+    pub fn go_home(&mut self) -> Step<()> {
+        self.rise()?;
+        self.travel_to(Ur10e::HOME)?;
+        Ok(())
     }
 
-    /// The lateral grasp orientation approaching along `approach`.
-    pub fn grasp_rotation(approach: Vector2<f64>) -> UnitQuaternion<f64> {
-        lateral(approach)
+    /// Measures the wrist's noise at rest and sets the force mean every later force stop
+    /// uses, when the method asks for it.
+    pub fn adapt_force_filter(&mut self) -> Step<()> {
+        let ForceFilter::FromRestNoise { rest_s, sigmas } = self.config.localization.force_filter
+        else {
+            return Ok(());
+        };
+        let samples = self.forces_at_rest(rest_s, usize::MAX)?;
+        let noise = RestNoise::of(
+            &samples,
+            sigmas,
+            self.config.smallest_force_threshold_n(),
+            self.robot.workcell().ft.filter_window_samples,
+        );
+        self.rest_noise = Some(noise);
+        self.emit(Event::ForceNoise {
+            sigma_n: noise.sigma_n,
+            samples: samples.len(),
+            window_samples: noise.window_samples,
+        });
+        Ok(())
+    }
+
+    /// New wrist force samples, the arm still, until there are `count` or `max_s` has passed.
+    pub fn forces_at_rest(&mut self, max_s: f64, count: usize) -> Step<Vec<Vector3<f64>>> {
+        let period_s = 1.0 / self.robot.workcell().ft.rate_hz;
+        let mut samples = Vec::new();
+        let mut last_time_s = f64::NEG_INFINITY;
+        let end_s = self.robot.time_s() + max_s;
+        while self.robot.time_s() < end_s && samples.len() < count {
+            self.robot.wait(period_s)?;
+            let wrench = self.robot.wrench();
+            if wrench.time_s > last_time_s {
+                last_time_s = wrench.time_s;
+                samples.push(wrench.force_n);
+            }
+        }
+        Ok(samples)
+    }
+
+    /// The wrist's forces at rest over one side of a weighing (`weighing_window`); none where
+    /// the grasp is trusted.
+    pub fn forces_to_weigh(&mut self) -> Step<Vec<Vector3<f64>>> {
+        match weighing_window(self.config.grasp.hold_check, self.rest_noise) {
+            Some((max_s, count)) => self.forces_at_rest(max_s, count),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// `stop` with the force mean this run chose.
+    pub fn force_stop(&self, stop: StopWhen) -> StopWhen {
+        with_force_mean(stop, self.rest_noise)
     }
 }

@@ -16,8 +16,8 @@ use nalgebra::Point3;
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
-    MethodConfig, OrthogonalOutOfReach, ProbeHeight, RiseAfterContact, ScanPattern, Search,
-    SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    MethodConfig, OrthogonalOutOfReach, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern,
+    Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -88,17 +88,35 @@ impl CellBounds {
             settings.accel_rad_s2,
             self.joint_accel_rad_s2,
             "the planner's joint limit",
+        )?;
+        makes_progress(
+            &speed,
+            &accel,
+            settings.speed_rad_s,
+            settings.accel_rad_s2,
+            PI,
+            "a half turn",
         )
     }
 
     fn linear_move(&self, field: &str, settings: LinearMoveSettings) -> Result<(), ConfigError> {
-        self.tool_speed(&format!("{field}.speed_m_s"), settings.speed_m_s)?;
+        let speed = format!("{field}.speed_m_s");
+        self.tool_speed(&speed, settings.speed_m_s)?;
         let accel = format!("{field}.accel_m_s2");
         up_to(
             &accel,
             settings.accel_m_s2,
             self.tool_accel_m_s2,
             "the joints' at full reach",
+        )?;
+        let (across_m, why) = (self.across_m, "the table's diagonal");
+        makes_progress(
+            &speed,
+            &accel,
+            settings.speed_m_s,
+            settings.accel_m_s2,
+            across_m,
+            why,
         )
     }
 
@@ -108,6 +126,13 @@ impl CellBounds {
             value,
             self.tool_speed_m_s,
             "the UR10e's typical tool speed",
+        )?;
+        let slowest = self.across_m / MAX_TIME_LIMIT_S;
+        at_least(
+            field,
+            value,
+            slowest,
+            "the table's diagonal in a scene's longest time limit",
         )
     }
 
@@ -236,7 +261,22 @@ fn check_search(
 }
 
 fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigError> {
-    let scan = &config.scan;
+    let scan = match (&config.search, &config.scan) {
+        (Search::Skin, Some(scan)) => scan,
+        (Search::Skin, None) => {
+            return Err(ConfigError::new(
+                "scan",
+                "the skin search needs its rough scan: a [scan] table",
+            ));
+        }
+        (Search::WholeTable { .. }, Some(_)) => {
+            return Err(ConfigError::new(
+                "scan",
+                "a whole-table search never reads it: start from base = \"baseline\"",
+            ));
+        }
+        (Search::WholeTable { .. }, None) => return Ok(()),
+    };
     let (pan_min, pan_max) = bounds.pan_rad;
     let pan_why = "the pan joint's limits";
     within(
@@ -259,8 +299,6 @@ fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigEr
             "must be greater than scan.pan_start_rad",
         ));
     }
-    let pan_span = scan.pan_end_rad - scan.pan_start_rad;
-    step("scan.pan_step_rad", scan.pan_step_rad, pan_span)?;
     // 0 is the stretched arm horizontal, its pads 10 cm over the table; a quarter turn up
     // points it at the ceiling.
     within(
@@ -286,25 +324,39 @@ fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigEr
     bounds.joint_move("scan.descent", scan.descent)?;
     count("scan.max_touches_per_move", scan.max_touches_per_move, 0)?;
     bounds.distance("scan.pad_margin_m", scan.pad_margin_m)?;
-    if let AfterClearing::DescendAgain { max_repeats } = scan.after_clearing {
-        count("scan.after_clearing.max_repeats", max_repeats, 0)?;
-    }
-    if let ScanPattern::Pan {
-        speed,
-        max_passes,
-        side_depth_m,
-        resume_back_rad,
-    } = scan.pattern
-    {
-        bounds.distance("scan.pattern.side_depth_m", side_depth_m)?;
-        at_most(
-            "scan.pattern.resume_back_rad",
+    check_scan_pattern(scan, bounds)
+}
+
+fn check_scan_pattern(scan: &ScanConfig, bounds: &CellBounds) -> Result<(), ConfigError> {
+    let pan_span = scan.pan_end_rad - scan.pan_start_rad;
+    match scan.pattern {
+        ScanPattern::Descents {
+            pan_step_rad,
+            after_clearing,
+        } => {
+            step("scan.pattern.pan_step_rad", pan_step_rad, pan_span)?;
+            if let AfterClearing::DescendAgain { max_repeats } = after_clearing {
+                count("scan.pattern.after_clearing.max_repeats", max_repeats, 0)?;
+            }
+        }
+        ScanPattern::Pan {
+            speed,
+            max_passes,
+            side_depth_m,
             resume_back_rad,
-            pan_span,
-            "the pan's span",
-        )?;
-        bounds.joint_move("scan.pattern.speed", speed)?;
-        count("scan.pattern.max_passes", max_passes, 1)?;
+            explained_within_m,
+        } => {
+            bounds.distance("scan.pattern.side_depth_m", side_depth_m)?;
+            at_most(
+                "scan.pattern.resume_back_rad",
+                resume_back_rad,
+                pan_span,
+                "the pan's span",
+            )?;
+            bounds.joint_move("scan.pattern.speed", speed)?;
+            count("scan.pattern.max_passes", max_passes, 1)?;
+            bounds.length("scan.pattern.explained_within_m", explained_within_m)?;
+        }
     }
     Ok(())
 }
@@ -584,6 +636,41 @@ fn check_motion(config: &MethodConfig, bounds: &CellBounds) -> Result<(), Config
     Ok(())
 }
 
+/// A motion at `speed` and `accel` (named `speed_field`, `accel_field`) covers `span` (what
+/// `why` names) within a scene's longest time limit: slower, a run would never end.
+fn makes_progress(
+    speed_field: &str,
+    accel_field: &str,
+    speed: f64,
+    accel: f64,
+    span: f64,
+    why: &str,
+) -> Result<(), ConfigError> {
+    let limit = format!("{why} in a scene's longest time limit");
+    at_least(speed_field, speed, span / MAX_TIME_LIMIT_S, &limit)?;
+    // Speeding up over half of it and slowing down over the other.
+    at_least(
+        accel_field,
+        accel,
+        4.0 * span / MAX_TIME_LIMIT_S.powi(2),
+        &limit,
+    )
+}
+
+fn at_least(field: &str, value: f64, min: f64, why: &str) -> Result<(), ConfigError> {
+    if value >= min {
+        return Ok(());
+    }
+    Err(ConfigError::new(
+        field,
+        format!(
+            "{} is too slow: at least {} ({why})",
+            short(value),
+            short(min)
+        ),
+    ))
+}
+
 fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
     if value > 0.0 {
         Ok(())
@@ -775,17 +862,78 @@ mod tests {
     }
 
     #[test]
+    fn a_rule_the_search_or_the_scan_pattern_never_reads_is_refused() {
+        let whole_table = "[search]\nkind = \"whole_table\"\nmax_finds_per_line = 3\n\
+                           min_object_height_m = 0.1\n[search.area]\ncentre = [0.0, 0.65]\n\
+                           rear = [0.0, 1.0]\nhalf_length_m = 0.4\nhalf_width_m = 0.4\n\
+                           [localization.probe_height]\nkind = \"fixed\"\nheight_m = 0.04\n\
+                           [grasp.height]\nkind = \"fixed\"\nheight_m = 0.1";
+        let error = refused("paper", whole_table);
+        assert!(
+            error.starts_with("scan: a whole-table search never reads it"),
+            "{error}"
+        );
+        assert!(
+            !Method::named("baseline")
+                .unwrap()
+                .to_toml()
+                .contains("[scan")
+        );
+        let skin = "[search]\nkind = \"skin\"";
+        assert!(refused("baseline", skin).starts_with("scan: the skin search needs"));
+        // The pan has no step and nothing after a descent: both are the descents' own.
+        for text in [
+            "[scan.pattern]\npan_step_rad = 0.14",
+            "[scan.pattern.after_clearing]\nkind = \"descend_again\"\nmax_repeats = 1",
+        ] {
+            let error = refused("map", text);
+            assert!(error.starts_with("scan.pattern"), "{error}");
+            assert!(error.contains("unknown"), "{error}");
+        }
+        let unexplained = refused("map", "[scan.pattern]\nexplained_within_m = 0.0");
+        assert!(unexplained.starts_with("scan.pattern.explained_within_m: must be positive"));
+        let again = "[scan.pattern.after_clearing]\nkind = \"descend_again\"\nmax_repeats = 1";
+        let tuned = Method::named("tuned").unwrap();
+        assert!(tuned.with_overrides(again, &Workcell::default()).is_ok());
+    }
+
+    #[test]
+    fn a_motion_too_slow_to_end_within_any_time_limit_is_refused() {
+        for (text, field) in [
+            (
+                "[motion]\ndescend_speed_m_s = 5e-324",
+                "motion.descend_speed_m_s",
+            ),
+            (
+                "[motion.carry]\naccel_m_s2 = 1e-15",
+                "motion.carry.accel_m_s2",
+            ),
+            (
+                "[motion.travel]\nspeed_rad_s = 1e-9",
+                "motion.travel.speed_rad_s",
+            ),
+            (
+                "[scan.descent]\naccel_rad_s2 = 1e-15",
+                "scan.descent.accel_rad_s2",
+            ),
+        ] {
+            let error = refused("tuned", text);
+            assert!(error.starts_with(&format!("{field}: ")), "{error}");
+            assert!(error.contains("too slow"), "{error}");
+        }
+        // A crawl that still crosses the table within a day is a plan.
+        let tuned = Method::named("tuned").unwrap();
+        let crawl = "[motion]\ndescend_speed_m_s = 1e-3";
+        assert!(tuned.with_overrides(crawl, &Workcell::default()).is_ok());
+    }
+
+    #[test]
     fn a_key_beside_a_rule_kind_without_fields_is_refused() {
         for (method, text, field) in [
             (
                 "paper",
-                "[scan.pattern]\nkind = \"descents\"\nspeed = 1.0",
-                "scan.pattern.speed",
-            ),
-            (
-                "paper",
-                "[scan.after_clearing]\nkind = \"next_step\"\nx = 1",
-                "scan.after_clearing.x",
+                "[scan.pattern.after_clearing]\nkind = \"next_step\"\nx = 1",
+                "scan.pattern.after_clearing.x",
             ),
             (
                 "paper",

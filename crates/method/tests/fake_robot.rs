@@ -5,7 +5,7 @@ use nalgebra::{Point2, Vector2};
 
 use blindgrasp_hardware::fake::{FakeObject, FakeRobot};
 use blindgrasp_method::algorithm1::SweepRole;
-use blindgrasp_method::config::{GraspHeight, ProbeHeight, Search};
+use blindgrasp_method::config::{GraspHeight, ProbeHeight, ScanPattern, Search};
 use blindgrasp_method::geometry::{GraspPose, OrientedRect};
 use blindgrasp_method::{Event, Method, RunEnd, TimedEvent};
 use blindgrasp_model::workcell::Workcell;
@@ -60,10 +60,31 @@ fn over_area(name: &str, area: OrientedRect) -> Method {
         max_finds_per_line: 1,
         min_object_height_m: 0.05,
     };
+    method.config.scan = None;
     method.config.localization.probe_height = ProbeHeight::Fixed { height_m: 0.04 };
     method.config.grasp.height = GraspHeight::Fixed { height_m: 0.10 };
     method.validate(&Workcell::default()).unwrap();
     method
+}
+
+#[test]
+fn a_motion_longer_than_the_time_left_ends_at_the_time_limit() {
+    use blindgrasp_hardware::{HardwareError, LinearMoveSettings, Robot, StopWhen};
+    use nalgebra::Point3;
+    // The fake walks a watched motion sample by sample: a crawl that outlasts the run must end
+    // at its time limit, not after the whole walk (it took hours at 5e-324 m/s).
+    let mut robot = FakeRobot::new(Workcell::default(), vec![], 10.0);
+    let tcp = robot.tcp_pose().translation.vector;
+    let crawl = LinearMoveSettings {
+        speed_m_s: 1e-12,
+        accel_m_s2: 1e-12,
+    };
+    let down = Point3::new(tcp.x, tcp.y, tcp.z - 0.1);
+    let moved = robot.move_linear(down, crawl, StopWhen::force_above(5.0));
+    assert!(
+        matches!(moved, Err(HardwareError::TimeLimit { limit_s }) if limit_s == 10.0),
+        "{moved:?}"
+    );
 }
 
 fn area() -> OrientedRect {
@@ -363,8 +384,11 @@ fn a_pad_firing_over_nothing_is_searched_and_the_scan_goes_on() {
             .any(|e| matches!(e, Event::GraspAttempt { .. }))
     );
     // Every descent of the scan still runs.
-    let scan = &method.config.scan;
-    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / scan.pan_step_rad).floor() as usize + 1;
+    let scan = method.config.scan.as_ref().unwrap();
+    let ScanPattern::Descents { pan_step_rad, .. } = scan.pattern else {
+        panic!("the paper's descents");
+    };
+    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / pan_step_rad).floor() as usize + 1;
     let descents = events
         .iter()
         .filter(|e| matches!(e, Event::Descent { .. }))
@@ -389,7 +413,7 @@ fn pans(events: &[Event]) -> Vec<(f64, f64, bool)> {
 
 /// The map method's pan range, degrees.
 fn pan_range() -> (f64, f64) {
-    let scan = Method::named("map").unwrap().config.scan;
+    let scan = Method::named("map").unwrap().config.scan.unwrap();
     (
         scan.pan_start_rad.to_degrees(),
         scan.pan_end_rad.to_degrees(),

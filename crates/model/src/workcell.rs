@@ -52,6 +52,9 @@ pub struct FtSensor {
     pub filter_window_samples: usize,
     /// The datasheet's force range: readings saturate here when the scene asks for it.
     pub range_n: f64,
+    /// The datasheet's torque precision, taken as one standard deviation of the torque's noise
+    /// wherever the force is noisy.
+    pub torque_precision_nm: f64,
 }
 
 /// The robot's own safety configuration.
@@ -85,6 +88,7 @@ impl Default for Workcell {
                 latency_s: 0.002,
                 filter_window_samples: 25,
                 range_n: 100.0,
+                torque_precision_nm: 0.2,
             },
             safety: Safety {
                 force_limit_n: 150.0,

@@ -10,15 +10,13 @@ use blindgrasp_model::workcell::Workcell;
 
 use crate::noise::Noise;
 
-/// Torque noise: the UR10e datasheet's torque precision (0.2 N·m) as one standard deviation.
-const TORQUE_NOISE_NM: f64 = 0.2;
-
 pub(crate) struct FtSensor {
     noise: Noise,
     drift_noise: Noise,
     settings: SensorSettings,
     sample_period_s: f64,
     range_n: f64,
+    torque_precision_nm: f64,
     gripper_mass_kg: f64,
     bias_n: Vector3<f64>,
     latest: Wrench,
@@ -34,6 +32,7 @@ impl FtSensor {
             settings,
             sample_period_s: 1.0 / workcell.ft.rate_hz,
             range_n: workcell.ft.range_n,
+            torque_precision_nm: workcell.ft.torque_precision_nm,
             gripper_mass_kg: workcell.gripper.total_mass_kg(),
             bias_n: Vector3::zeros(),
             latest: Wrench {
@@ -71,7 +70,11 @@ impl FtSensor {
             sensed = sensed.map(|f| f.clamp(-self.range_n, self.range_n));
         }
         let force = sensed - self.gripper_mass_kg * GRAVITY_M_S2;
-        let sigma_t = if sigma > 0.0 { TORQUE_NOISE_NM } else { 0.0 };
+        let sigma_t = if sigma > 0.0 {
+            self.torque_precision_nm
+        } else {
+            0.0
+        };
         let torque = -flange_on_gripper_nm - gravity_torque_nm + self.gaussian(sigma_t, false);
         self.latest = Wrench {
             time_s,

@@ -83,13 +83,18 @@ fn grasp_centres(log: &RunLog) -> Vec<Point2<f64>> {
         .collect()
 }
 
-fn same_run_through_the_network(objects: Vec<PlacedObject>) {
+/// `objects` cleared in process and through the network (`through`: free-running or
+/// lock-stepped) to the same outcome, each grasp aimed within 5 mm of the other's.
+fn same_run_through_the_network(
+    objects: Vec<PlacedObject>,
+    through: fn(&Scene) -> (Vec<bool>, RunLog),
+) {
     let scene = Scene {
         objects,
         ..Scene::default()
     };
     let (placed_here, log_here) = in_process(&scene);
-    let (placed_there, log_there) = networked(&scene);
+    let (placed_there, log_there) = through(&scene);
     assert_eq!(log_there.end, RunEnd::Completed, "{:?}", log_there.end);
     assert_eq!(log_here.end, RunEnd::Completed);
     // Each scene is one the method clears in process: the comparison is of whole successes.
@@ -108,20 +113,23 @@ fn at(kind: ObjectKind, x: f64, y: f64) -> PlacedObject {
 
 #[test]
 fn the_empty_table_is_scanned_through_the_network_as_in_process() {
-    same_run_through_the_network(vec![]);
+    same_run_through_the_network(vec![], networked);
 }
 
 #[test]
 fn the_default_scenes_can_is_placed_through_the_network_as_in_process() {
-    same_run_through_the_network(Scene::default().objects);
+    same_run_through_the_network(Scene::default().objects, networked);
 }
 
+/// Lock-stepped: free-running, a loaded machine (a campaign on both cores) delays the host's
+/// reactions enough that a grasp was aimed more than 5 mm off the in-process one (seen once).
 #[test]
 fn two_objects_are_placed_through_the_network_as_in_process() {
-    same_run_through_the_network(vec![
+    let objects = vec![
         at(ObjectKind::ChipsCan, 0.0, 0.6),
         at(ObjectKind::WoodBlock, -0.25, 0.85),
-    ]);
+    ];
+    same_run_through_the_network(objects, lock_stepped);
 }
 
 #[test]

@@ -1,0 +1,137 @@
+//! Lifting what the fingers closed on, weighing it, and carrying it to the basket (paper
+//! II-D): `Carrier` drives it; where the lift ends is the pure function here, the weighing's
+//! rule is `force_filter`'s.
+
+use nalgebra::{Point3, Vector2, Vector3};
+
+use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
+use blindgrasp_model::gripper::lateral;
+
+use crate::config::{GraspConfig, HoldCheck, MotionConfig};
+use crate::events::{Event, FreeMove, Observer, Phase};
+use crate::force_filter::Weighing;
+use crate::session::{Session, Step, is_unreachable};
+
+/// Where a lift from `tcp` ends: `grasp.lift_m` up, and at least at the travel height.
+pub fn lift_target(tcp: Point3<f64>, grasp: &GraspConfig, motion: &MotionConfig) -> Point3<f64> {
+    Point3::new(
+        tcp.x,
+        tcp.y,
+        (tcp.z + grasp.lift_m).max(motion.travel_height_m),
+    )
+}
+
+/// Lifts, weighs and carries one grasped object.
+pub(crate) struct Carrier<'s, 'a, R: Robot, O: Observer<R>> {
+    session: &'s mut Session<'a, R, O>,
+}
+
+impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
+    pub fn new(session: &'s mut Session<'a, R, O>) -> Self {
+        Carrier { session }
+    }
+
+    /// Lifts what the fingers closed on and, if it holds, carries it over the basket and lets
+    /// go; whether it held (if not, the gripper opened where the lift ended).
+    pub fn lift_and_place(&mut self, empty_forces: Option<Vec<Vector3<f64>>>) -> Step<bool> {
+        let held = self.lift(empty_forces.as_deref())?;
+        if held {
+            self.carry_and_release()?;
+        }
+        Ok(held)
+    }
+
+    /// Lift what the fingers closed on; weighed against `empty_forces` (the wrist at the
+    /// approach's start) when given. Whether it holds: if not, the gripper opened there.
+    fn lift(&mut self, empty_forces: Option<&[Vector3<f64>]>) -> Step<bool> {
+        let session = &mut *self.session;
+        session.emit(Event::Phase {
+            phase: Phase::Placing,
+        });
+        let config = session.config;
+        let lifted = lift_target(session.tcp(), &config.grasp, &config.motion);
+        session.robot.move_linear(
+            lifted,
+            LinearMoveSettings::at_speed(config.motion.descend_speed_m_s),
+            StopWhen::NEVER,
+        )?;
+        let (
+            Some(empty),
+            HoldCheck::Weigh {
+                settle_s,
+                min_weight_n,
+                ..
+            },
+        ) = (empty_forces, config.grasp.hold_check)
+        else {
+            return Ok(true);
+        };
+        session.robot.wait(settle_s)?;
+        let lifted_forces = session.forces_to_weigh()?;
+        let weighing = Weighing::of(empty, &lifted_forces);
+        let held = weighing.holds(min_weight_n);
+        session.emit(Event::Weighed {
+            load_n: weighing.load_n,
+            noise_n: weighing.noise_n,
+            held,
+        });
+        if !held {
+            let max_opening = session.robot.gripper_model().max_opening_m;
+            session.robot.open_gripper(max_opening)?;
+            session.emit(Event::Phase {
+                phase: Phase::Grasping,
+            });
+        }
+        Ok(held)
+    }
+
+    /// The held object carried over the basket and let go.
+    fn carry_and_release(&mut self) -> Step<()> {
+        let config = self.session.config;
+        let drop_point = config.grasp.drop_point;
+        self.session.free_move(FreeMove::Carry, |session, watch| {
+            carry_to(session, drop_point, watch)
+        })?;
+        let max_opening = self.session.robot.gripper_model().max_opening_m;
+        self.session.robot.open_gripper(max_opening)?;
+        self.session.robot.wait(config.grasp.release_wait_s)?;
+        self.session.emit(Event::Released);
+        Ok(())
+    }
+}
+
+/// The held object to `drop_point`, stopping as `stop` says. A straight line at the carry
+/// height keeps the object level and high (a joint move dips between its ends, and a wide
+/// object then clips the table's edge); a joint move only where the line cannot be driven.
+fn carry_to<R: Robot, O: Observer<R>>(
+    session: &mut Session<'_, R, O>,
+    drop_point: Point3<f64>,
+    stop: StopWhen,
+) -> Step<MotionOutcome> {
+    let motion = &session.config.motion;
+    match session.robot.move_linear(drop_point, motion.carry, stop) {
+        Err(e) if is_unreachable(&e) => {
+            let drop = session.reach(drop_point, lateral(Vector2::x()))?;
+            session.robot.move_joints(drop, motion.travel, stop)
+        }
+        carried => carried,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::Method;
+
+    #[test]
+    fn a_lift_rises_by_its_height_and_at_least_to_the_travel_height() {
+        let config = Method::named("map").unwrap().config;
+        let (grasp, motion) = (&config.grasp, &config.motion);
+        let low = lift_target(Point3::new(0.1, 0.6, 0.05), grasp, motion);
+        assert_eq!(low.z, motion.travel_height_m.max(0.05 + grasp.lift_m));
+        let high_z = motion.travel_height_m + 0.1;
+        let high = lift_target(Point3::new(0.1, 0.6, high_z), grasp, motion);
+        assert!((high.z - (high_z + grasp.lift_m)).abs() < 1e-12);
+        assert_eq!((high.x, high.y), (0.1, 0.6));
+    }
+}
