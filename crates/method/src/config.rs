@@ -91,7 +91,23 @@ pub enum ScanPattern {
         side_depth_m: f64,
         resume_back_rad: f64,
         explained_within_m: f64,
+        speed_over_table: PanSpeed,
     },
+}
+
+/// How fast the lowered arm pans.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PanSpeed {
+    /// At the pattern's `speed` all the way.
+    Constant,
+    /// Ours: in moves of `step_rad`, each as fast as keeps the farthest pad over the table no
+    /// faster than `speed` moves the farthest pad of all (the speed was chosen for that pad's
+    /// stopping distance); never slower than `speed`. Where the table ends nearer the base
+    /// than the arm reaches, the pads beyond its edge meet nothing, and the arm turns faster.
+    /// The descent that lowers the arm for a pan, at `scan.descent`, follows the table the
+    /// same way at the pan where it comes down.
+    FollowTable { step_rad: f64 },
 }
 
 /// What the scan does at a pan where a descent touched, once that object was handled.

@@ -4,6 +4,7 @@ use nalgebra::{Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
 
 use blindgrasp_model::Joints;
+use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
@@ -22,6 +23,17 @@ pub struct OrientedRect {
 }
 
 impl OrientedRect {
+    /// An axis-aligned rectangle, its rear along +y.
+    pub fn of_rect(rect: &Rect) -> OrientedRect {
+        let size = rect.size();
+        OrientedRect {
+            centre: rect.centre(),
+            rear: Vector2::y(),
+            half_length_m: size.y / 2.0,
+            half_width_m: size.x / 2.0,
+        }
+    }
+
     pub fn left(&self) -> Vector2<f64> {
         Vector2::new(-self.rear.y, self.rear.x)
     }

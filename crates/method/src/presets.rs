@@ -15,7 +15,7 @@ use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
     LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OrthogonalOutOfReach, PadPoint,
-    ProbeHeight, ProbePoint, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit,
+    PanSpeed, ProbeHeight, ProbePoint, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit,
     TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
@@ -151,6 +151,15 @@ pub fn map() -> MethodConfig {
                 // A surface point this near a localized object's centre is that object's: the
                 // largest object's half diagonal, 7 cm, plus the estimate's error.
                 explained_within_m: 0.10,
+                // Departure: at 14–50° and 110–145° the table ends 0.5–0.85 m out along the
+                // arm, and the pads beyond its edge meet nothing; there the pan turns up to
+                // twice as fast, the farthest pad over the table no faster than the
+                // forearm's end at the pattern's speed: 15.3 s instead of 19.0 s from 14° to
+                // 145° at the moves' speeds. About 10° moves: the speed follows the table's
+                // edge in ten moves, each start and stop under 0.1 s.
+                speed_over_table: PanSpeed::FollowTable {
+                    step_rad: 10.0 * DEG,
+                },
             },
             ..tuned_scan
         }),

@@ -9,8 +9,9 @@ use blindgrasp_hardware::{Detection, JointMoveSettings, Robot, StopCause, StopWh
 use blindgrasp_model::Joints;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::workcell::Workcell;
 
-use crate::config::{ScanConfig, ScanPattern};
+use crate::config::{PanSpeed, ScanConfig, ScanPattern};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{OrientedRect, beside_footprint, pad_footprint, pan_clear_of};
 use crate::grasp::{GraspOutcome, GraspPlan, Grasper, Reprobe, estimate_event};
@@ -89,6 +90,71 @@ pub fn resume_pan_at(
     }
 }
 
+/// How much faster than the pattern's speeds the lowered arm may move while it stands at
+/// the pans `pans` under `rule`: under `FollowTable`, the farthest pad's distance from the
+/// base's axis over the farthest of a pad over the table (never less than 1; unbounded where
+/// no pad is over the table); 1 under `Constant`.
+pub fn speed_factor_at(rule: PanSpeed, pans: &[f64], scan: &ScanConfig, cell: &Workcell) -> f64 {
+    if rule == PanSpeed::Constant {
+        return 1.0;
+    }
+    let table = OrientedRect::of_rect(&cell.cell.table);
+    let farthest = |pan: f64, over_table: bool| {
+        let q = Ur10e::stretched(pan, scan.lowest_raise_rad);
+        cell.pads
+            .iter()
+            .map(|pad| pad_footprint(&cell.arm, pad, &q).0)
+            .filter(|footprint| !over_table || footprint.overlaps(&table))
+            .flat_map(|footprint| footprint.corners())
+            .map(|corner| corner.coords.norm())
+            .fold(0.0, f64::max)
+    };
+    let over_table_m = pans
+        .iter()
+        .map(|&pan| farthest(pan, true))
+        .fold(0.0, f64::max);
+    if over_table_m == 0.0 {
+        return f64::INFINITY;
+    }
+    (farthest(pans[0], false) / over_table_m).max(1.0)
+}
+
+/// `settings` sped up by `factor`, up to the pan joint's limit.
+fn sped_up(settings: JointMoveSettings, factor: f64, cell: &Workcell) -> JointMoveSettings {
+    JointMoveSettings {
+        speed_rad_s: (settings.speed_rad_s * factor).min(cell.arm.limits.speed_rad_s[0]),
+        ..settings
+    }
+}
+
+/// The moves of a pan from `from` to `to` with the arm lowered, each to a pan at a speed: one
+/// at `speed` under `PanSpeed::Constant`; under `FollowTable`, moves of its step, each sped up
+/// by `speed_factor_at` its start, middle and end, consecutive moves at one speed merged.
+pub fn pan_moves(
+    rule: PanSpeed,
+    speed: JointMoveSettings,
+    (from, to): (f64, f64),
+    scan: &ScanConfig,
+    cell: &Workcell,
+) -> Vec<(f64, JointMoveSettings)> {
+    let PanSpeed::FollowTable { step_rad } = rule else {
+        return vec![(to, speed)];
+    };
+    let steps = ((to - from).abs() / step_rad).ceil().max(1.0) as usize;
+    let pan_at = |k: usize| from + (to - from) * (k as f64 / steps as f64);
+    let mut moves: Vec<(f64, JointMoveSettings)> = Vec::new();
+    for k in 1..=steps {
+        let (a, b) = (pan_at(k - 1), pan_at(k));
+        let factor = speed_factor_at(rule, &[a, (a + b) / 2.0, b], scan, cell);
+        let settings = sped_up(speed, factor, cell);
+        match moves.last_mut() {
+            Some(last) if last.1 == settings => last.0 = b,
+            _ => moves.push((b, settings)),
+        }
+    }
+    moves
+}
+
 /// Whether the pan looks again after a pass that touched `touches` times: more than once
 /// (handling one object may move another onto swept ground), or the map holds what the method
 /// has not dealt with (`TableMap::needs_another_look`).
@@ -100,6 +166,7 @@ pub fn another_pass(touches: usize, map_needs_another_look: bool) -> bool {
 #[derive(Debug, Clone, Copy)]
 struct PanPass {
     speed: JointMoveSettings,
+    speed_over_table: PanSpeed,
     resume_back_rad: f64,
     explained_within_m: f64,
 }
@@ -126,10 +193,12 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
                 max_passes,
                 resume_back_rad,
                 explained_within_m,
+                speed_over_table,
                 ..
             } => {
                 let pass = PanPass {
                     speed,
+                    speed_over_table,
                     resume_back_rad,
                     explained_within_m,
                 };
@@ -202,7 +271,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
         let mut at = from;
         let mut touches = 0;
         while (to - at) * (to - from) > 0.0 {
-            let Some((detection, met)) = self.lower_and_pan(at, to, pass.speed)? else {
+            let Some((detection, met)) = self.lower_and_pan(at, to, pass)? else {
                 break;
             };
             touches += 1;
@@ -240,18 +309,17 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
         ))
     }
 
-    /// Lowers the arm at pan `at` and pans it to `to`; what stopped it, if anything did.
-    fn lower_and_pan(
-        &mut self,
-        at: f64,
-        to: f64,
-        speed: JointMoveSettings,
-    ) -> Step<Option<(Detection, Met)>> {
+    /// Lowers the arm at pan `at` and pans it to `to` (`pan_moves`); what stopped it, if
+    /// anything did.
+    fn lower_and_pan(&mut self, at: f64, to: f64, pass: PanPass) -> Step<Option<(Detection, Met)>> {
         let scan = self.scan;
         let lowered = |pan| Ur10e::stretched(pan, scan.lowest_raise_rad);
         self.reach_scan_pose(Ur10e::stretched(at, scan.raise_rad))?;
+        let cell = self.session.robot.workcell();
+        let factor = speed_factor_at(pass.speed_over_table, &[at], scan, cell);
+        let descent = sped_up(scan.descent, factor, cell);
         let robot = &mut *self.session.robot;
-        let down = robot.move_joints(lowered(at), scan.descent, StopWhen::skin())?;
+        let down = robot.move_joints(lowered(at), descent, StopWhen::skin())?;
         if let Some(detection) = down.detection {
             self.session.emit(Event::Descent {
                 pan_rad: at,
@@ -260,18 +328,28 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             });
             return Ok(Some((detection, Met::FromAbove)));
         }
-        let robot = &mut *self.session.robot;
-        let moved = robot.move_joints(lowered(to), speed, StopWhen::skin())?;
-        self.session.emit(Event::Pan {
-            from_rad: at,
-            to_rad: self.session.robot.joints()[0],
-            touched: moved.detection.is_some(),
-            raise_rad: scan.lowest_raise_rad,
-        });
         let met = Met::Sideways {
             increasing_pan: to > at,
         };
-        Ok(moved.detection.map(|detection| (detection, met)))
+        let cell = self.session.robot.workcell();
+        let moves = pan_moves(pass.speed_over_table, pass.speed, (at, to), scan, cell);
+        let mut from_rad = at;
+        for (to_rad, speed) in moves {
+            let robot = &mut *self.session.robot;
+            let moved = robot.move_joints(lowered(to_rad), speed, StopWhen::skin())?;
+            let reached_rad = self.session.robot.joints()[0];
+            self.session.emit(Event::Pan {
+                from_rad,
+                to_rad: reached_rad,
+                touched: moved.detection.is_some(),
+                raise_rad: scan.lowest_raise_rad,
+            });
+            if let Some(detection) = moved.detection {
+                return Ok(Some((detection, met)));
+            }
+            from_rad = reached_rad;
+        }
+        Ok(None)
     }
 
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
@@ -476,6 +554,82 @@ mod tests {
             let (pad_area, _) = pad_footprint(&cell.arm, pad, &lowered);
             !pad_area.overlaps(&area)
         }));
+    }
+
+    #[test]
+    fn the_pan_turns_faster_where_the_table_ends_nearer_than_the_arm_reaches() {
+        let scan = scan_of("map");
+        let cell = Workcell::default();
+        let ScanPattern::Pan {
+            speed,
+            speed_over_table,
+            ..
+        } = scan.pattern
+        else {
+            panic!("map pans");
+        };
+        let pass = (scan.pan_start_rad, scan.pan_end_rad);
+        assert_eq!(
+            pan_moves(PanSpeed::Constant, speed, pass, &scan, &cell),
+            [(scan.pan_end_rad, speed)]
+        );
+        let moves = pan_moves(speed_over_table, speed, pass, &scan, &cell);
+        for (to, settings) in &moves {
+            eprintln!(
+                "to {:.1}° at {:.3} rad/s",
+                to.to_degrees(),
+                settings.speed_rad_s
+            );
+        }
+        assert_eq!(moves.last().unwrap().0, scan.pan_end_rad);
+        assert!(
+            moves
+                .iter()
+                .all(|(_, s)| s.speed_rad_s >= speed.speed_rad_s)
+        );
+        assert!(
+            moves
+                .iter()
+                .all(|(_, s)| s.accel_rad_s2 == speed.accel_rad_s2)
+        );
+        // Over the middle of the table the farthest pad is over it: the pattern's speed.
+        let middle = moves
+            .iter()
+            .find(|(to, _)| *to > 90f64.to_radians())
+            .unwrap();
+        assert_eq!(middle.1.speed_rad_s, speed.speed_rad_s);
+        // At the right-hand edge the table ends half a metre out along the arm.
+        assert!(
+            moves[0].1.speed_rad_s > 1.8 * speed.speed_rad_s,
+            "{moves:?}"
+        );
+        let time = |moves: &[(f64, JointMoveSettings)]| {
+            let mut from = pass.0;
+            moves.iter().fold(0.0, |t, (to, s)| {
+                let dt = (to - from).abs() / s.speed_rad_s;
+                from = *to;
+                t + dt
+            })
+        };
+        let constant_s = time(&[(pass.1, speed)]);
+        eprintln!("{:.1} s against {constant_s:.1} s", time(&moves));
+        assert!(time(&moves) < constant_s - 3.0);
+    }
+
+    #[test]
+    fn the_lowering_for_a_pan_follows_the_table_as_the_pan_does() {
+        let scan = scan_of("map");
+        let cell = Workcell::default();
+        let rule = PanSpeed::FollowTable { step_rad: 0.17 };
+        let factor = |degrees: f64| speed_factor_at(rule, &[degrees.to_radians()], &scan, &cell);
+        // Along +y only the last of the pads reaches past the table's far edge.
+        assert!((1.0..1.15).contains(&factor(90.0)), "{}", factor(90.0));
+        // At the pan's first angle the table ends about 0.55 m out: 2.4 times as fast.
+        assert!((2.2..2.6).contains(&factor(14.3)), "{}", factor(14.3));
+        assert_eq!(
+            speed_factor_at(PanSpeed::Constant, &[0.25], &scan, &cell),
+            1.0
+        );
     }
 
     #[test]

@@ -16,8 +16,8 @@ use nalgebra::Point3;
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
-    MethodConfig, OrthogonalOutOfReach, ProbeHeight, RiseAfterContact, ScanConfig, ScanPattern,
-    Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, RiseAfterContact, ScanConfig,
+    ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -224,6 +224,21 @@ fn check_search(
         ));
     }
     count("search.max_finds_per_line", *max_finds_per_line, 1)?;
+    let table = cell.cell.table;
+    if let Some(off) = area.corners().into_iter().find(|c| !table.contains(*c)) {
+        return Err(ConfigError::new(
+            "search.area",
+            format!(
+                "reaches off the table at ({}, {}); the table spans x {}..{}, y {}..{}",
+                short(off.x),
+                short(off.y),
+                short(table.min.x),
+                short(table.max.x),
+                short(table.min.y),
+                short(table.max.y)
+            ),
+        ));
+    }
     let l = &config.localization;
     if let (LineSpacing::ProbeWidth { .. }, ProbeHeight::Fixed { height_m }) =
         (l.line_spacing, l.probe_height)
@@ -345,6 +360,7 @@ fn check_scan_pattern(scan: &ScanConfig, bounds: &CellBounds) -> Result<(), Conf
             side_depth_m,
             resume_back_rad,
             explained_within_m,
+            speed_over_table,
         } => {
             bounds.distance("scan.pattern.side_depth_m", side_depth_m)?;
             at_most(
@@ -356,6 +372,9 @@ fn check_scan_pattern(scan: &ScanConfig, bounds: &CellBounds) -> Result<(), Conf
             bounds.joint_move("scan.pattern.speed", speed)?;
             count("scan.pattern.max_passes", max_passes, 1)?;
             bounds.length("scan.pattern.explained_within_m", explained_within_m)?;
+            if let PanSpeed::FollowTable { step_rad } = speed_over_table {
+                step("scan.pattern.speed_over_table.step_rad", step_rad, pan_span)?;
+            }
         }
     }
     Ok(())
@@ -895,6 +914,22 @@ mod tests {
         let again = "[scan.pattern.after_clearing]\nkind = \"descend_again\"\nmax_repeats = 1";
         let tuned = Method::named("tuned").unwrap();
         assert!(tuned.with_overrides(again, &Workcell::default()).is_ok());
+    }
+
+    #[test]
+    fn a_whole_table_search_stays_on_the_table() {
+        let error = refused("baseline", "[search.area]\nhalf_width_m = 0.45");
+        assert!(
+            error.starts_with("search.area: reaches off the table at (-0.45, "),
+            "{error}"
+        );
+        let baseline = Method::named("baseline").unwrap();
+        let narrower = "[search.area]\nhalf_width_m = 0.3";
+        assert!(
+            baseline
+                .with_overrides(narrower, &Workcell::default())
+                .is_ok()
+        );
     }
 
     #[test]

@@ -396,19 +396,38 @@ fn a_pad_firing_over_nothing_is_searched_and_the_scan_goes_on() {
     assert_eq!(descents, steps);
 }
 
+/// Each motion of the lowered arm, in degrees: from, to, touched. A pan runs as moves at
+/// speeds that follow the table (`scan::pan_moves`), each its own event; one motion is the
+/// events that follow each other, each from where the last, untouched, ended, the same way.
 fn pans(events: &[Event]) -> Vec<(f64, f64, bool)> {
-    events
-        .iter()
-        .filter_map(|e| match *e {
-            Event::Pan {
-                from_rad,
-                to_rad,
-                touched,
-                ..
-            } => Some((from_rad.to_degrees(), to_rad.to_degrees(), touched)),
-            _ => None,
-        })
-        .collect()
+    let mut motions: Vec<(f64, f64, bool)> = Vec::new();
+    let mut previous_was_pan = false;
+    for event in events {
+        let Event::Pan {
+            from_rad,
+            to_rad,
+            touched,
+            ..
+        } = *event
+        else {
+            previous_was_pan = false;
+            continue;
+        };
+        let (from, to) = (from_rad.to_degrees(), to_rad.to_degrees());
+        match motions.last_mut() {
+            Some(last)
+                if previous_was_pan
+                    && !last.2
+                    && (last.1 - from).abs() < 1e-9
+                    && (last.1 - last.0) * (to - from) > 0.0 =>
+            {
+                (last.1, last.2) = (to, touched);
+            }
+            _ => motions.push((from, to, touched)),
+        }
+        previous_was_pan = true;
+    }
+    motions
 }
 
 /// The map method's pan range, degrees.
@@ -743,4 +762,26 @@ fn a_travel_that_touches_stops_climbs_and_goes_on_and_the_table_is_looked_at_aga
         blindgrasp_method::run(&mut robot, &tuned.config, &mut ());
         assert!(!climbed_after_a_stop(&robot.log));
     }
+}
+
+#[test]
+fn the_map_s_pan_turns_faster_past_the_table_s_edges_and_sweeps_the_same_range() {
+    use blindgrasp_hardware::Robot;
+    use blindgrasp_method::config::PanSpeed;
+    let map = Method::named("map").unwrap();
+    let mut constant = map.clone();
+    let scan = constant.config.scan.as_mut().unwrap();
+    let ScanPattern::Pan {
+        speed_over_table, ..
+    } = &mut scan.pattern
+    else {
+        panic!("map pans");
+    };
+    assert!(matches!(speed_over_table, PanSpeed::FollowTable { .. }));
+    *speed_over_table = PanSpeed::Constant;
+    let (following, following_events, _) = run(&map, vec![]);
+    let (steady, steady_events, _) = run(&constant, vec![]);
+    assert_eq!(pans(&following_events), pans(&steady_events));
+    let saved_s = steady.time_s() - following.time_s();
+    assert!(saved_s > 2.0, "{saved_s} s saved");
 }
