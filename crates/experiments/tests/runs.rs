@@ -30,6 +30,23 @@ fn run_method(scene: &Scene, method: &Method) -> RunResult {
     run_scene(scene, &physical(), method)
 }
 
+/// `map` with its pan at one speed, as when the runs two tests pin showed their mechanisms
+/// (before `scan.pattern.speed_over_table` followed the table): on the same seed the arm then
+/// meets the objects at the same instants.
+fn map_with_constant_pan() -> Method {
+    use blindgrasp_method::config::PanSpeed;
+    let mut map = Method::named("map").unwrap();
+    let scan = map.config.scan.as_mut().unwrap();
+    let ScanPattern::Pan {
+        speed_over_table, ..
+    } = &mut scan.pattern
+    else {
+        panic!("map pans");
+    };
+    *speed_over_table = PanSpeed::Constant;
+    map
+}
+
 /// The lab's workcell in the `physical` world.
 fn physical() -> Simulation {
     let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
@@ -489,10 +506,10 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     // down to pointing along −x, and the joints' straight line swings the fingers down through
     // the bottle's head. (A tall uniform bottle: the stone-filled can no longer tips there.)
     let scene = campaign_scene(13074580196699416886, "windex_bottle", [-0.26, 0.50, 0.0]);
-    placed_without_a_force_limit_stop(&run(&scene, "map"));
+    placed_without_a_force_limit_stop(&run_method(&scene, &map_with_constant_pan()));
 
     // Direct, the watched travel stops on the bottle's head, too late for the bottle.
-    let mut direct = Method::named("map").unwrap();
+    let mut direct = map_with_constant_pan();
     direct.config.motion.travel_route = TravelRoute::Direct;
     let stopped = run_method(&scene, &direct);
     assert_ne!(stopped.objects[0].outcome, Outcome::Placed);
@@ -699,7 +716,7 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_bas
         });
         widths.collect()
     };
-    let turned = run(&scene, "map");
+    let turned = run_method(&scene, &map_with_constant_pan());
     let block = &turned.objects[1];
     assert_eq!(block.outcome, Outcome::Placed, "{block:?}");
     let too_wide_m: Vec<f64> = turned
@@ -721,7 +738,7 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_bas
         "{turned_widths_m:?}"
     );
 
-    let mut lifting = Method::named("map").unwrap();
+    let mut lifting = map_with_constant_pan();
     lifting.config.grasp.wide_grasp = WideGrasp::Lift;
     let lost = run_method(&scene, &lifting);
     assert!(widths_m(&lost).iter().any(|&w| w > 0.0975));

@@ -116,13 +116,15 @@ fn the_empty_table_is_scanned_through_the_network_as_in_process() {
     same_run_through_the_network(vec![], networked);
 }
 
+/// Lock-stepped: see the two objects'.
 #[test]
 fn the_default_scenes_can_is_placed_through_the_network_as_in_process() {
-    same_run_through_the_network(Scene::default().objects, networked);
+    same_run_through_the_network(Scene::default().objects, lock_stepped);
 }
 
-/// Lock-stepped: free-running, a loaded machine (a campaign on both cores) delays the host's
-/// reactions enough that a grasp was aimed more than 5 mm off the in-process one (seen once).
+/// Lock-stepped, as the default can's: free-running, a loaded machine (a campaign on both
+/// cores) delays the host's reactions enough that a grasp was aimed more than 5 mm off the
+/// in-process one (seen for both).
 #[test]
 fn two_objects_are_placed_through_the_network_as_in_process() {
     let objects = vec![
