@@ -6,7 +6,7 @@ use nalgebra::{Point3, Vector2};
 
 use blindgrasp_hardware::StopWhen;
 
-use crate::config::{FreeMoveWatch, TravelRoute};
+use crate::config::FreeMoveWatch;
 use crate::events::FreeMove;
 
 /// What a free move of kind `motion` watches under `rule`, when `pads_clear` says no pad is
@@ -42,17 +42,13 @@ pub fn behind(from: Point3<f64>, direction: Vector2<f64>, distance_m: f64) -> Po
     )
 }
 
-/// The tool heights above a travel's end at `end_z_m` that `route` tries for its way above the
-/// objects, lowest first; none for a direct route.
-pub fn heights_above(route: TravelRoute, end_z_m: f64) -> impl Iterator<Item = f64> {
-    let (raise_step_m, max_height_m) = match route {
-        TravelRoute::AboveObjects {
-            raise_step_m,
-            max_height_m,
-            ..
-        } => (raise_step_m, max_height_m),
-        TravelRoute::Direct => (0.0, f64::NEG_INFINITY),
-    };
+/// The tool heights above a travel's end at `end_z_m` that its way above the objects tries
+/// (`TravelRoute::AboveObjects`): `raise_step_m` apart up to `max_height_m`, lowest first.
+pub fn heights_above(
+    end_z_m: f64,
+    raise_step_m: f64,
+    max_height_m: f64,
+) -> impl Iterator<Item = f64> {
     (1..)
         .map(move |k| end_z_m + k as f64 * raise_step_m)
         .take_while(move |&z| z <= max_height_m)
@@ -95,14 +91,10 @@ mod tests {
 
     #[test]
     fn a_way_above_the_objects_tries_each_raise_step_up_to_its_ceiling() {
-        let route = TravelRoute::AboveObjects {
-            clear_height_m: 0.3,
-            raise_step_m: 0.1,
-            max_height_m: 0.65,
-        };
-        let heights: Vec<f64> = heights_above(route, 0.3).collect();
+        let heights: Vec<f64> = heights_above(0.3, 0.1, 0.65).collect();
         assert_eq!(heights.len(), 3);
         assert!((heights[0] - 0.4).abs() < 1e-12 && (heights[2] - 0.6).abs() < 1e-12);
-        assert_eq!(heights_above(TravelRoute::Direct, 0.3).count(), 0);
+        // A ceiling under the first step: no way above.
+        assert_eq!(heights_above(0.3, 0.1, 0.35).count(), 0);
     }
 }

@@ -174,8 +174,12 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// the joints of the lowest pose above `target`'s tool centre, in its orientation, that
     /// the arm reaches with the gripper clear and comes down from in a straight line.
     fn way_above_objects(&self, path: &Trajectory, target: Joints) -> Option<Joints> {
-        let route = self.config.motion.travel_route;
-        let TravelRoute::AboveObjects { clear_height_m, .. } = route else {
+        let TravelRoute::AboveObjects {
+            clear_height_m,
+            raise_step_m,
+            max_height_m,
+        } = self.config.motion.travel_route
+        else {
             return None;
         };
         let (workcell, opening_m) = (self.robot.workcell(), self.robot.gripper().width_m / 2.0);
@@ -189,7 +193,8 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let flange_from_tcp = self.robot.gripper_model().flange_from_tcp();
         let end = workcell.arm.flange_pose(&target) * flange_from_tcp;
         let down_speed = LinearMoveSettings::at_speed(self.config.motion.rise_speed_m_s);
-        free_moves::heights_above(route, end.translation.z).find_map(|z| {
+        let mut heights = free_moves::heights_above(end.translation.z, raise_step_m, max_height_m);
+        heights.find_map(|z| {
             let above = Point3::new(end.translation.x, end.translation.y, z);
             let q = self.reach(above, end.rotation).ok()?;
             let up = Trajectory::joint_move(

@@ -89,14 +89,9 @@ impl CellBounds {
             self.joint_accel_rad_s2,
             "the planner's joint limit",
         )?;
-        makes_progress(
-            &speed,
-            &accel,
-            settings.speed_rad_s,
-            settings.accel_rad_s2,
-            PI,
-            "a half turn",
-        )
+        let why = "a half turn in a scene's longest time limit";
+        at_least(&speed, settings.speed_rad_s, PI / MAX_TIME_LIMIT_S, why)?;
+        at_least(&accel, settings.accel_rad_s2, slowest_accel(PI), why)
     }
 
     fn linear_move(&self, field: &str, settings: LinearMoveSettings) -> Result<(), ConfigError> {
@@ -109,13 +104,11 @@ impl CellBounds {
             self.tool_accel_m_s2,
             "the joints' at full reach",
         )?;
-        let (across_m, why) = (self.across_m, "the table's diagonal");
-        makes_progress(
-            &speed,
+        let why = "the table's diagonal in a scene's longest time limit";
+        at_least(
             &accel,
-            settings.speed_m_s,
             settings.accel_m_s2,
-            across_m,
+            slowest_accel(self.across_m),
             why,
         )
     }
@@ -224,20 +217,8 @@ fn check_search(
         ));
     }
     count("search.max_finds_per_line", *max_finds_per_line, 1)?;
-    let table = cell.cell.table;
-    if let Some(off) = area.corners().into_iter().find(|c| !table.contains(*c)) {
-        return Err(ConfigError::new(
-            "search.area",
-            format!(
-                "reaches off the table at ({}, {}); the table spans x {}..{}, y {}..{}",
-                short(off.x),
-                short(off.y),
-                short(table.min.x),
-                short(table.max.x),
-                short(table.min.y),
-                short(table.max.y)
-            ),
-        ));
+    if let Some(off) = cell.cell.table.off_table(&area.corners()) {
+        return Err(ConfigError::new("search.area", off));
     }
     let l = &config.localization;
     if let (LineSpacing::ProbeWidth { .. }, ProbeHeight::Fixed { height_m }) =
@@ -655,25 +636,10 @@ fn check_motion(config: &MethodConfig, bounds: &CellBounds) -> Result<(), Config
     Ok(())
 }
 
-/// A motion at `speed` and `accel` (named `speed_field`, `accel_field`) covers `span` (what
-/// `why` names) within a scene's longest time limit: slower, a run would never end.
-fn makes_progress(
-    speed_field: &str,
-    accel_field: &str,
-    speed: f64,
-    accel: f64,
-    span: f64,
-    why: &str,
-) -> Result<(), ConfigError> {
-    let limit = format!("{why} in a scene's longest time limit");
-    at_least(speed_field, speed, span / MAX_TIME_LIMIT_S, &limit)?;
-    // Speeding up over half of it and slowing down over the other.
-    at_least(
-        accel_field,
-        accel,
-        4.0 * span / MAX_TIME_LIMIT_S.powi(2),
-        &limit,
-    )
+/// The least acceleration that covers `span` within a scene's longest time limit, speeding up
+/// over half of it and slowing down over the other.
+fn slowest_accel(span: f64) -> f64 {
+    4.0 * span / MAX_TIME_LIMIT_S.powi(2)
 }
 
 fn at_least(field: &str, value: f64, min: f64, why: &str) -> Result<(), ConfigError> {

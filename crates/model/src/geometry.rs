@@ -2,6 +2,7 @@
 
 use nalgebra::{Point2, Point3, Vector2};
 
+use crate::params::short;
 use crate::ur10e::Link;
 
 /// A capsule between two points of a link frame.
@@ -99,6 +100,21 @@ impl Rect {
     }
     pub fn centre(&self) -> Point2<f64> {
         nalgebra::center(&self.min, &self.max)
+    }
+
+    /// The first of `points` outside the table this rectangle is, and the refusal that says
+    /// so: "reaches off the table at (x, y); the table spans x …, y …".
+    pub fn off_table(&self, points: &[Point2<f64>]) -> Option<String> {
+        let off = points.iter().find(|p| !self.contains(**p))?;
+        Some(format!(
+            "reaches off the table at ({}, {}); the table spans x {}..{}, y {}..{}",
+            short(off.x),
+            short(off.y),
+            short(self.min.x),
+            short(self.max.x),
+            short(self.min.y),
+            short(self.max.y)
+        ))
     }
 }
 

@@ -382,22 +382,10 @@ impl Scene {
         for (i, object) in self.objects.iter().enumerate() {
             let field = format!("object[{i}]");
             let corners = footprint_outline(object);
-            if let Some(off) = corners.iter().find(|c| !table.contains(**c)) {
-                return Err(SceneError::new(
-                    field,
-                    format!(
-                        "{} at ({}, {}) reaches off the table at ({}, {}); the table spans x {}..{}, y {}..{}",
-                        object.model.kind.name(),
-                        short(object.x_m),
-                        short(object.y_m),
-                        short(off.x),
-                        short(off.y),
-                        short(table.min.x),
-                        short(table.max.x),
-                        short(table.min.y),
-                        short(table.max.y)
-                    ),
-                ));
+            if let Some(off) = table.off_table(&corners) {
+                let (kind, x, y) = (object.model.kind.name(), object.x_m, object.y_m);
+                let at = format!("{kind} at ({}, {}) {off}", short(x), short(y));
+                return Err(SceneError::new(field, at));
             }
             let reach = object.x_m.hypot(object.y_m);
             if !(MIN_REACH_M..=MAX_REACH_M).contains(&reach) {
