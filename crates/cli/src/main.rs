@@ -23,7 +23,7 @@ use blindgrasp_method::{Method, RunEnd, Search};
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::{WORLD_NAMES, World};
-use blindgrasp_sim::SimConfig;
+use blindgrasp_sim::Engine;
 use blindgrasp_sim::bench::run_bench;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -48,6 +48,8 @@ enum Command {
         method: MethodArgs,
         #[command(flatten)]
         world: WorldArg,
+        #[command(flatten)]
+        engine: EngineArg,
         /// Replaces the scene's seed.
         #[arg(long)]
         seed: Option<u64>,
@@ -86,6 +88,8 @@ enum Command {
         method: MethodArgs,
         #[command(flatten)]
         world: WorldArg,
+        #[command(flatten)]
+        engine: EngineArg,
         #[command(flatten)]
         options: CampaignOptions,
     },
@@ -142,6 +146,8 @@ enum Command {
     Bench {
         #[command(flatten)]
         world: WorldArg,
+        #[command(flatten)]
+        engine: EngineArg,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -218,6 +224,14 @@ struct WorldArg {
     /// another preset than physical).
     #[arg(long, value_name = "NAME|FILE.toml", default_value = "physical")]
     world: String,
+}
+
+#[derive(clap::Args)]
+struct EngineArg {
+    /// The physics engine: rapier (the default), or mujoco (a binary built with
+    /// `--features mujoco` after scripts/fetch-mujoco).
+    #[arg(long, value_name = "rapier|mujoco", default_value = "rapier")]
+    engine: String,
 }
 
 #[derive(Subcommand)]
@@ -383,6 +397,7 @@ fn main() -> ExitCode {
             scene,
             method,
             world,
+            engine,
             seed,
             out,
             json,
@@ -390,7 +405,11 @@ fn main() -> ExitCode {
             yes,
             dry_run,
         } => on_cell_only(
-            scene.is_none() && world.world == "physical" && seed.is_none() && record.is_none(),
+            scene.is_none()
+                && world.world == "physical"
+                && engine.engine == "rapier"
+                && seed.is_none()
+                && record.is_none(),
         )
         .and_then(|()| load_method(&workcell, &method))
         .and_then(|method| {
@@ -413,14 +432,15 @@ fn main() -> ExitCode {
             scene,
             method,
             world,
+            engine,
             seed,
             out,
             json,
             record,
             ..
-        } => load_world(&world.world).and_then(|world| {
+        } => load_simulation(&workcell, &world, &engine).and_then(|simulation| {
             run(
-                &Simulation::new(&workcell, world),
+                &simulation,
                 scene.as_deref(),
                 &method,
                 seed,
@@ -432,9 +452,12 @@ fn main() -> ExitCode {
         Command::Scene {
             command: SceneCommand::Check { scene, world },
         } => load_world(&world.world).and_then(|world| check_scene(&workcell, &world, &scene)),
-        Command::Bench { world, json } => {
-            load_world(&world.world).and_then(|world| bench(&workcell, &world, json))
-        }
+        Command::Bench {
+            world,
+            engine,
+            json,
+        } => load_simulation(&workcell, &world, &engine)
+            .and_then(|simulation| bench(&simulation, json)),
         Command::Cell {
             command:
                 CellCommand::Serve {
@@ -508,10 +531,10 @@ fn main() -> ExitCode {
             paths: _,
             method,
             world,
+            engine,
             options,
-        } => load_world(&world.world).and_then(|world| {
-            experiment(&Simulation::new(&workcell, world), &name, &method, options)
-        }),
+        } => load_simulation(&workcell, &world, &engine)
+            .and_then(|simulation| experiment(&simulation, &name, &method, options)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -549,6 +572,33 @@ fn load_method(workcell: &Workcell, args: &MethodArgs) -> Result<Method, Failure
     method
         .with_overrides(&text, workcell)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// The workcell in the world `--world` names, simulated by the engine `--engine` names.
+fn load_simulation(
+    workcell: &Arc<Workcell>,
+    world: &WorldArg,
+    engine: &EngineArg,
+) -> Result<Simulation, Failure> {
+    let world = load_world(&world.world)?;
+    let names = || Engine::ALL.map(Engine::name).join(", ");
+    let engine = Engine::named(&engine.engine).ok_or_else(|| {
+        Failure::Input(format!(
+            "--engine {}: not an engine ({})",
+            engine.engine,
+            names()
+        ))
+    })?;
+    if !engine.built_in() {
+        return Err(Failure::Input(format!(
+            "--engine {}: this binary was built without it (scripts/fetch-mujoco, then \
+             cargo build --release --features mujoco)",
+            engine.name()
+        )));
+    }
+    let mut simulation = Simulation::new(workcell, world);
+    simulation.config.engine = engine;
+    Ok(simulation)
 }
 
 /// A preset's name, or a world file.
@@ -1225,9 +1275,9 @@ fn check_scene(workcell: &Workcell, world: &World, path: &Path) -> Result<(), Fa
     Ok(())
 }
 
-fn bench(workcell: &Arc<Workcell>, world: &World, json: bool) -> Result<(), Failure> {
-    let report =
-        run_bench(workcell, world, SimConfig::default()).map_err(|e| Failure::Run(e.into()))?;
+fn bench(simulation: &Simulation, json: bool) -> Result<(), Failure> {
+    let report = run_bench(&simulation.workcell, &simulation.world, simulation.config)
+        .map_err(|e| Failure::Run(e.into()))?;
     if json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.into()))?;
         say!("{text}");

@@ -38,9 +38,19 @@ fn nothing_above_the_simulator_names_the_engine() {
         "vcell",
     ] {
         for (path, code) in sources(crate_name) {
+            let engine_crates = ["rapier3d", "parry", "mujoco_rs", "blindgrasp_sim_mujoco"];
             assert!(
-                !code.contains("rapier3d") && !code.contains("parry"),
-                "{} names the physics engine",
+                !engine_crates.iter().any(|name| code.contains(name)),
+                "{} names a physics engine's crate",
+                path.display()
+            );
+            // The engine is the simulator's choice, made by name on the command line: the
+            // method and the experiments run the same over either.
+            let lower = code.to_lowercase();
+            let names_one = lower.contains("rapier") || lower.contains("mujoco");
+            assert!(
+                !(["method", "experiments"].contains(&crate_name) && names_one),
+                "{} names a physics engine",
                 path.display()
             );
         }

@@ -208,6 +208,7 @@ impl Campaign {
             sensors: self.sensors.name.clone(),
             world: world.name.clone(),
             world_hash: world.parameters_hash(),
+            engine: self.simulation.config.engine.name().to_string(),
         }
     }
 
@@ -361,8 +362,12 @@ impl Campaign {
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown".to_string());
-            let world = &self.simulation.world;
-            failed_run(scene, world, method, format!("the run panicked: {message}"))
+            failed_run(
+                scene,
+                &self.simulation,
+                method,
+                format!("the run panicked: {message}"),
+            )
         });
         RunRecord {
             version: RECORD_VERSION,
@@ -375,6 +380,7 @@ impl Campaign {
             sensors: self.sensors.name.clone(),
             world: result.world.clone(),
             world_hash: result.world_hash.clone(),
+            engine: result.engine.clone(),
             result: StoredResult::of(&result),
         }
     }
@@ -514,6 +520,12 @@ mod tests {
             noisy.run(&|_| {}),
             Err(CampaignError::OtherCampaign { .. })
         ));
+        // Nor the same campaign on another engine: refused before anything runs.
+        let mut other_engine = table1();
+        other_engine.simulation.config.engine = blindgrasp_sim::Engine::Mujoco;
+        let refused = other_engine.run(&|_| {}).unwrap_err().to_string();
+        assert!(refused.contains("engine mujoco"), "{refused}");
+        assert_eq!(records(&dir).len(), 4);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
@@ -527,10 +539,11 @@ mod tests {
                     if run.scene.objects[0].model.kind.name() == "wood_block" {
                         panic!("a solver blew up");
                     }
-                    let world = World::physical();
+                    let simulation =
+                        Simulation::new(&Arc::new(Workcell::default()), World::physical());
                     failed_run(
                         run.scene,
-                        &world,
+                        &simulation,
                         run.method,
                         "not simulated in this test".into(),
                     )

@@ -431,6 +431,7 @@ mod tests {
             sensors: "paper".into(),
             world: "pyur".into(),
             world_hash: "11".into(),
+            engine: "rapier".into(),
             result: StoredResult::from_value(serde_json::json!({
                 "objects_total": 1,
                 "objects_placed": placed,

@@ -1,5 +1,5 @@
 //! A campaign folder holds one campaign: one method (Table I's baseline rows another, the
-//! baseline), one sensor preset, one world. A run of another campaign is refused at the door
+//! baseline), one sensor preset, one world, one engine. A run of another campaign is refused at the door
 //! — by the campaign, the merge and the report alike — so that no summary pools runs that
 //! do not belong together.
 
@@ -31,6 +31,7 @@ pub struct Identity {
     pub baseline: Option<Named>,
     pub sensors: String,
     pub world: Named,
+    pub engine: String,
 }
 
 impl fmt::Display for Identity {
@@ -41,7 +42,11 @@ impl fmt::Display for Identity {
         if let Some(baseline) = &self.baseline {
             write!(f, "Table I's baseline rows by {baseline}, ")?;
         }
-        write!(f, "sensors {}, world {}", self.sensors, self.world)
+        write!(
+            f,
+            "sensors {}, world {}, engine {}",
+            self.sensors, self.world, self.engine
+        )
     }
 }
 
@@ -69,6 +74,7 @@ impl Identity {
                 name: world.name.clone(),
                 hash: world.parameters_hash(),
             },
+            engine: campaign.simulation.config.engine.name().to_string(),
         }
     }
 
@@ -81,6 +87,7 @@ impl Identity {
         let mut methods = [BTreeSet::new(), BTreeSet::new()];
         let mut sensors = BTreeSet::new();
         let mut worlds = BTreeSet::new();
+        let mut engines = BTreeSet::new();
         for record in records {
             let named = Named {
                 name: record.method.clone(),
@@ -92,6 +99,7 @@ impl Identity {
                 name: record.world.clone(),
                 hash: record.world_hash.clone(),
             });
+            engines.insert(record.engine.clone());
         }
         let [chosen, baseline] = methods;
         let mixed = |what: &str, values: Vec<String>| MixedRuns {
@@ -110,7 +118,12 @@ impl Identity {
         if worlds.len() > 1 {
             return Err(mixed("world", shown(&worlds)));
         }
-        let (Some(sensors), Some(world)) = (sensors.pop_first(), worlds.pop_first()) else {
+        if engines.len() > 1 {
+            return Err(mixed("engine", engines.into_iter().collect()));
+        }
+        let (Some(sensors), Some(world), Some(engine)) =
+            (sensors.pop_first(), worlds.pop_first(), engines.pop_first())
+        else {
             return Ok(None);
         };
         Ok(Some(Identity {
@@ -118,6 +131,7 @@ impl Identity {
             baseline: baseline.into_iter().next(),
             sensors,
             world,
+            engine,
         }))
     }
 
@@ -131,6 +145,7 @@ impl Identity {
             && same(&self.baseline, &other.baseline)
             && self.sensors == other.sensors
             && self.world == other.world
+            && self.engine == other.engine
     }
 }
 

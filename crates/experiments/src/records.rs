@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::run::RunResult;
+use blindgrasp_sim::Engine;
 
 /// Written into every record; records without one are from before versions (0).
 pub const RECORD_VERSION: u32 = 1;
@@ -38,6 +39,10 @@ pub struct RunRecord {
     pub world: String,
     #[serde(default)]
     pub world_hash: String,
+    /// The physics engine (as in `result`); records written before there were two ran on
+    /// the default one.
+    #[serde(default = "default_engine")]
+    pub engine: String,
     /// The `RunResult`, as written, with the fields summaries read typed.
     pub result: StoredResult,
 }
@@ -140,8 +145,12 @@ fn lab_sensors() -> String {
     "lab".to_string()
 }
 
+fn default_engine() -> String {
+    Engine::default().name().to_string()
+}
+
 /// What identifies a run: the same setting and repetition by the same method and parameters
-/// with the same sensors in the same world. Ordered field by field, as records are sorted.
+/// with the same sensors in the same world on the same engine. Ordered field by field, as records are sorted.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct RunKey {
     pub experiment: String,
@@ -152,6 +161,7 @@ pub struct RunKey {
     pub sensors: String,
     pub world: String,
     pub world_hash: String,
+    pub engine: String,
 }
 
 impl RunRecord {
@@ -165,6 +175,7 @@ impl RunRecord {
             sensors: self.sensors.clone(),
             world: self.world.clone(),
             world_hash: self.world_hash.clone(),
+            engine: self.engine.clone(),
         }
     }
 }
@@ -481,6 +492,7 @@ mod tests {
             sensors: "lab".into(),
             world: "physical".into(),
             world_hash: String::new(),
+            engine: "rapier".into(),
             result: StoredResult::from_value(
                 serde_json::json!({"objects_total": 1, "sim_time_s": 0.1 + 0.2}),
             )

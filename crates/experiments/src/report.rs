@@ -300,6 +300,7 @@ mod tests {
             sensors: "lab".into(),
             world: "physical".into(),
             world_hash: String::new(),
+            engine: "rapier".into(),
             result: crate::records::StoredResult::from_value(serde_json::json!({
                 "objects_placed": placed, "objects_total": 1, "sim_time_s": 100.0,
                 "objects": [{"outcome": if placed == 1 { "placed" } else { "lying_on_table" },
@@ -338,6 +339,7 @@ mod tests {
             sensors: "lab".into(),
             world: "physical".into(),
             world_hash: String::new(),
+            engine: "rapier".into(),
             result: crate::records::StoredResult::from_value(serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time, "objects": [{"found": true, "grasp_attempts": 1}],

@@ -84,6 +84,8 @@ pub struct RunResult {
     /// The physical world's name and the hash of its values (`blindgrasp world show NAME`).
     pub world: String,
     pub world_hash: String,
+    /// The physics engine that ran it (`blindgrasp_sim::Engine::name`).
+    pub engine: String,
     /// The commit the binary was built from (`-dirty`: with uncommitted changes).
     pub commit: String,
     /// The scene's sensor noise and faults.
@@ -162,13 +164,20 @@ fn judged(result: &mut ObjectResult, i: usize, samples: &[Sample], story: &Story
 }
 
 /// The result of a run that could not be run (`reason`): every object where it was placed.
-pub fn failed_run(scene: &Scene, world: &World, method: &Method, reason: String) -> RunResult {
+pub fn failed_run(
+    scene: &Scene,
+    simulation: &Simulation,
+    method: &Method,
+    reason: String,
+) -> RunResult {
     let objects = as_placed(scene);
+    let world = &simulation.world;
     RunResult {
         method: method.name.clone(),
         method_hash: method.parameters_hash(),
         world: world.name.clone(),
         world_hash: world.parameters_hash(),
+        engine: simulation.config.engine.name().to_string(),
         commit: COMMIT.to_string(),
         sensors: scene.sensors,
         seed: scene.seed,
@@ -215,7 +224,7 @@ pub(crate) fn run_observed<O: Observer<Watched>>(
     } = simulation;
     let robot = match SimRobot::tapped(scene, workcell, world, *config, Ur10e::HOME, tap) {
         Ok(robot) => robot,
-        Err(e) => return failed_run(scene, world, method, e.to_string()),
+        Err(e) => return failed_run(scene, simulation, method, e.to_string()),
     };
     let mut watched = Watched::new(robot, scene);
     let mut observers = (Judge::new(objects.len()), observer);
@@ -241,6 +250,7 @@ pub(crate) fn run_observed<O: Observer<Watched>>(
         method_hash: method.parameters_hash(),
         world: world.name.clone(),
         world_hash: world.parameters_hash(),
+        engine: config.engine.name().to_string(),
         commit: COMMIT.to_string(),
         sensors: scene.sensors,
         seed: scene.seed,

@@ -41,8 +41,8 @@ pub enum Parameter {
     /// The wrist force noise σ, 2 and 6 N: around the UR5's measured 3.6 N and the UR10e
     /// datasheet's 5 N precision.
     FtNoise,
-    /// The contact springs' natural frequency ×0.5 and ×2: rapier's default (30 Hz between
-    /// moving bodies) to twice ours.
+    /// The contact springs' natural frequency ×0.5 and ×2: the engine's own default (30 Hz
+    /// between moving bodies) to twice ours.
     ContactSoftness,
 }
 

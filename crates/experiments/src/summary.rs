@@ -330,6 +330,7 @@ mod tests {
             sensors: "lab".into(),
             world: "physical".into(),
             world_hash: String::new(),
+            engine: "rapier".into(),
             result: crate::records::StoredResult::from_value(serde_json::json!({
                 "failure": null, "objects_in_basket": in_basket, "objects_total": 1,
                 "sim_time_s": time,
@@ -369,6 +370,7 @@ mod tests {
                 sensors: "lab".into(),
                 world: "physical".into(),
                 world_hash: String::new(),
+                engine: "rapier".into(),
                 result: crate::records::StoredResult::from_value(
                     serde_json::json!({"objects_total": 1, "sim_time_s": time, "objects": []}),
                 )
@@ -415,6 +417,7 @@ mod tests {
             sensors: "lab".into(),
             world: "physical".into(),
             world_hash: String::new(),
+            engine: "rapier".into(),
             result: crate::records::StoredResult::from_value(
                 serde_json::json!({"objects_total": 3, "objects_placed": 2, "objects": objects}),
             )

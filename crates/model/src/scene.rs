@@ -5,9 +5,10 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Point2, Rotation2, Vector2};
+use nalgebra::{Point2, Rotation2, Vector2, Vector3};
 use serde::Deserialize;
 
+use crate::Pose;
 use crate::geometry::{BASE_RADIUS_M, Cell};
 use crate::objects::{Footprint, ObjectKind, ObjectModel, Part};
 use crate::params::short;
@@ -169,6 +170,34 @@ impl PlacedObject {
             half_x_m: self.model.height_m / 2.0,
             half_y_m: across_m,
         }
+    }
+
+    /// Where a simulator puts the object's frame at the start (its base's centre, z up the
+    /// standing object): half a millimetre over the table, so that it settles onto it.
+    pub fn start_pose(&self) -> Pose {
+        const OVER_TABLE_M: f64 = 0.0005;
+        if !self.lying {
+            return Pose::new(
+                Vector3::new(self.x_m, self.y_m, OVER_TABLE_M),
+                Vector3::z() * self.yaw_rad,
+            );
+        }
+        // Its height along the yaw, resting on its -y side (a spray bottle's trigger, on +y,
+        // clear of the table): turned about x (z to -y, -y to -z), a quarter turn about z (-y to
+        // x), then the yaw.
+        let turn = |axis: Vector3<f64>, angle: f64| {
+            nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+        };
+        let rotation = turn(Vector3::z(), self.yaw_rad)
+            * turn(Vector3::z(), std::f64::consts::FRAC_PI_2)
+            * turn(Vector3::x(), std::f64::consts::FRAC_PI_2);
+        let along = Vector3::new(self.yaw_rad.cos(), self.yaw_rad.sin(), 0.0);
+        let base = Vector3::new(
+            self.x_m,
+            self.y_m,
+            self.lying_rest_height_m() + OVER_TABLE_M,
+        ) - along * (self.model.height_m / 2.0);
+        Pose::from_parts(nalgebra::Translation3::from(base), rotation)
     }
 
     /// Lying on its -y side, the height of its frame's origin (the standing object's base

@@ -11,7 +11,9 @@ use std::time::Instant;
 
 use nalgebra::{Point3, Translation3, Vector2, Vector3};
 
-use blindgrasp_hardware::{HardwareError, JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
+use blindgrasp_hardware::{
+    Detection, HardwareError, JointMoveSettings, LinearMoveSettings, MotionOutcome, Robot, StopWhen,
+};
 use blindgrasp_model::Pose;
 use blindgrasp_model::gripper::tool_down;
 use blindgrasp_model::objects::{ObjectKind, ObjectModel};
@@ -25,7 +27,7 @@ use crate::{SimConfig, SimRobot, StageTimes};
 
 pub const BENCH_SIM_TIME_S: f64 = 60.0;
 
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct BenchReport {
     pub sim_time_s: f64,
     pub wall_time_s: f64,
@@ -45,6 +47,9 @@ pub struct BenchReport {
     /// Its collision and force-limit protective stops.
     pub collision_stops: u64,
     pub force_limit_stops: u64,
+    /// Every stop of the contact scenario, in order: what fired, when and where. Two engines
+    /// are compared on these, stop by stop.
+    pub stops: Vec<Detection>,
 }
 
 pub fn bench_scene() -> Scene {
@@ -72,10 +77,10 @@ pub fn run_bench(
     config: SimConfig,
 ) -> Result<BenchReport, HardwareError> {
     let started = Instant::now();
-    let robot = run_script(&bench_scene(), workcell, world, config)?;
+    let (robot, stops) = run_script(&bench_scene(), workcell, world, config)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     let empty_started = Instant::now();
-    let empty = run_script(
+    let (empty, _) = run_script(
         &Scene {
             objects: Vec::new(),
             ..bench_scene()
@@ -101,16 +106,19 @@ pub fn run_bench(
         stages: robot.stage_times(),
         collision_stops: stats.collision_stops,
         force_limit_stops: stats.force_limit_stops,
+        stops,
     })
 }
 
-/// The scripted session, until the simulated minute is over.
+/// The scripted session, until the simulated minute is over, and every stop it made.
 fn run_script(
     scene: &Scene,
     workcell: &Arc<Workcell>,
     world: &World,
     config: SimConfig,
-) -> Result<SimRobot, HardwareError> {
+) -> Result<(SimRobot, Vec<Detection>), HardwareError> {
+    let mut stops = Vec::new();
+    let mut note = |outcome: MotionOutcome| stops.extend(outcome.detection);
     let start = Ur10e::stretched(PI / 2.0, 0.4);
     let mut robot = SimRobot::new(scene, workcell, world, config, start)?;
     let descent = JointMoveSettings {
@@ -125,7 +133,7 @@ fn run_script(
                 JointMoveSettings::default(),
                 StopWhen::NEVER,
             )?;
-            robot.move_joints(Ur10e::stretched(pan, 0.0), descent, StopWhen::skin())?;
+            note(robot.move_joints(Ur10e::stretched(pan, 0.0), descent, StopWhen::skin())?);
             robot.move_joints(Ur10e::stretched(pan, 0.4), descent, StopWhen::NEVER)?;
         }
         robot.move_joints(Ur10e::HOME, JointMoveSettings::default(), StopWhen::NEVER)?;
@@ -140,11 +148,11 @@ fn run_script(
         robot.move_joints(above, JointMoveSettings::default(), StopWhen::NEVER)?;
         let slow = LinearMoveSettings::at_speed(0.1);
         robot.move_linear(Point3::new(0.4, 0.6, 0.045), slow, StopWhen::NEVER)?;
-        robot.move_linear(
+        note(robot.move_linear(
             Point3::new(-0.4, 0.6, 0.045),
             LinearMoveSettings::at_speed(0.05),
             StopWhen::force_against(-Vector3::x(), 3.0),
-        )?;
+        )?);
         let up = Point3::from(robot.tcp_pose().translation.vector + Vector3::z() * 0.2);
         robot.move_linear(up, slow, StopWhen::NEVER)?;
         robot.move_joints(
@@ -153,7 +161,7 @@ fn run_script(
             StopWhen::NEVER,
         )?;
     }
-    Ok(robot)
+    Ok((robot, stops))
 }
 
 #[cfg(test)]

@@ -2,9 +2,45 @@
 //! facts (sensor rates, latencies, thresholds, safety limits) are in `model::workcell`, the
 //! physics of the objects and surfaces in `model::world`.
 
+/// The physics engine that moves the workcell. The sensors, the fast path, the protective
+/// stops and the clearance watch are the simulator's own, the same over either.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Engine {
+    /// rapier3d 0.36.1: every published number so far.
+    #[default]
+    Rapier,
+    /// MuJoCo 3.17.0 (the `mujoco` feature).
+    Mujoco,
+}
+
+impl Engine {
+    pub const ALL: [Engine; 2] = [Engine::Rapier, Engine::Mujoco];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Rapier => "rapier",
+            Engine::Mujoco => "mujoco",
+        }
+    }
+
+    pub fn named(name: &str) -> Option<Engine> {
+        Engine::ALL.into_iter().find(|engine| engine.name() == name)
+    }
+
+    /// Whether this build can run it.
+    pub fn built_in(self) -> bool {
+        match self {
+            Engine::Rapier => true,
+            Engine::Mujoco => cfg!(feature = "mujoco"),
+        }
+    }
+}
+
 /// Settings of the simulator that are not in the scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
+    pub engine: Engine,
     /// Physics step rate. At 240 Hz a 40 N lateral squeeze holds every object (with the
     /// welded palm; the grasp sweep in BENCHMARKS.md), and it divides the skin's 30 Hz
     /// exactly.
@@ -56,6 +92,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
+            engine: Engine::Rapier,
             physics_rate_hz: 240.0,
             solver_substeps: 4,
             solver_pgs_iterations: 3,

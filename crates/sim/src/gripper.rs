@@ -4,7 +4,7 @@
 use blindgrasp_model::gripper::Rg6;
 
 use crate::config::SimConfig;
-use crate::engine::{Engine, Finger};
+use crate::physics::{Finger, Physics};
 
 /// Gain that pulls each finger back to the fingers' mean opening, 1/s. Low enough not to
 /// fight a squeeze: at 30/s held objects crept up to 8 mm in the jaws, at 5/s under 3 mm,
@@ -47,7 +47,7 @@ impl GripperControl {
     }
 
     /// Sets the finger motors for the coming step.
-    pub fn drive(&mut self, engine: &mut Engine, dt_s: f64, config: &SimConfig) {
+    pub fn drive(&mut self, engine: &mut dyn Physics, dt_s: f64, config: &SimConfig) {
         let openings = engine.finger_openings_m();
         let mean = (openings[0] + openings[1]) / 2.0;
         let speeds = engine.finger_speeds_m_s();
@@ -77,7 +77,7 @@ impl GripperControl {
     /// Holding still where told, so the fingers can ride with the flange without the solver:
     /// the free-space fast path needs only this, not the stall timer a command waits for
     /// (an arm's accelerations keep the fingers' speeds above the stall speed).
-    pub fn idle(&self, engine: &Engine) -> bool {
+    pub fn idle(&self, engine: &dyn Physics) -> bool {
         match self.mode {
             GripperMode::Position { opening_m } => engine
                 .finger_openings_m()
@@ -88,7 +88,7 @@ impl GripperControl {
     }
 
     /// The fingers are where they were told, or stopped on something.
-    pub fn settled(&self, engine: &Engine, config: &SimConfig) -> bool {
+    pub fn settled(&self, engine: &dyn Physics, config: &SimConfig) -> bool {
         let openings = engine.finger_openings_m();
         match self.mode {
             GripperMode::Position { opening_m } => {

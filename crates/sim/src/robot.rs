@@ -17,6 +17,7 @@ use blindgrasp_hardware::{
 };
 use blindgrasp_model::clearance;
 use blindgrasp_model::geometry::lowest_arm_point;
+use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::{Link, LinkFrames, Ur10e};
@@ -26,10 +27,11 @@ use blindgrasp_model::{Joints, Pose};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::config::SimConfig;
-use crate::engine::{Engine, capsules_meet};
+use crate::config::{Engine, SimConfig};
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
+use crate::physics::{Physics, capsules_meet, gripper_object_gap_m, gripper_part_bounds};
+use crate::rapier::RapierWorld;
 use crate::skin::SkinSensor;
 use blindgrasp_hardware::tap::{CellState, ObjectTruth, Tap};
 
@@ -51,6 +53,34 @@ pub struct SimStats {
     pub force_limit_stops: u64,
 }
 
+/// The engine `config` names, holding the scene with the arm at `start`.
+fn physics(
+    scene: &Scene,
+    workcell: &Workcell,
+    world: &World,
+    config: &SimConfig,
+    start: &Joints,
+) -> Result<Box<dyn Physics>, HardwareError> {
+    let frames = workcell.arm.link_frames(start);
+    match config.engine {
+        Engine::Rapier => Ok(Box::new(RapierWorld::new(
+            scene, workcell, world, config, &frames,
+        ))),
+        #[cfg(feature = "mujoco")]
+        Engine::Mujoco => {
+            crate::mujoco::MujocoPhysics::new(scene, workcell, world, config, &frames)
+                .map(|physics| Box::new(physics) as Box<dyn Physics>)
+                .map_err(HardwareError::Physics)
+        }
+        #[cfg(not(feature = "mujoco"))]
+        Engine::Mujoco => Err(HardwareError::InvalidCommand(
+            "this binary was built without MuJoCo: scripts/fetch-mujoco, then build with \
+             --features mujoco"
+                .into(),
+        )),
+    }
+}
+
 /// The longest lever of any link about its frame origin, m: bounds how far a rotation can
 /// move its shapes.
 const MAX_LINK_LEVER_M: f64 = 0.75;
@@ -59,7 +89,9 @@ pub struct SimRobot {
     workcell: Arc<Workcell>,
     config: SimConfig,
     time_limit_s: f64,
-    engine: Engine,
+    engine: Box<dyn Physics>,
+    /// The scene's objects, in its order.
+    object_kinds: Vec<ObjectKind>,
     ticks: u64,
     joints: Joints,
     skin: SkinSensor,
@@ -105,18 +137,13 @@ impl SimRobot {
             ));
         }
         let rg6 = &workcell.gripper;
-        let engine = Engine::new(
-            scene,
-            workcell,
-            world,
-            &config,
-            &workcell.arm.link_frames(&start),
-        );
+        let engine = physics(scene, workcell, world, &config, &start)?;
         let mut robot = SimRobot {
             workcell: Arc::clone(workcell),
             config,
             time_limit_s: scene.time_limit_s,
             engine,
+            object_kinds: scene.objects.iter().map(|o| o.model.kind).collect(),
             ticks: 0,
             joints: start,
             skin: SkinSensor::new(scene.seed, scene.sensors, workcell),
@@ -158,7 +185,7 @@ impl SimRobot {
 
     /// The true state of every object.
     pub fn objects(&self) -> Vec<ObjectTruth> {
-        (0..self.engine.objects.len())
+        (0..self.object_kinds.len())
             .map(|i| {
                 let pose = self.engine.object_pose(i);
                 let p = pose.translation.vector;
@@ -170,7 +197,7 @@ impl SimRobot {
                     .contains(nalgebra::Point2::new(p.x, p.y))
                     && p.z < self.workcell.cell.basket_rim_z_m;
                 ObjectTruth {
-                    kind: self.engine.objects[i].kind,
+                    kind: self.object_kinds[i],
                     in_basket,
                     off_table: !in_basket && p.z < -self.workcell.cell.table_thickness_m,
                     tilt_rad: up.angle(&Vector3::z()),
@@ -210,12 +237,12 @@ impl SimRobot {
     /// as they are now.
     pub fn pad_compression_at(&self, joints: &Joints) -> [f64; blindgrasp_hardware::PAD_COUNT] {
         self.skin
-            .compression_m(&self.workcell.arm.link_frames(joints), &self.engine)
+            .compression_m(&self.workcell.arm.link_frames(joints), self.engine.as_ref())
     }
 
     /// Smallest distance between the gripper and any object, m.
     pub fn gripper_object_gap_m(&self) -> f64 {
-        self.engine.gripper_object_gap_m()
+        gripper_object_gap_m(self.engine.as_ref())
     }
 
     /// Where object `i`'s centre of mass is, in the world (for tests of the world's mass
@@ -384,7 +411,8 @@ impl SimRobot {
     /// command waits for them (`SimConfig::gripper_timeout_s`). While they move, every tick
     /// goes through the solver, as while a blocking command waits.
     pub fn gripper_busy(&self) -> bool {
-        self.now() < self.gripper_deadline_s && !self.gripper.settled(&self.engine, &self.config)
+        self.now() < self.gripper_deadline_s
+            && !self.gripper.settled(self.engine.as_ref(), &self.config)
     }
 
     /// The started motion ends in a deceleration from here, as a controller's `stopj` does;
@@ -442,7 +470,7 @@ impl SimRobot {
         let motion_done = elapsed >= motion.trajectory.duration() - 1e-12
             && elapsed >= motion.min_duration_s - 1e-12;
         let gripper_done = !motion.wait_for_gripper
-            || self.gripper.settled(&self.engine, &self.config)
+            || self.gripper.settled(self.engine.as_ref(), &self.config)
             || self.now() >= motion.gripper_deadline_s;
         if motion_done && gripper_done {
             return Ok(false);
@@ -624,7 +652,7 @@ impl SimRobot {
         object_aabbs: &[Aabb],
     ) -> Result<(), HardwareError> {
         let dt = self.tick_s();
-        self.gripper.drive(&mut self.engine, dt, &self.config);
+        self.gripper.drive(self.engine.as_mut(), dt, &self.config);
         self.engine.drive_arm(frames_next);
         let gripper_busy = matches!(self.gripper.mode, GripperMode::Squeeze { .. })
             || !self.gripper_clear_of_objects(frames_now, frames_next, object_aabbs);
@@ -652,6 +680,15 @@ impl SimRobot {
         if !self.workcell.arm.limits.contains(&self.joints) {
             self.stats.ticks_outside_joint_limits += 1;
         }
+    }
+
+    /// The gripper's three boxes with the flange at `frames`, the fingers where they are.
+    fn gripper_bounds(&self, frames: &LinkFrames) -> [Aabb; 3] {
+        gripper_part_bounds(
+            &self.workcell.gripper,
+            frames,
+            self.engine.finger_openings_m(),
+        )
     }
 
     /// The robot part that would be inside the table or the basket at `frames`.
@@ -705,7 +742,7 @@ impl SimRobot {
         if !self.config.free_space_fast_path
             || self.settling
             || !self.engine.objects_at_rest(&self.config)
-            || !self.gripper.idle(&self.engine)
+            || !self.gripper.idle(self.engine.as_ref())
             || !self.robot_clear_of_objects(frames_now, object_aabbs, 0.0)
         {
             return None;
@@ -736,7 +773,7 @@ impl SimRobot {
         sweep_m: f64,
     ) -> bool {
         let objects = loosened(object_aabbs, self.config.free_space_margin_m + sweep_m);
-        let gripper = self.engine.gripper_part_bounds(frames);
+        let gripper = self.gripper_bounds(frames);
         objects.is_empty()
             || !(gripper_meets(&gripper, &objects)
                 || capsules_meet(frames, &self.workcell.capsules, &objects))
@@ -754,7 +791,7 @@ impl SimRobot {
         let sweep_m = (a.translation.vector - b.translation.vector).norm()
             + a.rotation.angle_to(&b.rotation) * self.workcell.gripper.finger_centre_z_m;
         let objects = loosened(object_aabbs, self.config.free_space_margin_m + sweep_m);
-        !gripper_meets(&self.engine.gripper_part_bounds(frames_now), &objects)
+        !gripper_meets(&self.gripper_bounds(frames_now), &objects)
     }
 
     /// Takes every sensor sample that fell due by now; returns what fired, if anything.
@@ -825,7 +862,7 @@ impl SimRobot {
         }
         if self.ticks.is_multiple_of(self.ticks_per_skin_sample()) {
             let frames = self.workcell.arm.link_frames(&self.joints);
-            let reading = self.skin.sample(now, &frames, &self.engine);
+            let reading = self.skin.sample(now, &frames, self.engine.as_ref());
             self.stats.skin_samples += 1;
             self.tap_skin_sample(&reading);
             if stop.skin_touch && fired.is_none() {

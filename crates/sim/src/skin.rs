@@ -5,7 +5,6 @@
 use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::parry::query;
 use rapier3d::parry::shape::Cuboid;
-use rapier3d::prelude::Collider;
 
 use blindgrasp_hardware::{GRIPPER_PAD, PAD_COUNT, PadReading, SkinReading};
 use blindgrasp_model::Pose;
@@ -15,8 +14,8 @@ use blindgrasp_model::ur10e::LinkFrames;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::convert::{to_engine_pose, to_engine_vector};
-use crate::engine::Engine;
 use crate::noise::Noise;
+use crate::physics::{Physics, ShapeAt, ShapePose};
 
 struct Pad {
     layout: PadBox,
@@ -68,7 +67,12 @@ impl SkinSensor {
     }
 
     /// Reads every pad at `time_s`.
-    pub fn sample(&mut self, time_s: f64, frames: &LinkFrames, engine: &Engine) -> SkinReading {
+    pub fn sample(
+        &mut self,
+        time_s: f64,
+        frames: &LinkFrames,
+        engine: &dyn Physics,
+    ) -> SkinReading {
         let compression = self.compression_m(frames, engine);
         let pads = compression.map(|depth| {
             if self.noise.chance(self.settings.skin_dropout) {
@@ -89,28 +93,30 @@ impl SkinSensor {
 
     /// How far objects push into each pad, m (the gripper channel: into its contact band);
     /// zero where nothing touches.
-    pub fn compression_m(&self, frames: &LinkFrames, engine: &Engine) -> [f64; PAD_COUNT] {
+    pub fn compression_m(&self, frames: &LinkFrames, engine: &dyn Physics) -> [f64; PAD_COUNT] {
         let mut compression = [0.0f64; PAD_COUNT];
         // Each object shape's bounds once per sample, not once per pad.
-        let objects: Vec<(&Collider, Aabb)> = engine
+        let objects: Vec<(ShapeAt, Aabb)> = engine
             .object_shapes()
-            .map(|(_, collider)| (collider, collider.compute_aabb()))
+            .map(|object| {
+                let bounds = object.shape.compute_aabb(&object.pose);
+                (object, bounds)
+            })
             .collect();
         for (pad, depth) in self.pads.iter().zip(compression.iter_mut()) {
             let pose = to_engine_pose(&(frames.pose(pad.layout.link) * pad.local));
             let bounds = pad.shape.aabb(&pose);
-            for (collider, collider_bounds) in &objects {
-                let object = (*collider, collider_bounds);
+            for object in &objects {
                 if let Some(d) = penetration(&pose, &pad.shape, &bounds, object, 0.0) {
                     *depth = depth.max(d);
                 }
             }
         }
         // The gripper channel: contact within a thin band of the gripper's rigid surface.
-        for (pose, shape) in engine.gripper_shapes() {
+        for part in engine.gripper_shapes() {
+            let (pose, shape) = (part.pose, part.shape);
             let bounds = shape.compute_aabb(&pose);
-            for (collider, collider_bounds) in &objects {
-                let object = (*collider, collider_bounds);
+            for object in &objects {
                 if let Some(d) = penetration(&pose, shape, &bounds, object, self.gripper_band_m) {
                     let depth = &mut compression[GRIPPER_PAD];
                     *depth = depth.max(d + self.gripper_band_m);
@@ -121,36 +127,30 @@ impl SkinSensor {
     }
 }
 
-/// How deep `collider` (with its bounds) reaches into the shape at `pose` with `bounds`
+/// How deep `object` (with its bounds) reaches into the shape at `pose` with `bounds`
 /// (negative: a gap smaller than `prediction_m`); `None` if farther.
 fn penetration(
-    pose: &rapier3d::math::Pose,
+    pose: &ShapePose,
     shape: &dyn rapier3d::parry::shape::Shape,
     bounds: &Aabb,
-    (collider, collider_bounds): (&Collider, &Aabb),
+    (object, object_bounds): &(ShapeAt, Aabb),
     prediction_m: f64,
 ) -> Option<f64> {
     if !bounds
         .loosened(prediction_m as f32)
-        .intersects(collider_bounds)
+        .intersects(object_bounds)
     {
         return None;
     }
     // A boolean overlap test is far cheaper than a penetration depth; most near pairs miss.
     if prediction_m == 0.0
-        && query::intersection_test(pose, shape, collider.position(), collider.shape())
+        && query::intersection_test(pose, shape, &object.pose, object.shape)
             .is_ok_and(|test| !test.intersecting)
     {
         return None;
     }
-    query::contact(
-        pose,
-        shape,
-        collider.position(),
-        collider.shape(),
-        prediction_m as f32,
-    )
-    .ok()
-    .flatten()
-    .map(|contact| -(contact.dist as f64))
+    query::contact(pose, shape, &object.pose, object.shape, prediction_m as f32)
+        .ok()
+        .flatten()
+        .map(|contact| -(contact.dist as f64))
 }

@@ -193,6 +193,7 @@ impl Recording {
             ("method_hash", result.method_hash.clone()),
             ("world", result.world.clone()),
             ("world_hash", result.world_hash.clone()),
+            ("engine", result.engine.clone()),
             ("commit", result.commit.clone()),
             ("seed", result.seed.to_string()),
         ];

@@ -14,9 +14,9 @@ use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::prelude::*;
 
 use blindgrasp_model::Pose;
-use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell, LinkCapsule};
+use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell};
 use blindgrasp_model::gripper::Rg6;
-use blindgrasp_model::objects::{ObjectKind, Part};
+use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::{Link, LinkFrames};
 use blindgrasp_model::workcell::Workcell;
@@ -24,6 +24,7 @@ use blindgrasp_model::world::{MassLayout, Surface, World};
 
 use crate::config::SimConfig;
 use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
+use crate::physics::{FINGER_SERVO_GAIN_N_S_M, Finger, Physics, ShapeAt, part_shape};
 
 /// The arm moves at most ~2 m/s and a dropped object falls ~4 m/s: far beyond that, the solver
 /// has pushed an object out of a squeeze.
@@ -39,10 +40,10 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
 }
 
 /// One object in the world.
-pub(crate) struct ObjectBody {
-    pub kind: ObjectKind,
-    pub body: RigidBodyHandle,
-    pub colliders: Vec<ColliderHandle>,
+struct ObjectBody {
+    kind: ObjectKind,
+    body: RigidBodyHandle,
+    colliders: Vec<ColliderHandle>,
     /// What resists its rolling and spinning on the floors (none where nothing does).
     resisting: Option<Resisting>,
 }
@@ -62,24 +63,7 @@ struct Resisting {
 /// (1/(substep × damping)) is negligible beside the objects' inverse inertias (10²–10⁴).
 const HOLD_DAMPING_NM_S: f32 = 1.0e4;
 
-/// Which finger: +y side or −y side of the flange frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Finger {
-    PlusY = 0,
-    MinusY = 1,
-}
-
-impl Finger {
-    pub const BOTH: [Finger; 2] = [Finger::PlusY, Finger::MinusY];
-    fn sign(self) -> f64 {
-        match self {
-            Finger::PlusY => 1.0,
-            Finger::MinusY => -1.0,
-        }
-    }
-}
-
-pub(crate) struct Engine {
+pub(crate) struct RapierWorld {
     physics: PhysicsWorld,
     links: [RigidBodyHandle; 6],
     palm: RigidBodyHandle,
@@ -87,7 +71,7 @@ pub(crate) struct Engine {
     weld: ImpulseJointHandle,
     finger_joints: [ImpulseJointHandle; 2],
     gripper_colliders: Vec<ColliderHandle>,
-    pub objects: Vec<ObjectBody>,
+    objects: Vec<ObjectBody>,
     /// Bullet's ceiling on a pair's friction, when the world has one.
     friction_ceiling: Option<FrictionCeiling>,
     cell: Cell,
@@ -96,14 +80,14 @@ pub(crate) struct Engine {
     aabb_cache: Vec<Option<(rapier3d::math::Pose, Aabb)>>,
 }
 
-impl Engine {
+impl RapierWorld {
     pub fn new(
         scene: &Scene,
         workcell: &Workcell,
         world: &World,
         config: &SimConfig,
         frames: &LinkFrames,
-    ) -> Engine {
+    ) -> RapierWorld {
         let rg6 = &workcell.gripper;
         let surfaces = &world.config.surfaces;
         let mut physics = PhysicsWorld::new();
@@ -208,7 +192,7 @@ impl Engine {
                 ))
                 .limits([0.0, half_open as f32])
                 .motor_model(MotorModel::ForceBased)
-                .motor_velocity(0.0, 1.0e3)
+                .motor_velocity(0.0, FINGER_SERVO_GAIN_N_S_M as f32)
                 .motor_max_force(rg6.max_force_n as f32)
                 .contacts_enabled(false);
             (physics.impulse_joints.insert(palm, body, joint, true), body)
@@ -254,7 +238,7 @@ impl Engine {
             })
             .collect();
 
-        Engine {
+        RapierWorld {
             physics,
             links,
             palm,
@@ -267,16 +251,6 @@ impl Engine {
             cell: workcell.cell,
             rg6: *rg6,
             aabb_cache: Vec::new(),
-        }
-    }
-
-    /// One physics step in `substeps` solver substeps (rapier's `num_solver_iterations`).
-    pub fn step(&mut self, substeps: usize) {
-        self.physics.integration_parameters.num_solver_iterations = substeps;
-        self.resist_rotation();
-        match &self.friction_ceiling {
-            Some(ceiling) => self.physics.step_with_events(ceiling, &()),
-            None => self.physics.step(),
         }
     }
 
@@ -315,8 +289,43 @@ impl Engine {
         }
     }
 
+    /// Every object's colliders, object by object.
+    fn object_colliders(&self) -> impl Iterator<Item = (usize, &Collider)> + '_ {
+        self.objects
+            .iter()
+            .enumerate()
+            .flat_map(move |(i, object)| {
+                object
+                    .colliders
+                    .iter()
+                    .filter_map(move |h| self.physics.colliders.get(*h).map(|c| (i, c)))
+            })
+    }
+
+    fn is_object_pair(&self, pair: &ContactPair) -> bool {
+        let object_collider = |h: ColliderHandle| {
+            self.physics
+                .colliders
+                .get(h)
+                .is_some_and(|c| c.collision_groups().memberships.contains(OBJECT))
+        };
+        object_collider(pair.collider1) || object_collider(pair.collider2)
+    }
+}
+
+impl Physics for RapierWorld {
+    /// One physics step in `substeps` solver substeps (rapier's `num_solver_iterations`).
+    fn step(&mut self, substeps: usize) {
+        self.physics.integration_parameters.num_solver_iterations = substeps;
+        self.resist_rotation();
+        match &self.friction_ceiling {
+            Some(ceiling) => self.physics.step_with_events(ceiling, &()),
+            None => self.physics.step(),
+        }
+    }
+
     /// Where the link bodies must be at the end of the next step.
-    pub fn drive_arm(&mut self, frames: &LinkFrames) {
+    fn drive_arm(&mut self, frames: &LinkFrames) {
         for link in Link::ALL {
             if let Some(body) = self.physics.bodies.get_mut(self.links[link.index()]) {
                 body.set_next_kinematic_position(to_engine_pose(frames.pose(link)));
@@ -326,7 +335,7 @@ impl Engine {
 
     /// Puts the whole robot at `frames` at once, the gripper moving with the flange at
     /// `flange_linear_m_s` / `flange_angular_rad_s` (so resuming the solver causes no jolt).
-    pub fn place_robot(
+    fn place_robot(
         &mut self,
         frames: &LinkFrames,
         flange_linear_m_s: &Vector3<f64>,
@@ -365,23 +374,8 @@ impl Engine {
         }
     }
 
-    /// Bounds of the gripper's body and fingers (at their current openings) with the flange at
-    /// `frames`: three boxes hug a turned gripper far closer than one box round all of it.
-    pub fn gripper_part_bounds(&self, frames: &LinkFrames) -> [Aabb; 3] {
-        let openings = self.finger_openings_m();
-        let flange = frames.flange();
-        self.rg6
-            .boxes(openings[0].max(openings[1]))
-            .map(|(centre, half)| {
-                let shape = rapier3d::parry::shape::Cuboid::new(to_engine_vector(&half));
-                shape.aabb(&to_engine_pose(
-                    &(flange * Pose::translation(centre.x, centre.y, centre.z)),
-                ))
-            })
-    }
-
     /// Each finger's inner face from the gripper's centre plane, m.
-    pub fn finger_openings_m(&self) -> [f64; 2] {
+    fn finger_openings_m(&self) -> [f64; 2] {
         let Some(palm) = self.physics.bodies.get(self.palm) else {
             return [0.0; 2];
         };
@@ -398,7 +392,7 @@ impl Engine {
     }
 
     /// Each finger's speed along its opening direction (negative while closing), m/s.
-    pub fn finger_speeds_m_s(&self) -> [f64; 2] {
+    fn finger_speeds_m_s(&self) -> [f64; 2] {
         let bodies = &self.physics.bodies;
         let (Some(palm), [Some(f0), Some(f1)]) =
             (bodies.get(self.palm), self.fingers.map(|f| bodies.get(f)))
@@ -412,7 +406,7 @@ impl Engine {
             .map(|(f, sign)| sign * (from_engine_vector(f.linvel()) - palm_v).dot(&axis))
     }
 
-    pub fn set_finger_motor(&mut self, finger: Finger, speed_m_s: f64, max_force_n: f64) {
+    fn set_finger_motor(&mut self, finger: Finger, speed_m_s: f64, max_force_n: f64) {
         if let Some(joint) = self
             .physics
             .impulse_joints
@@ -420,14 +414,18 @@ impl Engine {
         {
             joint
                 .data
-                .set_motor_velocity(JointAxis::LinX, speed_m_s as f32, 1.0e3)
+                .set_motor_velocity(
+                    JointAxis::LinX,
+                    speed_m_s as f32,
+                    FINGER_SERVO_GAIN_N_S_M as f32,
+                )
                 .set_motor_max_force(JointAxis::LinX, max_force_n as f32);
         }
     }
 
     /// The force (N) and torque about the flange origin (N·m) that the flange exerts on the
     /// gripper through the weld, world frame: the last step's joint impulses over the step.
-    pub fn weld_wrench_on_gripper(&self) -> (Vector3<f64>, Vector3<f64>) {
+    fn weld_wrench_on_gripper(&self) -> (Vector3<f64>, Vector3<f64>) {
         let (Some(joint), Some(flange)) = (
             self.physics.impulse_joints.get(self.weld),
             self.physics.bodies.get(self.links[Link::Wrist3.index()]),
@@ -448,7 +446,7 @@ impl Engine {
 
     /// The largest contact force on any arm link in the last step, N: what the arm's joints
     /// would feel pushing an object.
-    pub fn arm_contact_force_n(&self) -> f64 {
+    fn arm_contact_force_n(&self) -> f64 {
         let dt = self.physics.integration_parameters.dt as f64;
         self.links
             .iter()
@@ -465,7 +463,7 @@ impl Engine {
     }
 
     /// Whether any finger touches any object.
-    pub fn fingers_touch_object(&self) -> [bool; 2] {
+    fn fingers_touch_object(&self) -> [bool; 2] {
         Finger::BOTH.map(|finger| {
             let collider = self.gripper_colliders[1 + finger as usize];
             self.physics
@@ -475,18 +473,8 @@ impl Engine {
         })
     }
 
-    fn is_object_pair(&self, pair: &ContactPair) -> bool {
-        let object_collider = |h: ColliderHandle| {
-            self.physics
-                .colliders
-                .get(h)
-                .is_some_and(|c| c.collision_groups().memberships.contains(OBJECT))
-        };
-        object_collider(pair.collider1) || object_collider(pair.collider2)
-    }
-
     /// Puts object `i` at `pose` moving with the given velocities (of its frame's origin).
-    pub fn set_object_state(
+    fn set_object_state(
         &mut self,
         i: usize,
         pose: &Pose,
@@ -506,7 +494,7 @@ impl Engine {
     }
 
     /// Where object `i`'s centre of mass is, in the world.
-    pub fn object_centre_of_mass(&self, i: usize) -> Point3<f64> {
+    fn object_centre_of_mass(&self, i: usize) -> Point3<f64> {
         self.physics
             .bodies
             .get(self.objects[i].body)
@@ -516,7 +504,7 @@ impl Engine {
     }
 
     /// The friction coefficient of every contact manifold between a finger and an object.
-    pub fn finger_contact_frictions(&self) -> Vec<f64> {
+    fn finger_contact_frictions(&self) -> Vec<f64> {
         self.gripper_colliders[1..]
             .iter()
             .flat_map(|&c| self.physics.narrow_phase.contact_pairs_with(c))
@@ -527,7 +515,7 @@ impl Engine {
     }
 
     /// Pose of object `i`'s frame (footprint centre on its base).
-    pub fn object_pose(&self, i: usize) -> Pose {
+    fn object_pose(&self, i: usize) -> Pose {
         self.physics
             .bodies
             .get(self.objects[i].body)
@@ -535,7 +523,7 @@ impl Engine {
     }
 
     /// Every object at rest (or asleep).
-    pub fn objects_at_rest(&self, config: &SimConfig) -> bool {
+    fn objects_at_rest(&self, config: &SimConfig) -> bool {
         self.objects.iter().all(|object| {
             self.physics.bodies.get(object.body).is_none_or(|b| {
                 b.is_sleeping()
@@ -545,53 +533,33 @@ impl Engine {
         })
     }
 
-    /// The object colliders with their world poses and shapes, for the skin.
-    pub fn object_shapes(&self) -> impl Iterator<Item = (usize, &Collider)> + '_ {
-        self.objects
-            .iter()
-            .enumerate()
-            .flat_map(move |(i, object)| {
-                object
-                    .colliders
-                    .iter()
-                    .filter_map(move |h| self.physics.colliders.get(*h).map(|c| (i, c)))
-            })
+    fn object_shapes(&self) -> Box<dyn Iterator<Item = ShapeAt<'_>> + '_> {
+        Box::new(self.object_colliders().map(|(_, collider)| ShapeAt {
+            pose: *collider.position(),
+            shape: collider.shape(),
+        }))
     }
 
     /// The gripper's shapes with their world poses, taken from the bodies: a collider's own
     /// pose lags a teleport until the next step.
-    pub fn gripper_shapes(&self) -> impl Iterator<Item = (rapier3d::math::Pose, &dyn Shape)> + '_ {
-        self.gripper_colliders.iter().filter_map(|h| {
+    fn gripper_shapes(&self) -> Box<dyn Iterator<Item = ShapeAt<'_>> + '_> {
+        Box::new(self.gripper_colliders.iter().filter_map(|h| {
             let collider = self.physics.colliders.get(*h)?;
             let body = self.physics.bodies.get(collider.parent()?)?;
             let local = collider.position_wrt_parent().copied().unwrap_or_default();
-            Some((*body.position() * local, collider.shape()))
-        })
-    }
-
-    pub fn gripper_object_gap_m(&self) -> f64 {
-        let mut gap = f64::INFINITY;
-        for (pose, shape) in self.gripper_shapes() {
-            for (_, object) in self.object_shapes() {
-                if let Ok(d) = rapier3d::parry::query::distance(
-                    &pose,
-                    shape,
-                    object.position(),
-                    object.shape(),
-                ) {
-                    gap = gap.min(d.distance as f64);
-                }
-            }
-        }
-        gap
+            Some(ShapeAt {
+                pose: *body.position() * local,
+                shape: collider.shape(),
+            })
+        }))
     }
 
     /// Bounds of every object's shapes, in the order of `object_shapes`.
     /// Recomputed only for shapes that moved since the last call: resting objects keep theirs.
-    pub fn object_aabbs(&mut self) -> Vec<Aabb> {
+    fn object_aabbs(&mut self) -> Vec<Aabb> {
         let mut cache = std::mem::take(&mut self.aabb_cache);
         let aabbs: Vec<Aabb> = self
-            .object_shapes()
+            .object_colliders()
             .enumerate()
             .map(|(k, (_, collider))| {
                 let pose = *collider.position();
@@ -614,7 +582,7 @@ impl Engine {
 
     /// Why the solver's state cannot be real, if it cannot: a non-finite value, or an object
     /// moving faster than anything in the workcell can make it.
-    pub fn implausible_state(&self) -> Option<String> {
+    fn implausible_state(&self) -> Option<String> {
         if self.physics.bodies.iter().any(|(_, b)| {
             !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite())
         }) {
@@ -640,7 +608,7 @@ impl Engine {
     }
 
     /// Snapshot of every body's pose and velocity, for determinism checks.
-    pub fn state_bits(&self) -> Vec<u32> {
+    fn state_bits(&self) -> Vec<u32> {
         let mut bits = Vec::new();
         for (_, b) in self.physics.bodies.iter() {
             let p = b.position();
@@ -663,7 +631,7 @@ impl Engine {
     }
 
     /// Centre of the gripper palm in the world, for tests.
-    pub fn palm_origin(&self) -> Point3<f64> {
+    fn palm_origin(&self) -> Point3<f64> {
         self.physics
             .bodies
             .get(self.palm)
@@ -671,29 +639,6 @@ impl Engine {
                 Point3::from(from_engine_vector(b.translation()))
             })
     }
-}
-
-/// Whether an arm capsule at `frames` reaches into any of `bounds`, from the model's geometry
-/// (the engine's collider poses lag a teleport until the next step). A capsule is tested as
-/// spheres every half radius along its axis, each 3 % larger to cover the dimples between them.
-pub(crate) fn capsules_meet(
-    frames: &LinkFrames,
-    capsules: &[LinkCapsule],
-    bounds: &[Aabb],
-) -> bool {
-    capsules.iter().any(|capsule| {
-        let pose = frames.pose(capsule.link);
-        let (a, b) = (pose * capsule.a, pose * capsule.b);
-        let samples = ((b - a).norm() / (capsule.radius_m / 2.0)).ceil().max(1.0) as usize;
-        let reach = capsule.radius_m as f32 * 1.03;
-        (0..=samples).any(|k| {
-            let centre = to_engine_vector(&(a + (b - a) * (k as f64 / samples as f64)).coords);
-            bounds.iter().any(|bound| {
-                let nearest = centre.max(bound.mins).min(bound.maxs);
-                (centre - nearest).length() < reach
-            })
-        })
-    })
 }
 
 /// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
@@ -766,41 +711,13 @@ struct ObjectSpec<'a> {
     hooked: bool,
 }
 
-/// Where a scene puts an object's frame (its base's centre, z up the standing object): half a
-/// millimetre over the table, so that it settles onto it.
-fn placed_pose(placed: &blindgrasp_model::scene::PlacedObject) -> Pose {
-    const OVER_TABLE_M: f64 = 0.0005;
-    if !placed.lying {
-        return Pose::new(
-            Vector3::new(placed.x_m, placed.y_m, OVER_TABLE_M),
-            Vector3::z() * placed.yaw_rad,
-        );
-    }
-    // Its height along the yaw, resting on its -y side (a spray bottle's trigger, on +y,
-    // clear of the table): turned about x (z to -y, -y to -z), a quarter turn about z (-y to
-    // x), then the yaw.
-    let turn = |axis: Vector3<f64>, angle: f64| {
-        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
-    };
-    let rotation = turn(Vector3::z(), placed.yaw_rad)
-        * turn(Vector3::z(), std::f64::consts::FRAC_PI_2)
-        * turn(Vector3::x(), std::f64::consts::FRAC_PI_2);
-    let along = Vector3::new(placed.yaw_rad.cos(), placed.yaw_rad.sin(), 0.0);
-    let base = Vector3::new(
-        placed.x_m,
-        placed.y_m,
-        placed.lying_rest_height_m() + OVER_TABLE_M,
-    ) - along * (placed.model.height_m / 2.0);
-    Pose::from_parts(nalgebra::Translation3::from(base), rotation)
-}
-
 /// The object's body, its mass laid out as the world says, and its colliders.
 fn insert_object(
     physics: &mut PhysicsWorld,
     object: &ObjectSpec,
 ) -> (RigidBodyHandle, Vec<ColliderHandle>) {
     let placed = object.placed;
-    let pose = placed_pose(placed);
+    let pose = placed.start_pose();
     let mut builder = RigidBodyBuilder::dynamic()
         .pose(to_engine_pose(&pose))
         // Squeezed between a finger and the table, an object can be shot out fast enough to
@@ -842,28 +759,6 @@ fn insert_object(
         })
         .collect();
     (body, colliders)
-}
-
-/// A part's engine shape and its pose in the object frame.
-fn part_shape(part: &Part) -> (SharedShape, Pose) {
-    match part {
-        Part::Cylinder {
-            radius_m,
-            height_m,
-            base_m,
-        } => (
-            // The engine's cylinders stand along y; turn them upright.
-            SharedShape::cylinder((height_m / 2.0) as f32, *radius_m as f32),
-            Pose::new(
-                Vector3::new(base_m[0], base_m[1], base_m[2] + height_m / 2.0),
-                Vector3::x() * std::f64::consts::FRAC_PI_2,
-            ),
-        ),
-        Part::Cuboid { half_m, centre_m } => (
-            SharedShape::cuboid(half_m[0] as f32, half_m[1] as f32, half_m[2] as f32),
-            Pose::translation(centre_m[0], centre_m[1], centre_m[2]),
-        ),
-    }
 }
 
 /// Table, basket, the robot's base column, and the fenced floor, with their surfaces; the
@@ -987,7 +882,7 @@ mod tests {
             };
             for substeps in [1, 2, 4] {
                 let config = SimConfig::default();
-                let mut engine = Engine::new(&scene, &workcell, &world, &config, &frames);
+                let mut engine = RapierWorld::new(&scene, &workcell, &world, &config, &frames);
                 for _ in 0..480 {
                     engine.step(substeps);
                 }
