@@ -256,21 +256,39 @@ impl MujocoWorld {
     /// the palm's free joint (whose origin is the flange's, its rotations in its own frame).
     pub fn weld_wrench_on_gripper(&self) -> (Vector3<f64>, Vector3<f64>) {
         let d = self.data.ffi();
-        let nv = self.data.model().ffi().nv as usize;
         let nefc = d.nefc as usize;
-        // SAFETY: with the dense Jacobian (`jacobian="dense"`), efc_J holds nefc × nv numbers.
-        let jacobian = unsafe { std::slice::from_raw_parts(d.efc_J, nefc * nv) };
+        // SAFETY: with the sparse Jacobian (`jacobian="sparse"`), row r's nonzeros are
+        // efc_J[rowadr[r]..][..rownnz[r]] in the columns colind at the same places; each array
+        // is as long as MuJoCo made it for this step's nefc rows.
+        let (rownnz, rowadr) = unsafe {
+            (
+                std::slice::from_raw_parts(d.efc_J_rownnz, nefc),
+                std::slice::from_raw_parts(d.efc_J_rowadr, nefc),
+            )
+        };
         let types = self.data.efc_type();
         let ids = self.data.efc_id();
         // SAFETY: efc_force holds nefc numbers after a step.
         let forces = unsafe { self.data.efc_force() };
+        let palm = self.palm_joint.dof..self.palm_joint.dof + 6;
         let mut wrench = [0.0; 6];
         for row in 0..nefc {
             if types[row] != mjtConstraint::mjCNSTR_EQUALITY || ids[row] as usize != self.weld {
                 continue;
             }
-            for (k, w) in wrench.iter_mut().enumerate() {
-                *w += jacobian[row * nv + self.palm_joint.dof + k] * forces[row];
+            let (start, count) = (rowadr[row] as usize, rownnz[row] as usize);
+            // SAFETY: as above, the row's nonzeros.
+            let (columns, values) = unsafe {
+                (
+                    std::slice::from_raw_parts(d.efc_J_colind.add(start), count),
+                    std::slice::from_raw_parts(d.efc_J.add(start), count),
+                )
+            };
+            for (&column, value) in columns.iter().zip(values) {
+                let column = column as usize;
+                if palm.contains(&column) {
+                    wrench[column - palm.start] += value * forces[row];
+                }
             }
         }
         let rotation = self.palm_pose().rotation;

@@ -84,7 +84,7 @@ pub fn document(
         xml,
         "<mujoco model=\"blindgrasp\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n\
          <option timestep=\"{}\" gravity=\"0 0 -9.81\" integrator=\"implicitfast\" \
-         jacobian=\"dense\"/>\n<default><geom contype=\"0\" conaffinity=\"0\"/></default>\n\
+         jacobian=\"sparse\">\n<flag sleep=\"enable\"/></option>\n<default><geom contype=\"0\" conaffinity=\"0\"/></default>\n\
          <worldbody>\n",
         settings.timestep_s
     );
@@ -288,7 +288,7 @@ fn arm_links(
     for link in Link::ALL {
         let _ = writeln!(
             xml,
-            "<body name=\"{name}\" {} gravcomp=\"1\"><freejoint name=\"{name}\"/>\n\
+            "<body name=\"{name}\" {} gravcomp=\"1\" sleep=\"never\"><freejoint name=\"{name}\"/>\n\
              <inertial pos=\"0 0 0\" mass=\"{DRIVEN_MASS_KG}\" diaginertia=\"{DRIVEN_MASS_KG} \
              {DRIVEN_MASS_KG} {DRIVEN_MASS_KG}\"/>",
             pose_attributes(frames.pose(link)),
@@ -326,7 +326,7 @@ fn gripper(
     let (b, f) = (rg6.body_half_m, rg6.finger_half_m);
     let _ = writeln!(
         xml,
-        "<body name=\"{PALM}\" {}><freejoint name=\"{PALM}\"/>\n\
+        "<body name=\"{PALM}\" {} sleep=\"never\"><freejoint name=\"{PALM}\"/>\n\
          <geom name=\"{PALM}\" type=\"box\" pos=\"0 0 {}\" size=\"{} {} {}\" mass=\"{}\"/>",
         pose_attributes(frames.flange()),
         rg6.body_centre_z_m,
