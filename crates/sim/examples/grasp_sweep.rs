@@ -7,6 +7,9 @@
 //! relative to the gripper body during the carry.
 //!
 //! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,4,3,40,coulomb 60,12,1,40,coulomb
+//!
+//! A sixth field names the engine (`rapier`, the default, or `mujoco` with the `mujoco`
+//! feature): `60,4,3,40,coulomb,mujoco`.
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::Pose;
@@ -15,19 +18,24 @@ use blindgrasp_model::objects::{ObjectKind, ObjectModel};
 use blindgrasp_model::scene::{PlacedObject, Scene, SensorSettings};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::world::World;
-use blindgrasp_sim::{SimConfig, SimRobot};
+use blindgrasp_sim::{Engine, SimConfig, SimRobot};
 use nalgebra::{Point3, Translation3, Vector2, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings: Vec<String> = std::env::args().skip(1).collect();
     if settings.is_empty() {
-        return Err("give settings as HZ,SUBSTEPS,PASSES,FORCE_N,coulomb|simple".into());
+        return Err("give settings as HZ,SUBSTEPS,PASSES,FORCE_N,coulomb|simple[,ENGINE]".into());
     }
     for setting in settings {
         let fields: Vec<&str> = setting.split(',').collect();
+        let (engine, fields) = match fields[..] {
+            [.., engine] if fields.len() == 6 => (engine, &fields[..5]),
+            _ => ("rapier", &fields[..]),
+        };
         let [hz, substeps, passes, force, friction] = fields[..] else {
             return Err(format!("bad setting `{setting}`").into());
         };
+        let engine = Engine::named(engine).ok_or(format!("bad engine `{engine}`"))?;
         let substeps: usize = substeps.parse()?;
         let hz: f64 = hz.parse()?;
         let mut world = World::physical();
@@ -39,6 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             solver_substeps_free_gripper: substeps.div_ceil(2),
             solver_pgs_iterations: passes.parse()?,
             coulomb_friction: friction == "coulomb",
+            engine,
             ..SimConfig::default()
         };
         let force_n: f64 = force.parse()?;
