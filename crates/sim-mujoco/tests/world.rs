@@ -124,13 +124,13 @@ fn the_fingers_close_at_their_commanded_speed() {
     for _ in 0..60 {
         world.step();
     }
-    for k in 0..2 {
-        let moved_m = start[k] - world.finger_openings_m()[k];
+    let (openings, speeds) = (world.finger_openings_m(), world.finger_speeds_m_s());
+    for (k, ((from, now), speed)) in start.iter().zip(openings).zip(speeds).enumerate() {
+        let moved_m = from - now;
         assert!(
             (moved_m - 0.08 * 60.0 * TICK_S).abs() < 1e-3,
             "finger {k} moved {moved_m} m"
         );
-        let speed = world.finger_speeds_m_s()[k];
         assert!((speed + 0.08).abs() < 1e-3, "finger {k} at {speed} m/s");
     }
 }
