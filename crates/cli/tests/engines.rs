@@ -65,3 +65,37 @@ fn mujoco_places_the_default_scene_s_can() {
     assert_eq!(result["collision_stops"], 0);
     assert_eq!(result["force_limit_stops"], 0);
 }
+
+/// With MuJoCo's sleeping on, this run's bottle slept while the gripper came, let the palm
+/// 15 cm into it, woke and shot off at 20 m/s (shape, `bleach_cleanser@+0`, repetition 5 of
+/// `results/map-mujoco`); without, it is placed at the first grasp.
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_s_gripper_meets_a_resting_bottle_instead_of_entering_it() {
+    let scene = std::env::temp_dir().join(format!("blindgrasp-bleach-{}.toml", std::process::id()));
+    std::fs::write(
+        &scene,
+        "seed = 5722245681699562647\n\n[[object]]\nkind = \"bleach_cleanser\"\n\
+         x = 0.0021399205143336434\ny = 0.5999888458490298\nyaw_rad = -0.019044371862654563\n",
+    )
+    .unwrap();
+    let out = blindgrasp(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--method",
+        "map",
+        "--engine",
+        "mujoco",
+        "--json",
+    ]);
+    let _ = std::fs::remove_file(&scene);
+    assert!(out.status.success(), "{out:?}");
+    let result: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        result["failure"],
+        serde_json::Value::Null,
+        "{}",
+        result["failure"]
+    );
+    assert_eq!(result["objects_placed"], 1, "{}", result["objects"]);
+}
