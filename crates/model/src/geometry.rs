@@ -166,6 +166,92 @@ impl Default for Cell {
     }
 }
 
+/// Which of the cell's surfaces a fixed box carries (its friction and resistance to rolling
+/// are the world's, `crate::world::Surfaces`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FixedSurface {
+    Table,
+    BasketFloor,
+    BasketWall,
+    LabFloor,
+    Fence,
+}
+
+/// One box of the fixed cell: centre and half extents, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedBox {
+    pub centre_m: [f64; 3],
+    pub half_m: [f64; 3],
+    pub surface: FixedSurface,
+}
+
+/// Half the thickness of the lab's floor slab and of the fence's walls, m.
+const SLAB_HALF_M: f64 = 0.05;
+
+impl Cell {
+    /// The table top, the basket's floor and four walls, the lab's floor and the fence's four
+    /// walls as boxes, in that order: what every physics engine builds the fixed cell from.
+    pub fn fixed_boxes(&self) -> Vec<FixedBox> {
+        let b = |centre_m, half_m, surface| FixedBox {
+            centre_m,
+            half_m,
+            surface,
+        };
+        let (tc, ts, t) = (
+            self.table.centre(),
+            self.table.size(),
+            self.table_thickness_m,
+        );
+        let mut boxes = vec![b(
+            [tc.x, tc.y, -t / 2.0],
+            [ts.x / 2.0, ts.y / 2.0, t / 2.0],
+            FixedSurface::Table,
+        )];
+        let (bc, bs, wall) = (self.basket.centre(), self.basket.size(), self.basket_wall_m);
+        let (floor, rim) = (self.basket_floor_z_m, self.basket_rim_z_m);
+        let wall_half_z = (rim - floor) / 2.0;
+        let wall_z = floor + wall_half_z;
+        boxes.push(b(
+            [bc.x, bc.y, floor - wall / 2.0],
+            [bs.x / 2.0 + wall, bs.y / 2.0 + wall, wall / 2.0],
+            FixedSurface::BasketFloor,
+        ));
+        for side in [-1.0, 1.0] {
+            boxes.push(b(
+                [bc.x + side * (bs.x / 2.0 + wall / 2.0), bc.y, wall_z],
+                [wall / 2.0, bs.y / 2.0 + wall, wall_half_z],
+                FixedSurface::BasketWall,
+            ));
+            boxes.push(b(
+                [bc.x, bc.y + side * (bs.y / 2.0 + wall / 2.0), wall_z],
+                [bs.x / 2.0, wall / 2.0, wall_half_z],
+                FixedSurface::BasketWall,
+            ));
+        }
+        let (fc, fs, z0) = (self.fence.centre(), self.fence.size(), self.floor_z_m);
+        let slab = SLAB_HALF_M;
+        boxes.push(b(
+            [fc.x, fc.y, z0 - slab],
+            [fs.x / 2.0, fs.y / 2.0, slab],
+            FixedSurface::LabFloor,
+        ));
+        let fence_half_z = self.fence_height_m / 2.0;
+        for side in [-1.0, 1.0] {
+            boxes.push(b(
+                [fc.x + side * (fs.x / 2.0 + slab), fc.y, z0 + fence_half_z],
+                [slab, fs.y / 2.0 + 2.0 * slab, fence_half_z],
+                FixedSurface::Fence,
+            ));
+            boxes.push(b(
+                [fc.x, fc.y + side * (fs.y / 2.0 + slab), z0 + fence_half_z],
+                [fs.x / 2.0, slab, fence_half_z],
+                FixedSurface::Fence,
+            ));
+        }
+        boxes
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

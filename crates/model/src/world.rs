@@ -15,6 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::FixedSurface;
 use crate::objects::{ObjectKind, ObjectModel, Outline, Part};
 use crate::params::{ParamError, as_table, fingerprint, overlay_table, within};
 use crate::scene::PlacedObject;
@@ -192,6 +193,20 @@ pub struct Surfaces {
     pub gripper_body: Grip,
     /// The arm's links and the robot's base column.
     pub arm: Grip,
+}
+
+impl Surfaces {
+    /// What a box of the fixed cell brings to a contact: its friction, and its surface where
+    /// objects rest on it (the basket's walls are its floor's material, and only grip).
+    pub fn of_fixed(&self, fixed: FixedSurface) -> (f64, Option<Surface>) {
+        match fixed {
+            FixedSurface::Table => (self.table.friction, Some(self.table)),
+            FixedSurface::BasketFloor => (self.basket.friction, Some(self.basket)),
+            FixedSurface::LabFloor => (self.floor.friction, Some(self.floor)),
+            FixedSurface::BasketWall => (self.basket.friction, None),
+            FixedSurface::Fence => (self.fence.friction, None),
+        }
+    }
 }
 
 /// How far contacts give: the natural frequency and damping ratio of the solver's contact

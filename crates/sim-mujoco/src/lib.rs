@@ -15,18 +15,12 @@ use mujoco_rs::prelude::{MjData, MjModel};
 use nalgebra::{Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use blindgrasp_model::Pose;
-use blindgrasp_model::geometry::Cell;
-use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::{Link, LinkFrames};
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 
 pub use mjcf::MujocoSettings;
-
-/// The arm moves at most ~2 m/s and a dropped object falls ~4 m/s: far beyond that, the solver
-/// has pushed an object out of a squeeze (the rapier world's bound).
-const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
 
 /// Where a body's coordinates start in `qpos` and `qvel`.
 #[derive(Debug, Clone, Copy)]
@@ -37,7 +31,6 @@ struct Joint {
 
 /// One object: its body and free joint, and its geoms.
 struct Object {
-    kind: ObjectKind,
     body: usize,
     joint: Joint,
     geoms: std::ops::Range<usize>,
@@ -63,7 +56,6 @@ pub struct MujocoWorld {
     arm_geoms: Vec<(usize, Link)>,
     weld: usize,
     objects: Vec<Object>,
-    cell: Cell,
 }
 
 impl MujocoWorld {
@@ -108,7 +100,6 @@ impl MujocoWorld {
             let b = body(&mjcf::object_body(i))?;
             let first = geom(&mjcf::object_geom(i, 0))?;
             objects.push(Object {
-                kind: placed.model.kind,
                 body: b,
                 joint: Joint {
                     qpos: model.jnt_qposadr()[model.body_jntadr()[b] as usize] as usize,
@@ -143,7 +134,6 @@ impl MujocoWorld {
             arm_geoms,
             weld,
             objects,
-            cell: workcell.cell,
         })
     }
 
@@ -396,30 +386,13 @@ impl MujocoWorld {
         )
     }
 
-    /// Why the state cannot be real, if it cannot.
-    pub fn implausible_state(&self) -> Option<String> {
-        if !(self.data.qpos().iter().all(|v| v.is_finite())
-            && self.data.qvel().iter().all(|v| v.is_finite()))
-        {
-            return Some("non-finite body state".into());
-        }
-        self.objects.iter().enumerate().find_map(|(i, object)| {
-            let p = self.object_pose(i).translation.vector;
-            if p.z < self.cell.floor_z_m - 0.1
-                || !self.cell.fence.contains(nalgebra::Point2::new(p.x, p.y))
-            {
-                return Some(format!(
-                    "{} passed through the floor or the fence, to ({:.2}, {:.2}, {:.2})",
-                    object.kind.name(),
-                    p.x,
-                    p.y,
-                    p.z
-                ));
-            }
-            let (speed, _) = self.object_speeds(i);
-            (speed > MAX_PLAUSIBLE_OBJECT_SPEED_M_S)
-                .then(|| format!("{} shot off at {speed:.0} m/s", object.kind.name()))
-        })
+    /// No coordinate or speed is infinite or NaN.
+    pub fn state_is_finite(&self) -> bool {
+        self.data
+            .qpos()
+            .iter()
+            .chain(self.data.qvel())
+            .all(|v| v.is_finite())
     }
 
     /// The bits of every coordinate and velocity.

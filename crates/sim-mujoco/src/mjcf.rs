@@ -28,16 +28,16 @@ pub struct MujocoSettings {
 
 /// What a fixed geom brings to a contact: a floor resists rolling and spinning, a wall grips.
 #[derive(Clone, Copy)]
-enum FixedSurface {
+enum Contact {
     Floor(Surface),
     Wall(f64),
 }
 
-impl FixedSurface {
+impl Contact {
     fn friction(self) -> f64 {
         match self {
-            FixedSurface::Floor(surface) => surface.friction,
-            FixedSurface::Wall(friction) => friction,
+            Contact::Floor(surface) => surface.friction,
+            Contact::Wall(friction) => friction,
         }
     }
 }
@@ -134,7 +134,7 @@ pub fn document(
         for geom in geoms {
             for (name, fixed) in &fixed {
                 match *fixed {
-                    FixedSurface::Floor(floor) => {
+                    Contact::Floor(floor) => {
                         let c = combine.on_floor(surface, &floor);
                         pair(
                             &mut xml,
@@ -144,7 +144,7 @@ pub fn document(
                             Some((c.rolling_m, c.spinning_m)),
                         );
                     }
-                    FixedSurface::Wall(f) => pair(
+                    Contact::Wall(f) => pair(
                         &mut xml,
                         &geom.name,
                         name,
@@ -184,83 +184,26 @@ fn pose_attributes(pose: &Pose) -> String {
     )
 }
 
-/// The table, the basket, the lab's floor and fence, and the robot's base column, as the
-/// rapier world builds them.
+/// The fixed cell (`Cell::fixed_boxes`) and the robot's base column, as the rapier world
+/// builds them.
 fn fixed_geoms(
     xml: &mut String,
     workcell: &Workcell,
     surfaces: &blindgrasp_model::world::Surfaces,
-) -> Vec<(String, FixedSurface)> {
-    let cell = &workcell.cell;
+) -> Vec<(String, Contact)> {
     let mut geoms = Vec::new();
-    let mut add_box =
-        |xml: &mut String, centre: [f64; 3], half: [f64; 3], surface: FixedSurface| {
-            let name = format!("fixed{}", geoms.len());
-            let _ = writeln!(
-                xml,
-                "<geom name=\"{name}\" type=\"box\" pos=\"{} {} {}\" size=\"{} {} {}\"/>",
-                centre[0], centre[1], centre[2], half[0], half[1], half[2]
-            );
-            geoms.push((name, surface));
+    for fixed in workcell.cell.fixed_boxes() {
+        let name = format!("fixed{}", geoms.len());
+        let ([x, y, z], [hx, hy, hz]) = (fixed.centre_m, fixed.half_m);
+        let _ = writeln!(
+            xml,
+            "<geom name=\"{name}\" type=\"box\" pos=\"{x} {y} {z}\" size=\"{hx} {hy} {hz}\"/>"
+        );
+        let contact = match surfaces.of_fixed(fixed.surface) {
+            (_, Some(floor)) => Contact::Floor(floor),
+            (friction, None) => Contact::Wall(friction),
         };
-    let (tc, ts, t) = (
-        cell.table.centre(),
-        cell.table.size(),
-        cell.table_thickness_m,
-    );
-    add_box(
-        xml,
-        [tc.x, tc.y, -t / 2.0],
-        [ts.x / 2.0, ts.y / 2.0, t / 2.0],
-        FixedSurface::Floor(surfaces.table),
-    );
-    let (bc, bs, wall) = (cell.basket.centre(), cell.basket.size(), cell.basket_wall_m);
-    let (floor, rim) = (cell.basket_floor_z_m, cell.basket_rim_z_m);
-    let wall_half_z = (rim - floor) / 2.0;
-    let wall_z = floor + wall_half_z;
-    add_box(
-        xml,
-        [bc.x, bc.y, floor - wall / 2.0],
-        [bs.x / 2.0 + wall, bs.y / 2.0 + wall, wall / 2.0],
-        FixedSurface::Floor(surfaces.basket),
-    );
-    let basket_wall = FixedSurface::Wall(surfaces.basket.friction);
-    for side in [-1.0, 1.0] {
-        add_box(
-            xml,
-            [bc.x + side * (bs.x / 2.0 + wall / 2.0), bc.y, wall_z],
-            [wall / 2.0, bs.y / 2.0 + wall, wall_half_z],
-            basket_wall,
-        );
-        add_box(
-            xml,
-            [bc.x, bc.y + side * (bs.y / 2.0 + wall / 2.0), wall_z],
-            [bs.x / 2.0, wall / 2.0, wall_half_z],
-            basket_wall,
-        );
-    }
-    let (fc, fs, z0) = (cell.fence.centre(), cell.fence.size(), cell.floor_z_m);
-    add_box(
-        xml,
-        [fc.x, fc.y, z0 - 0.05],
-        [fs.x / 2.0, fs.y / 2.0, 0.05],
-        FixedSurface::Floor(surfaces.floor),
-    );
-    let fence_half_z = cell.fence_height_m / 2.0;
-    let fence = FixedSurface::Wall(surfaces.fence.friction);
-    for side in [-1.0, 1.0] {
-        add_box(
-            xml,
-            [fc.x + side * (fs.x / 2.0 + 0.05), fc.y, z0 + fence_half_z],
-            [0.05, fs.y / 2.0 + 0.1, fence_half_z],
-            fence,
-        );
-        add_box(
-            xml,
-            [fc.x, fc.y + side * (fs.y / 2.0 + 0.05), z0 + fence_half_z],
-            [fs.x / 2.0, 0.05, fence_half_z],
-            fence,
-        );
+        geoms.push((name, contact));
     }
     let name = format!("fixed{}", geoms.len());
     let _ = writeln!(
@@ -270,7 +213,7 @@ fn fixed_geoms(
         BASE_RADIUS_M,
         BASE_HEIGHT_M / 2.0
     );
-    geoms.push((name, FixedSurface::Wall(surfaces.arm.friction)));
+    geoms.push((name, Contact::Wall(surfaces.arm.friction)));
     geoms
 }
 

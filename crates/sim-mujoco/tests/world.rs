@@ -59,7 +59,7 @@ fn every_object_settles_where_the_scene_put_it() {
             speed < 2e-3 && spin < 2e-2,
             "{kind:?} still moving: {speed} m/s, {spin} rad/s"
         );
-        assert!(world.implausible_state().is_none());
+        assert!(world.state_is_finite());
     }
 }
 

@@ -16,7 +16,9 @@ use blindgrasp_sim_mujoco::{MujocoSettings, MujocoWorld};
 
 use crate::config::SimConfig;
 use crate::convert::to_engine_pose;
-use crate::physics::{FINGER_SERVO_GAIN_N_S_M, Finger, Physics, ShapeAt, ShapePose, part_shape};
+use crate::physics::{
+    FINGER_SERVO_GAIN_N_S_M, Finger, Physics, ShapeAt, ShapePose, finger_local_pose, part_shape,
+};
 
 pub(crate) struct MujocoPhysics {
     world: MujocoWorld,
@@ -170,8 +172,7 @@ impl Physics for MujocoPhysics {
             shape: self.palm_box.as_ref(),
         };
         let fingers = Finger::BOTH.map(|finger| {
-            let y = finger.sign() * (openings[finger as usize] + self.rg6.finger_half_m.y);
-            let local = Pose::translation(0.0, y, self.rg6.finger_centre_z_m);
+            let local = finger_local_pose(&self.rg6, finger, openings[finger as usize]);
             ShapeAt {
                 pose: to_engine_pose(&(palm * local)),
                 shape: self.finger_box.as_ref(),
@@ -186,8 +187,12 @@ impl Physics for MujocoPhysics {
             .collect()
     }
 
-    fn implausible_state(&self) -> Option<String> {
-        self.world.implausible_state()
+    fn state_is_finite(&self) -> bool {
+        self.world.state_is_finite()
+    }
+
+    fn object_speed_m_s(&self, i: usize) -> f64 {
+        self.world.object_speeds(i).0
     }
 
     fn state_bits(&self) -> Vec<u32> {

@@ -6,14 +6,14 @@
 //! pads against the objects' shapes) is parry's, built from `model::objects` for both engines,
 //! so the skin feels exactly the same shapes wherever they were moved.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point2, Point3, Vector3};
 use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::parry::shape::{Cuboid, Shape, SharedShape};
 
 use blindgrasp_model::Pose;
-use blindgrasp_model::geometry::LinkCapsule;
+use blindgrasp_model::geometry::{Cell, LinkCapsule};
 use blindgrasp_model::gripper::Rg6;
-use blindgrasp_model::objects::Part;
+use blindgrasp_model::objects::{ObjectKind, Part};
 use blindgrasp_model::ur10e::LinkFrames;
 
 use crate::config::SimConfig;
@@ -102,9 +102,10 @@ pub(crate) trait Physics: Send {
     /// Bounds of every object's shapes, in the order of `object_shapes` (an engine may keep
     /// those of shapes that did not move).
     fn object_aabbs(&mut self) -> Vec<Aabb>;
-    /// Why the engine's state cannot be real, if it cannot: a non-finite value, an object
-    /// through the floor or moving faster than anything in the workcell can make it.
-    fn implausible_state(&self) -> Option<String>;
+    /// No body's pose or speed is infinite or NaN.
+    fn state_is_finite(&self) -> bool;
+    /// How fast object `i` moves, m/s.
+    fn object_speed_m_s(&self, i: usize) -> f64;
     /// The bits of every body's pose and velocity, for determinism checks.
     fn state_bits(&self) -> Vec<u32>;
     /// Where the gripper body really is (it is welded, not rigidly attached).
@@ -131,6 +132,47 @@ pub(crate) fn part_shape(part: &Part) -> (SharedShape, Pose) {
             Pose::translation(centre_m[0], centre_m[1], centre_m[2]),
         ),
     }
+}
+
+/// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
+pub(crate) fn finger_local_pose(rg6: &Rg6, finger: Finger, opening_m: f64) -> Pose {
+    Pose::translation(
+        0.0,
+        finger.sign() * (opening_m + rg6.finger_half_m.y),
+        rg6.finger_centre_z_m,
+    )
+}
+
+/// The arm moves at most ~2 m/s and a dropped object falls ~4 m/s: far beyond that, the solver
+/// has pushed an object out of a squeeze.
+const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
+
+/// Why an engine's state cannot be real, if it cannot: a non-finite value, or one of the
+/// objects (`kinds`, in the scene's order) through the floor or the fence, or moving faster
+/// than anything in the workcell can make it.
+pub(crate) fn implausible_state(
+    physics: &dyn Physics,
+    cell: &Cell,
+    kinds: &[ObjectKind],
+) -> Option<String> {
+    if !physics.state_is_finite() {
+        return Some("non-finite body state".into());
+    }
+    kinds.iter().enumerate().find_map(|(i, kind)| {
+        let p = physics.object_pose(i).translation.vector;
+        if p.z < cell.floor_z_m - 0.1 || !cell.fence.contains(Point2::new(p.x, p.y)) {
+            return Some(format!(
+                "{} passed through the floor or the fence, to ({:.2}, {:.2}, {:.2})",
+                kind.name(),
+                p.x,
+                p.y,
+                p.z
+            ));
+        }
+        let speed = physics.object_speed_m_s(i);
+        (speed > MAX_PLAUSIBLE_OBJECT_SPEED_M_S)
+            .then(|| format!("{} shot off at {speed:.0} m/s", kind.name()))
+    })
 }
 
 /// Bounds of the gripper's body and fingers at `openings_m` with the flange at `frames`: three

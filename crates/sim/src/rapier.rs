@@ -16,7 +16,6 @@ use rapier3d::prelude::*;
 use blindgrasp_model::Pose;
 use blindgrasp_model::geometry::{BASE_HEIGHT_M, BASE_RADIUS_M, Cell};
 use blindgrasp_model::gripper::Rg6;
-use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::scene::Scene;
 use blindgrasp_model::ur10e::{Link, LinkFrames};
 use blindgrasp_model::workcell::Workcell;
@@ -24,11 +23,9 @@ use blindgrasp_model::world::{MassLayout, Surface, World};
 
 use crate::config::SimConfig;
 use crate::convert::{from_engine_pose, from_engine_vector, to_engine_pose, to_engine_vector};
-use crate::physics::{FINGER_SERVO_GAIN_N_S_M, Finger, Physics, ShapeAt, part_shape};
-
-/// The arm moves at most ~2 m/s and a dropped object falls ~4 m/s: far beyond that, the solver
-/// has pushed an object out of a squeeze.
-const MAX_PLAUSIBLE_OBJECT_SPEED_M_S: f64 = 20.0;
+use crate::physics::{
+    FINGER_SERVO_GAIN_N_S_M, Finger, Physics, ShapeAt, finger_local_pose, part_shape,
+};
 
 const FIXED: Group = Group::GROUP_1;
 const ARM: Group = Group::GROUP_2;
@@ -41,7 +38,6 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
 
 /// One object in the world.
 struct ObjectBody {
-    kind: ObjectKind,
     body: RigidBodyHandle,
     colliders: Vec<ColliderHandle>,
     /// What resists its rolling and spinning on the floors (none where nothing does).
@@ -74,7 +70,6 @@ pub(crate) struct RapierWorld {
     objects: Vec<ObjectBody>,
     /// Bullet's ceiling on a pair's friction, when the world has one.
     friction_ceiling: Option<FrictionCeiling>,
-    cell: Cell,
     rg6: Rg6,
     /// Each object shape's bounds with the pose they were computed at (`object_aabbs`).
     aabb_cache: Vec<Option<(rapier3d::math::Pose, Aabb)>>,
@@ -230,7 +225,6 @@ impl RapierWorld {
                 let resisting = ground
                     .and_then(|ground| resisting_joint(&mut physics, ground, body, on_floors));
                 ObjectBody {
-                    kind: placed.model.kind,
                     body,
                     colliders,
                     resisting,
@@ -248,7 +242,6 @@ impl RapierWorld {
             gripper_colliders,
             objects,
             friction_ceiling,
-            cell: workcell.cell,
             rg6: *rg6,
             aabb_cache: Vec::new(),
         }
@@ -580,31 +573,17 @@ impl Physics for RapierWorld {
         aabbs
     }
 
-    /// Why the solver's state cannot be real, if it cannot: a non-finite value, or an object
-    /// moving faster than anything in the workcell can make it.
-    fn implausible_state(&self) -> Option<String> {
-        if self.physics.bodies.iter().any(|(_, b)| {
-            !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite())
-        }) {
-            return Some("non-finite body state".into());
-        }
-        self.objects.iter().find_map(|object| {
-            let body = self.physics.bodies.get(object.body)?;
-            let p = from_engine_vector(body.translation());
-            let cell = &self.cell;
-            if p.z < cell.floor_z_m - 0.1 || !cell.fence.contains(nalgebra::Point2::new(p.x, p.y)) {
-                return Some(format!(
-                    "{} passed through the floor or the fence, to ({:.2}, {:.2}, {:.2})",
-                    object.kind.name(),
-                    p.x,
-                    p.y,
-                    p.z
-                ));
-            }
-            let speed = body.linvel().length() as f64;
-            (speed > MAX_PLAUSIBLE_OBJECT_SPEED_M_S)
-                .then(|| format!("{} shot off at {speed:.0} m/s", object.kind.name()))
+    fn state_is_finite(&self) -> bool {
+        self.physics.bodies.iter().all(|(_, b)| {
+            b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()
         })
+    }
+
+    fn object_speed_m_s(&self, i: usize) -> f64 {
+        self.physics
+            .bodies
+            .get(self.objects[i].body)
+            .map_or(0.0, |b| b.linvel().length() as f64)
     }
 
     /// Snapshot of every body's pose and velocity, for determinism checks.
@@ -639,15 +618,6 @@ impl Physics for RapierWorld {
                 Point3::from(from_engine_vector(b.translation()))
             })
     }
-}
-
-/// Pose of a finger body in the flange frame, with its inner face `opening_m` off centre.
-fn finger_local_pose(rg6: &Rg6, finger: Finger, opening_m: f64) -> Pose {
-    Pose::translation(
-        0.0,
-        finger.sign() * (opening_m + rg6.finger_half_m.y),
-        rg6.finger_centre_z_m,
-    )
 }
 
 /// The sum of the normal impulses the solver applied at `manifolds`' contact points over the
@@ -761,8 +731,9 @@ fn insert_object(
     (body, colliders)
 }
 
-/// Table, basket, the robot's base column, and the fenced floor, with their surfaces; the
-/// floors objects can rest on (table top, basket floor, lab floor), with theirs.
+/// Table, basket, the robot's base column, and the fenced floor (`Cell::fixed_boxes`), with
+/// their surfaces; the floors objects can rest on (table top, basket floor, lab floor), with
+/// theirs.
 fn build_fixed(
     physics: &mut PhysicsWorld,
     workcell: &Cell,
@@ -770,73 +741,17 @@ fn build_fixed(
 ) -> Vec<(ColliderHandle, Surface)> {
     let fixed_groups = groups(FIXED, GRIPPER | OBJECT);
     let ground = physics.insert_body(RigidBodyBuilder::fixed());
-    let mut add_box = |centre: [f64; 3], half: [f64; 3], friction: f64| {
-        let collider = ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
-            .translation(Vector::new(
-                centre[0] as f32,
-                centre[1] as f32,
-                centre[2] as f32,
-            ))
+    let mut floors = Vec::new();
+    for fixed in workcell.fixed_boxes() {
+        let ([x, y, z], [hx, hy, hz]) = (fixed.centre_m, fixed.half_m);
+        let (friction, floor) = surfaces.of_fixed(fixed.surface);
+        let collider = ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32)
+            .translation(Vector::new(x as f32, y as f32, z as f32))
             .friction(friction as f32)
             .friction_combine_rule(CoefficientCombineRule::Multiply)
             .collision_groups(fixed_groups);
-        physics.insert_collider(collider, Some(ground))
-    };
-    let table = workcell.table;
-    let t = workcell.table_thickness_m;
-    let tc = table.centre();
-    let ts = table.size();
-    let top = add_box(
-        [tc.x, tc.y, -t / 2.0],
-        [ts.x / 2.0, ts.y / 2.0, t / 2.0],
-        surfaces.table.friction,
-    );
-
-    let basket = workcell.basket;
-    let bc = basket.centre();
-    let bs = basket.size();
-    let wall = workcell.basket_wall_m;
-    let floor = workcell.basket_floor_z_m;
-    let rim = workcell.basket_rim_z_m;
-    let wall_half_z = (rim - floor) / 2.0;
-    let wall_z = floor + wall_half_z;
-    let basket_floor = add_box(
-        [bc.x, bc.y, floor - wall / 2.0],
-        [bs.x / 2.0 + wall, bs.y / 2.0 + wall, wall / 2.0],
-        surfaces.basket.friction,
-    );
-    for side in [-1.0, 1.0] {
-        add_box(
-            [bc.x + side * (bs.x / 2.0 + wall / 2.0), bc.y, wall_z],
-            [wall / 2.0, bs.y / 2.0 + wall, wall_half_z],
-            surfaces.basket.friction,
-        );
-        add_box(
-            [bc.x, bc.y + side * (bs.y / 2.0 + wall / 2.0), wall_z],
-            [bs.x / 2.0, wall / 2.0, wall_half_z],
-            surfaces.basket.friction,
-        );
-    }
-    let fence = workcell.fence;
-    let (fc, fs) = (fence.centre(), fence.size());
-    let z0 = workcell.floor_z_m;
-    let lab_floor = add_box(
-        [fc.x, fc.y, z0 - 0.05],
-        [fs.x / 2.0, fs.y / 2.0, 0.05],
-        surfaces.floor.friction,
-    );
-    let fence_half_z = workcell.fence_height_m / 2.0;
-    for side in [-1.0, 1.0] {
-        add_box(
-            [fc.x + side * (fs.x / 2.0 + 0.05), fc.y, z0 + fence_half_z],
-            [0.05, fs.y / 2.0 + 0.1, fence_half_z],
-            surfaces.fence.friction,
-        );
-        add_box(
-            [fc.x, fc.y + side * (fs.y / 2.0 + 0.05), z0 + fence_half_z],
-            [fs.x / 2.0, 0.05, fence_half_z],
-            surfaces.fence.friction,
-        );
+        let handle = physics.insert_collider(collider, Some(ground));
+        floors.extend(floor.map(|surface| (handle, surface)));
     }
     let base = ColliderBuilder::cylinder((BASE_HEIGHT_M / 2.0) as f32, BASE_RADIUS_M as f32)
         .position(to_engine_pose(&Pose::new(
@@ -847,16 +762,13 @@ fn build_fixed(
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .collision_groups(fixed_groups);
     physics.insert_collider(base, Some(ground));
-    vec![
-        (top, surfaces.table),
-        (basket_floor, surfaces.basket),
-        (lab_floor, surfaces.floor),
-    ]
+    floors
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use blindgrasp_model::objects::ObjectKind;
     use blindgrasp_model::objects::ObjectModel;
     use blindgrasp_model::scene::PlacedObject;
     use blindgrasp_model::ur10e::Ur10e;

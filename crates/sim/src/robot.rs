@@ -30,7 +30,9 @@ use std::time::Instant;
 use crate::config::{Engine, SimConfig};
 use crate::ft::{FtSensor, GRAVITY_M_S2};
 use crate::gripper::{GripperControl, GripperMode};
-use crate::physics::{Physics, capsules_meet, gripper_object_gap_m, gripper_part_bounds};
+use crate::physics::{
+    Physics, capsules_meet, gripper_object_gap_m, gripper_part_bounds, implausible_state,
+};
 use crate::rapier::RapierWorld;
 use crate::skin::SkinSensor;
 use blindgrasp_hardware::tap::{CellState, ObjectTruth, Tap};
@@ -663,7 +665,11 @@ impl SimRobot {
         };
         self.engine.step(substeps);
         self.stats.physics_steps += 1;
-        match self.engine.implausible_state() {
+        match implausible_state(
+            self.engine.as_ref(),
+            &self.workcell.cell,
+            &self.object_kinds,
+        ) {
             Some(reason) => Err(HardwareError::Physics(format!(
                 "{reason} at t = {:.3} s",
                 self.now()
