@@ -10,7 +10,7 @@
 
 mod mjcf;
 
-use mujoco_rs::mujoco_c::{_mjtObjBase, mjtConstraint};
+use mujoco_rs::mujoco_c::{_mjtObjBase, mjtConstraint, mjtDisableBit};
 use mujoco_rs::prelude::{MjData, MjModel};
 use nalgebra::{Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
@@ -21,6 +21,34 @@ use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 
 pub use mjcf::MujocoSettings;
+
+/// One MuJoCo step whose contacts, where MuJoCo's native convex collider reports one deeper
+/// than anything here can press, come from its other one (libccd's). With several contacts
+/// per pair, the native collider of MuJoCo 3.17 can put one on the far face of a box lying
+/// flat against a cylinder's side: 15 cm deep for the RG6's body just touching a bleach bottle
+/// (the test below), which the solver answers by throwing the bottle off at 20 m/s. The native
+/// collider stays the rule: it is MuJoCo's default, and over the bench scenario the one whose
+/// stops match rapier's.
+fn step_with_sound_contacts(data: &mut MjData<Box<MjModel>>) {
+    data.step1();
+    if deepest_contact_m(data) > IMPLAUSIBLE_DEPTH_M {
+        let native = mjtDisableBit::mjDSBL_NATIVECCD as i32;
+        data.model_opt_mut().disableflags |= native;
+        data.step1();
+        data.model_opt_mut().disableflags &= !native;
+    }
+    data.step2();
+}
+
+/// How far the deepest of the contacts reaches into its geoms, m.
+fn deepest_contact_m(data: &MjData<Box<MjModel>>) -> f64 {
+    data.contact().iter().map(|c| -c.dist).fold(0.0, f64::max)
+}
+
+/// A contact deeper than anything in the cell presses, m. MuJoCo's contacts here have a time
+/// constant of two steps (2.1 ms), so a body meeting another at speed v goes in less than
+/// v × 2.1 ms: 6 mm for an object dropped from 0.4 m (2.8 m/s), 2 mm for the arm at 1 m/s.
+pub const IMPLAUSIBLE_DEPTH_M: f64 = 0.01;
 
 /// Where a body's coordinates start in `qpos` and `qvel`.
 #[derive(Debug, Clone, Copy)]
@@ -153,7 +181,7 @@ impl MujocoWorld {
             for (index, force) in self.finger_forces_n().into_iter().enumerate() {
                 self.data.ctrl_mut()[index] = force;
             }
-            self.data.step();
+            step_with_sound_contacts(&mut self.data);
         }
         self.link_from = self.link_to;
     }
@@ -412,4 +440,53 @@ impl MujocoWorld {
 fn quat(pose: &Pose) -> [f64; 4] {
     let q = pose.rotation.quaternion();
     [q.w, q.i, q.j, q.k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The RG6's body (a box, its long axis toward the bottle) just touching a bleach bottle's
+    /// cylinder, both as they were in the campaign run that threw the bottle (shape protocol,
+    /// the bottle at 0°, repetition 5) at the step its 15 cm contact appeared.
+    fn palm_on_bottle() -> MjData<Box<MjModel>> {
+        let xml = r#"<mujoco><worldbody>
+<body pos="-0.0023491253 0.6026343630 5.2296823e-5" quat="0.9998826969 -0.0007402809 8.30703e-5 -0.0152982869">
+<freejoint/><geom name="bottle" type="cylinder" pos="0.017 0 0.1" size="0.034 0.1" mass="1"/></body>
+<body pos="0.1766236767 0.5048211719 0.0799964781" quat="0.1874185186 -0.6819766995 0.1876078388 0.6816050023">
+<geom name="palm" type="box" pos="0 0 0.08" size="0.035 0.055 0.075"/></body>
+</worldbody><contact><pair geom1="bottle" geom2="palm"/></contact></mujoco>"#;
+        MjData::new(Box::new(
+            MjModel::from_xml_string(xml).expect("the model loads"),
+        ))
+    }
+
+    #[test]
+    fn mujoco_s_native_collider_puts_a_contact_through_the_palm() {
+        let mut data = palm_on_bottle();
+        data.step();
+        assert!(
+            deepest_contact_m(&data) > 0.1,
+            "{}",
+            deepest_contact_m(&data)
+        );
+    }
+
+    #[test]
+    fn a_step_takes_libccd_s_contacts_where_the_native_ones_are_implausible() {
+        let mut data = palm_on_bottle();
+        step_with_sound_contacts(&mut data);
+        let deepest_m = deepest_contact_m(&data);
+        assert!(deepest_m < 1e-4, "{deepest_m}");
+        assert!(
+            !data.contact().is_empty(),
+            "the bottle still touches the palm"
+        );
+        let native = mjtDisableBit::mjDSBL_NATIVECCD as i32;
+        assert_eq!(
+            data.model_opt().disableflags & native,
+            0,
+            "native again next step"
+        );
+    }
 }

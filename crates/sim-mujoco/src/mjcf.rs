@@ -77,16 +77,17 @@ pub fn document(
     let surfaces = &world.config.surfaces;
     let combine = &world.config.combine;
     // The stiffest contact MuJoCo keeps stable: a time constant of two steps, critically
-    // damped (docs/workcell.md, "The second engine"). No sleeping: with MuJoCo's on, the
-    // gripper went 15 cm into a sleeping bottle before it woke, and shot it off at 20 m/s.
+    // damped (docs/workcell.md, "The second engine"). Friction cones elliptic: rapier caps each
+    // contact's tangent impulse by its length, a round cone, where MuJoCo's default pyramid
+    // caps each of its edges. Resting objects sleep, as rapier's do; the robot never does.
     let solref = format!("{} 1", 2.0 * settings.timestep_s);
     let mut xml = String::new();
     let _ = write!(
         xml,
         "<mujoco model=\"blindgrasp\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n\
          <option timestep=\"{}\" gravity=\"0 0 -9.81\" integrator=\"implicitfast\" \
-         jacobian=\"sparse\"/>\n<default><geom contype=\"0\" conaffinity=\"0\"/></default>\n\
-         <worldbody>\n",
+         cone=\"elliptic\" jacobian=\"sparse\">\n<flag sleep=\"enable\"/></option>\n\
+         <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n<worldbody>\n",
         settings.timestep_s
     );
     let fixed = fixed_geoms(&mut xml, workcell, surfaces);
@@ -232,7 +233,7 @@ fn arm_links(
     for link in Link::ALL {
         let _ = writeln!(
             xml,
-            "<body name=\"{name}\" {} gravcomp=\"1\"><freejoint name=\"{name}\"/>\n\
+            "<body name=\"{name}\" {} gravcomp=\"1\" sleep=\"never\"><freejoint name=\"{name}\"/>\n\
              <inertial pos=\"0 0 0\" mass=\"{DRIVEN_MASS_KG}\" diaginertia=\"{DRIVEN_MASS_KG} \
              {DRIVEN_MASS_KG} {DRIVEN_MASS_KG}\"/>",
             pose_attributes(frames.pose(link)),
@@ -270,7 +271,7 @@ fn gripper(
     let (b, f) = (rg6.body_half_m, rg6.finger_half_m);
     let _ = writeln!(
         xml,
-        "<body name=\"{PALM}\" {}><freejoint name=\"{PALM}\"/>\n\
+        "<body name=\"{PALM}\" {} sleep=\"never\"><freejoint name=\"{PALM}\"/>\n\
          <geom name=\"{PALM}\" type=\"box\" pos=\"0 0 {}\" size=\"{} {} {}\" mass=\"{}\"/>",
         pose_attributes(frames.flange()),
         rg6.body_centre_z_m,
