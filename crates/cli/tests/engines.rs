@@ -66,12 +66,13 @@ fn mujoco_places_the_default_scene_s_can() {
     assert_eq!(result["force_limit_stops"], 0);
 }
 
-/// With MuJoCo's sleeping on, this run's bottle slept while the gripper came, let the palm
-/// 15 cm into it, woke and shot off at 20 m/s (shape, `bleach_cleanser@+0`, repetition 5 of
-/// `results/map-mujoco`); without, it is placed at the first grasp.
+/// In MuJoCo's first campaign this run's bottle was shot off at 20 m/s (shape,
+/// `bleach_cleanser@+0`, repetition 5): the native collider put a contact 15 cm through the
+/// RG6's body touching its side (the collider's unit tests hold the poses). Guarded, it is
+/// placed at the first grasp.
 #[cfg(feature = "mujoco")]
 #[test]
-fn mujoco_s_gripper_meets_a_resting_bottle_instead_of_entering_it() {
+fn mujoco_places_the_bottle_its_first_campaign_threw_off() {
     let scene = std::env::temp_dir().join(format!("blindgrasp-bleach-{}.toml", std::process::id()));
     std::fs::write(
         &scene,
