@@ -48,7 +48,7 @@ fn deepest_contact_m(data: &MjData<Box<MjModel>>) -> f64 {
 /// A contact deeper than anything in the cell presses, m. MuJoCo's contacts here have a time
 /// constant of two steps (2.1 ms), so a body meeting another at speed v goes in less than
 /// v × 2.1 ms: 6 mm for an object dropped from 0.4 m (2.8 m/s), 2 mm for the arm at 1 m/s.
-pub const IMPLAUSIBLE_DEPTH_M: f64 = 0.01;
+const IMPLAUSIBLE_DEPTH_M: f64 = 0.01;
 
 /// Where a body's coordinates start in `qpos` and `qvel`.
 #[derive(Debug, Clone, Copy)]
