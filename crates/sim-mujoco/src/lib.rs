@@ -57,6 +57,11 @@ struct Joint {
     dof: usize,
 }
 
+/// The time constant of a finger servo's integral, s: a stalled finger's force rises from
+/// the proportional part to the bound in about three of them (rapier's constraint: in one
+/// 4 ms step), well inside the 0.1 s the gripper waits stalled before it reports.
+const SQUEEZE_TAKE_UP_S: f64 = 0.003;
+
 /// One object: its body and free joint, and its geoms.
 struct Object {
     body: usize,
@@ -77,6 +82,8 @@ pub struct MujocoWorld {
     finger_joints: [Joint; 2],
     /// Each finger's motor: the speed it drives toward and the force it may use.
     finger_motors: [(f64, f64); 2],
+    /// Each finger servo's integral: the force its contacts have held back, N.
+    finger_held_back_n: [f64; 2],
     finger_mass_kg: f64,
     finger_servo_gain_n_s_m: f64,
     finger_geoms: [usize; 2],
@@ -156,6 +163,7 @@ impl MujocoWorld {
             palm_joint,
             finger_joints,
             finger_motors: [(0.0, workcell.gripper.max_force_n); 2],
+            finger_held_back_n: [0.0; 2],
             finger_mass_kg: workcell.gripper.finger_mass_kg,
             finger_servo_gain_n_s_m: settings.finger_servo_gain_n_s_m,
             finger_geoms,
@@ -251,21 +259,32 @@ impl MujocoWorld {
         self.finger_motors[index] = (speed_m_s, max_force_n);
     }
 
-    /// The fingers' motor forces for the coming step: the servo's pull toward the target
-    /// speed solved implicitly over the step (as rapier's motor constraint is), then bounded.
-    /// MuJoCo's own velocity actuator with a force range is explicit once bounded, and at
-    /// this gain and a finger's 0.15 kg it swings ±0.28 m/s step by step.
-    fn finger_forces_n(&self) -> [f64; 2] {
+    /// The fingers' motor forces for the coming step. rapier's motor is a velocity constraint
+    /// solved with the contacts: a finger runs at its target speed, or, stalled, presses with
+    /// its whole bound. Here the servo's proportional part is its pull toward the target
+    /// speed solved implicitly over the step for the free finger (MuJoCo's velocity actuator,
+    /// once bounded, is explicit and at this gain swings ±0.28 m/s step by step); stalled,
+    /// that part alone presses gain·m/(m + dt·gain) × speed, 10 N at 0.08 m/s. While a finger
+    /// touches an object, an integral takes up what the contacts hold back, up to the bound.
+    fn finger_forces_n(&mut self) -> [f64; 2] {
         let (m, gain, dt) = (
             self.finger_mass_kg,
             self.finger_servo_gain_n_s_m,
             self.timestep_s,
         );
         let implicit_gain = gain * m / (m + dt * gain);
+        let touching = self.fingers_touch_object();
         std::array::from_fn(|k| {
             let (target_m_s, max_force_n) = self.finger_motors[k];
             let speed = self.data.qvel()[self.finger_joints[k].dof];
-            (implicit_gain * (target_m_s - speed)).clamp(-max_force_n, max_force_n)
+            let pull_n = implicit_gain * (target_m_s - speed);
+            let held_back_n = &mut self.finger_held_back_n[k];
+            *held_back_n = if touching[k] {
+                (*held_back_n + pull_n * dt / SQUEEZE_TAKE_UP_S).clamp(-max_force_n, max_force_n)
+            } else {
+                0.0
+            };
+            (pull_n + *held_back_n).clamp(-max_force_n, max_force_n)
         })
     }
 
@@ -339,23 +358,40 @@ impl MujocoWorld {
             .map(|finger| self.finger_object_contacts(finger).next().is_some())
     }
 
+    /// How hard each finger presses on objects in the last step: its contacts' normal forces, N.
+    pub fn finger_squeeze_n(&self) -> [f64; 2] {
+        self.finger_geoms.map(|finger| {
+            self.finger_object_contacts(finger)
+                .map(|(k, _)| self.data.contact_force(k)[0])
+                .sum()
+        })
+    }
+
     /// The friction of every contact between a finger and an object.
     pub fn finger_contact_frictions(&self) -> Vec<f64> {
         self.finger_geoms
             .iter()
-            .flat_map(|&finger| self.finger_object_contacts(finger).map(|c| c.friction[0]))
+            .flat_map(|&finger| {
+                self.finger_object_contacts(finger)
+                    .map(|(_, c)| c.friction[0])
+            })
             .collect()
     }
 
+    /// Each contact between `finger` and an object, with its index.
     fn finger_object_contacts(
         &self,
         finger: usize,
-    ) -> impl Iterator<Item = &mujoco_rs::wrappers::mj_auxiliary::MjContact> {
-        self.data.contact().iter().filter(move |c| {
-            let g = c.geom.map(|g| g as usize);
-            (g[0] == finger && self.is_object_geom(g[1]))
-                || (g[1] == finger && self.is_object_geom(g[0]))
-        })
+    ) -> impl Iterator<Item = (usize, &mujoco_rs::wrappers::mj_auxiliary::MjContact)> {
+        self.data
+            .contact()
+            .iter()
+            .enumerate()
+            .filter(move |(_, c)| {
+                let g = c.geom.map(|g| g as usize);
+                (g[0] == finger && self.is_object_geom(g[1]))
+                    || (g[1] == finger && self.is_object_geom(g[0]))
+            })
     }
 
     fn is_object_geom(&self, geom: usize) -> bool {

@@ -120,6 +120,10 @@ impl Physics for MujocoPhysics {
         self.world.fingers_touch_object()
     }
 
+    fn finger_squeeze_n(&self) -> [f64; 2] {
+        self.world.finger_squeeze_n()
+    }
+
     fn set_object_state(
         &mut self,
         i: usize,

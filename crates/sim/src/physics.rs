@@ -79,6 +79,8 @@ pub(crate) trait Physics: Send {
     fn arm_contact_force_n(&self) -> f64;
     /// Whether each finger touches any object.
     fn fingers_touch_object(&self) -> [bool; 2];
+    /// How hard each finger presses on objects in the last step: its contacts' normal forces, N.
+    fn finger_squeeze_n(&self) -> [f64; 2];
     /// Puts object `i` at `pose` moving with the given velocities (of its frame's origin).
     fn set_object_state(
         &mut self,

@@ -466,6 +466,20 @@ impl Physics for RapierWorld {
         })
     }
 
+    fn finger_squeeze_n(&self) -> [f64; 2] {
+        let dt = self.physics.integration_parameters.dt as f64;
+        Finger::BOTH.map(|finger| {
+            let collider = self.gripper_colliders[1 + finger as usize];
+            self.physics
+                .narrow_phase
+                .contact_pairs_with(collider)
+                .filter(|pair| self.is_object_pair(pair))
+                .map(|pair| normal_impulse(pair.solver_manifolds()))
+                .sum::<f64>()
+                / dt
+        })
+    }
+
     /// Puts object `i` at `pose` moving with the given velocities (of its frame's origin).
     fn set_object_state(
         &mut self,

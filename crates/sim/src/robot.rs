@@ -258,6 +258,11 @@ impl SimRobot {
         self.engine.finger_contact_frictions()
     }
 
+    /// How hard each finger presses on objects, N (the squeeze the grasp tests check).
+    pub fn finger_squeeze_n(&self) -> [f64; 2] {
+        self.engine.finger_squeeze_n()
+    }
+
     /// Where the gripper body really is (it is welded, not rigidly attached).
     pub fn palm_origin(&self) -> Point3<f64> {
         self.engine.palm_origin()

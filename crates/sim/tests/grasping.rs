@@ -27,14 +27,43 @@ fn lateral_grasp(
     robot.close_gripper(GRIP_FORCE_N).unwrap()
 }
 
+/// A stalled finger presses with the force it was given, in every engine: MuJoCo's servo
+/// once pressed a quarter of it (its gain solved for a free finger). Read with the can
+/// lifted, so that the mat's friction takes none of the squeeze (rapier's fingers read 37-40 N
+/// as the lift shakes them).
+#[test]
+fn the_fingers_squeeze_what_they_hold_with_the_commanded_force() {
+    for engine in engines() {
+        let scene = scene(
+            vec![placed(ObjectKind::ChipsCan, 0.25, 0.75, 0.0)],
+            NO_NOISE,
+            2,
+        );
+        let mut robot = robot_on(&scene, engine, Ur10e::HOME);
+        let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
+        assert!(grip.grip_detected, "{engine:?}: {grip:?}");
+        let lifted = tcp(&robot) + Vector3::z() * 0.1;
+        line(&mut robot, lifted, 0.1);
+        for squeeze_n in robot.finger_squeeze_n() {
+            assert!(
+                (squeeze_n - GRIP_FORCE_N).abs() < 0.1 * GRIP_FORCE_N,
+                "{engine:?}: a finger presses {squeeze_n:.2} N for {GRIP_FORCE_N} N"
+            );
+        }
+    }
+}
+
 #[test]
 fn each_object_is_held_carried_and_released_into_the_basket() {
-    for kind in ObjectKind::YCB {
+    for (engine, kind) in engines()
+        .into_iter()
+        .flat_map(|e| ObjectKind::YCB.map(|k| (e, k)))
+    {
         let scene = scene(vec![placed(kind, 0.25, 0.75, 0.0)], NO_NOISE, 2);
-        let mut robot = robot_at(&scene, Ur10e::HOME);
+        let mut robot = robot_on(&scene, engine, Ur10e::HOME);
         let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
-        assert!(grip.grip_detected, "{kind:?}: {grip:?}");
-        assert!(grip.width_m > 0.05, "{kind:?}: {grip:?}");
+        assert!(grip.grip_detected, "{engine:?} {kind:?}: {grip:?}");
+        assert!(grip.width_m > 0.05, "{engine:?} {kind:?}: {grip:?}");
 
         let lifted = tcp(&robot) + Vector3::z() * 0.2;
         line(&mut robot, lifted, 0.1);
@@ -50,21 +79,24 @@ fn each_object_is_held_carried_and_released_into_the_basket() {
         let slip = (after.0 - before.0).norm();
         assert!(
             slip < 0.005,
-            "{kind:?} slipped {:.1} mm while carried",
+            "{engine:?} {kind:?} slipped {:.1} mm while carried",
             slip * 1e3
         );
         let swing = after.1.angle_to(&before.1).to_degrees();
-        assert!(swing < 8.0, "{kind:?} swung {swing:.1}° in the jaws");
+        assert!(
+            swing < 8.0,
+            "{engine:?} {kind:?} swung {swing:.1}° in the jaws"
+        );
         assert!(
             robot.gripper().grip_detected,
-            "{kind:?}: lost while carried"
+            "{engine:?} {kind:?}: lost while carried"
         );
 
         robot.open_gripper(0.15).unwrap();
         robot.wait(1.5).unwrap();
         assert!(
             robot.objects()[0].in_basket,
-            "{kind:?}: {:?}",
+            "{engine:?} {kind:?}: {:?}",
             robot.objects()[0]
         );
     }

@@ -9,7 +9,7 @@ use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::world::World;
 use blindgrasp_model::{Joints, Pose};
-use blindgrasp_sim::{SimConfig, SimRobot};
+use blindgrasp_sim::{Engine, SimConfig, SimRobot};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2};
 use std::sync::Arc;
 
@@ -40,6 +40,24 @@ pub fn scene(objects: Vec<PlacedObject>, sensors: SensorSettings, seed: u64) -> 
 
 pub fn robot_at(scene: &Scene, start: Joints) -> SimRobot {
     robot_in(scene, &World::physical(), start)
+}
+
+/// As [`robot_at`], on `engine`.
+pub fn robot_on(scene: &Scene, engine: Engine, start: Joints) -> SimRobot {
+    let config = SimConfig {
+        engine,
+        ..SimConfig::default()
+    };
+    SimRobot::new(scene, &lab(), &World::physical(), config, start).expect("a valid start")
+}
+
+/// The engines this build has: rapier, and MuJoCo with the `mujoco` feature.
+pub fn engines() -> Vec<Engine> {
+    let mut engines = vec![Engine::Rapier];
+    if cfg!(feature = "mujoco") {
+        engines.push(Engine::Mujoco);
+    }
+    engines
 }
 
 /// As [`robot_at`], in `world`.
