@@ -104,65 +104,71 @@ fn each_object_is_held_carried_and_released_into_the_basket() {
 
 #[test]
 fn closing_on_nothing_reports_no_grip() {
-    let scene = scene(vec![], NO_NOISE, 2);
-    let mut robot = robot_at(&scene, Ur10e::HOME);
-    let state = robot.close_gripper(GRIP_FORCE_N).unwrap();
-    assert!(!state.grip_detected);
-    assert!(state.width_m < 0.002, "{state:?}");
-    let state = robot.open_gripper(0.10).unwrap();
-    assert!((state.width_m - 0.10).abs() < 0.002, "{state:?}");
+    for engine in engines() {
+        let scene = scene(vec![], NO_NOISE, 2);
+        let mut robot = robot_on(&scene, engine, Ur10e::HOME);
+        let state = robot.close_gripper(GRIP_FORCE_N).unwrap();
+        assert!(!state.grip_detected, "{engine:?}: {state:?}");
+        assert!(state.width_m < 0.002, "{engine:?}: {state:?}");
+        let state = robot.open_gripper(0.10).unwrap();
+        assert!(
+            (state.width_m - 0.10).abs() < 0.002,
+            "{engine:?}: {state:?}"
+        );
+    }
 }
 
 #[test]
 fn an_off_centre_grasp_pushes_the_object_before_it_closes() {
-    let scene = scene(
-        vec![placed(ObjectKind::ChipsCan, 0.25, 0.75, 0.0)],
-        NO_NOISE,
-        2,
-    );
-    let mut robot = robot_at(&scene, Ur10e::HOME);
-    // Jaws centred 2.5 cm beside the can along their closing axis: the open fingers clear it
-    // by 12 mm on the way in, then one meets it first and pushes the held part towards the
-    // jaws' centre (pushed at 10 cm, above r/μ = 3.75 cm, the can tips rather than slides).
-    lateral_grasp(&mut robot, Point3::new(0.25, 0.775, GRASP_HEIGHT_M));
-    let held = robot.objects()[0].pose * Point3::new(0.0, 0.0, GRASP_HEIGHT_M);
-    let moved = held - Point3::new(0.25, 0.75, GRASP_HEIGHT_M);
-    assert!(
-        moved.y > 0.01,
-        "the finger did not push the can: its grasped part moved {moved:?}"
-    );
+    for engine in engines() {
+        let scene = scene(
+            vec![placed(ObjectKind::ChipsCan, 0.25, 0.75, 0.0)],
+            NO_NOISE,
+            2,
+        );
+        let mut robot = robot_on(&scene, engine, Ur10e::HOME);
+        // Jaws centred 2.5 cm beside the can along their closing axis: the open fingers clear
+        // it by 12 mm on the way in, then one meets it first and pushes the held part towards
+        // the jaws' centre (pushed at 10 cm, above r/μ = 3.75 cm, the can tips rather than
+        // slides).
+        lateral_grasp(&mut robot, Point3::new(0.25, 0.775, GRASP_HEIGHT_M));
+        let held = robot.objects()[0].pose * Point3::new(0.0, 0.0, GRASP_HEIGHT_M);
+        let moved = held - Point3::new(0.25, 0.75, GRASP_HEIGHT_M);
+        assert!(
+            moved.y > 0.01,
+            "{engine:?}: the finger did not push the can: its grasped part moved {moved:?}"
+        );
+    }
 }
 
 /// Squeezed across its diagonal at 40°, the block's corner contacts form a couple that only
 /// friction resists (tangential/normal force ≈ 0.09 at 40°).
 #[test]
 fn friction_decides_whether_a_diagonal_grasp_on_the_block_holds() {
-    let yaw_after_grasp = |friction: f64| {
-        let mut block = placed(ObjectKind::WoodBlock, 0.25, 0.75, 40.0);
-        block.friction = Some(friction);
-        let scene = scene(vec![block], NO_NOISE, 2);
-        let mut robot = robot_at(&scene, Ur10e::HOME);
-        let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
-        (
-            robot.objects()[0]
-                .pose
-                .rotation
-                .euler_angles()
-                .2
-                .to_degrees(),
-            grip,
-        )
-    };
-    // Rubber on wood: the first finger turns it a little, then it is held by its edges, the
-    // jaws wider than any face.
-    let (yaw, grip) = yaw_after_grasp(0.8);
-    assert!(
-        grip.grip_detected && grip.width_m > 0.10,
-        "{grip:?} at yaw {yaw:.1}°"
-    );
-    // Slippery: the couple wins and the block turns square in the jaws, a face grasp.
-    let (yaw, grip) = yaw_after_grasp(0.05);
-    let off_square = (yaw.rem_euclid(90.0) + 45.0).rem_euclid(90.0) - 45.0;
-    assert!(off_square.abs() < 5.0, "yaw {yaw:.1}°");
-    assert!(grip.grip_detected && grip.width_m < 0.09, "{grip:?}");
+    for engine in engines() {
+        let yaw_after_grasp = |friction: f64| {
+            let mut block = placed(ObjectKind::WoodBlock, 0.25, 0.75, 40.0);
+            block.friction = Some(friction);
+            let scene = scene(vec![block], NO_NOISE, 2);
+            let mut robot = robot_on(&scene, engine, Ur10e::HOME);
+            let grip = lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
+            let yaw = robot.objects()[0].pose.rotation.euler_angles().2;
+            (yaw.to_degrees(), grip)
+        };
+        // Rubber on wood: the first finger turns it a little, then it is held by its edges,
+        // the jaws wider than any face.
+        let (yaw, grip) = yaw_after_grasp(0.8);
+        assert!(
+            grip.grip_detected && grip.width_m > 0.10,
+            "{engine:?}: {grip:?} at yaw {yaw:.1}°"
+        );
+        // Slippery: the couple wins and the block turns square in the jaws, a face grasp.
+        let (yaw, grip) = yaw_after_grasp(0.05);
+        let off_square = (yaw.rem_euclid(90.0) + 45.0).rem_euclid(90.0) - 45.0;
+        assert!(off_square.abs() < 5.0, "{engine:?}: yaw {yaw:.1}°");
+        assert!(
+            grip.grip_detected && grip.width_m < 0.09,
+            "{engine:?}: {grip:?}"
+        );
+    }
 }
