@@ -66,20 +66,11 @@ fn mujoco_places_the_default_scene_s_can() {
     assert_eq!(result["force_limit_stops"], 0);
 }
 
-/// In MuJoCo's first campaign this run's bottle was shot off at 20 m/s (shape,
-/// `bleach_cleanser@+0`, repetition 5): the native collider put a contact 15 cm through the
-/// RG6's body touching its side (the collider's unit tests hold the poses). Guarded, it is
-/// placed at the first grasp.
+/// `run --method map --engine mujoco --json` on the scene `toml`, its result.
 #[cfg(feature = "mujoco")]
-#[test]
-fn mujoco_places_the_bottle_its_first_campaign_threw_off() {
-    let scene = std::env::temp_dir().join(format!("blindgrasp-bleach-{}.toml", std::process::id()));
-    std::fs::write(
-        &scene,
-        "seed = 5722245681699562647\n\n[[object]]\nkind = \"bleach_cleanser\"\n\
-         x = 0.0021399205143336434\ny = 0.5999888458490298\nyaw_rad = -0.019044371862654563\n",
-    )
-    .unwrap();
+fn map_on_mujoco(name: &str, toml: &str) -> serde_json::Value {
+    let scene = std::env::temp_dir().join(format!("blindgrasp-{name}-{}.toml", std::process::id()));
+    std::fs::write(&scene, toml).unwrap();
     let out = blindgrasp(&[
         "run",
         scene.to_str().unwrap(),
@@ -98,5 +89,39 @@ fn mujoco_places_the_bottle_its_first_campaign_threw_off() {
         "{}",
         result["failure"]
     );
+    result
+}
+
+/// In MuJoCo's first campaign this run's bottle was shot off at 20 m/s (shape,
+/// `bleach_cleanser@+0`, repetition 5): the native collider put a contact 15 cm through the
+/// RG6's body touching its side (the collider's unit tests hold the poses). Guarded, it is
+/// placed at the first grasp.
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_places_the_bottle_its_first_campaign_threw_off() {
+    let result = map_on_mujoco(
+        "bleach",
+        "seed = 5722245681699562647\n\n[[object]]\nkind = \"bleach_cleanser\"\n\
+         x = 0.0021399205143336434\ny = 0.5999888458490298\nyaw_rad = -0.019044371862654563\n",
+    );
     assert_eq!(result["objects_placed"], 1, "{}", result["objects"]);
+}
+
+/// Pairs, `chips_can+windex_bottle`, repetition 0: with the fingers' integral kept while a
+/// finger ran ahead of its target, the finger the spray bottle leant on as the jaws opened over
+/// the crate pushed on with up to the RG6's 120 N, and the bottle went over the crate's side
+/// and off the table (every repetition of that pair). Dropped once the finger runs ahead, the
+/// bottle falls into the crate.
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_drops_the_spray_bottle_into_the_crate_not_over_it() {
+    let result = map_on_mujoco(
+        "windex",
+        "seed = 244343349591069695\n\n\
+         [[object]]\nkind = \"chips_can\"\nx = 0.24773606786000593\ny = 0.7488082798111123\n\
+         yaw_rad = 0.03321285644547017\n\n\
+         [[object]]\nkind = \"windex_bottle\"\nx = -0.19972186637010447\ny = 0.55062663061541\n\
+         yaw_rad = -0.03218925748558752\n",
+    );
+    assert_eq!(result["objects_placed"], 2, "{}", result["objects"]);
 }
