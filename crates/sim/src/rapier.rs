@@ -295,6 +295,15 @@ impl RapierWorld {
             })
     }
 
+    /// The contact pairs between `finger` and the objects.
+    fn finger_object_pairs(&self, finger: Finger) -> impl Iterator<Item = &ContactPair> {
+        let collider = self.gripper_colliders[1 + finger as usize];
+        self.physics
+            .narrow_phase
+            .contact_pairs_with(collider)
+            .filter(|pair| self.is_object_pair(pair))
+    }
+
     fn is_object_pair(&self, pair: &ContactPair) -> bool {
         let object_collider = |h: ColliderHandle| {
             self.physics
@@ -458,22 +467,15 @@ impl Physics for RapierWorld {
     /// Whether any finger touches any object.
     fn fingers_touch_object(&self) -> [bool; 2] {
         Finger::BOTH.map(|finger| {
-            let collider = self.gripper_colliders[1 + finger as usize];
-            self.physics
-                .narrow_phase
-                .contact_pairs_with(collider)
-                .any(|pair| pair.has_any_active_contact() && self.is_object_pair(pair))
+            self.finger_object_pairs(finger)
+                .any(|pair| pair.has_any_active_contact())
         })
     }
 
     fn finger_squeeze_n(&self) -> [f64; 2] {
         let dt = self.physics.integration_parameters.dt as f64;
         Finger::BOTH.map(|finger| {
-            let collider = self.gripper_colliders[1 + finger as usize];
-            self.physics
-                .narrow_phase
-                .contact_pairs_with(collider)
-                .filter(|pair| self.is_object_pair(pair))
+            self.finger_object_pairs(finger)
                 .map(|pair| normal_impulse(pair.solver_manifolds()))
                 .sum::<f64>()
                 / dt
@@ -512,10 +514,9 @@ impl Physics for RapierWorld {
 
     /// The friction coefficient of every contact manifold between a finger and an object.
     fn finger_contact_frictions(&self) -> Vec<f64> {
-        self.gripper_colliders[1..]
-            .iter()
-            .flat_map(|&c| self.physics.narrow_phase.contact_pairs_with(c))
-            .filter(|pair| self.is_object_pair(pair))
+        Finger::BOTH
+            .into_iter()
+            .flat_map(|finger| self.finger_object_pairs(finger))
             .flat_map(|pair| pair.solver_manifolds().iter())
             .map(|m| m.data.friction as f64)
             .collect()
