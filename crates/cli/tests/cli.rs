@@ -213,7 +213,7 @@ fn run_writes_its_result_and_a_picture() {
     );
     assert!(summary.contains("; outcome placed\n"), "{summary}");
     // An object not placed says how it ended and the first thing that went wrong.
-    let paper = blindgrasp(&["run", "--method", "paper"]);
+    let paper = blindgrasp(&["run", "--method", "paper", "--seed", "1"]);
     let told = String::from_utf8(paper.stdout).unwrap();
     assert!(
         told.contains("; outcome standing_on_table; first problem localized_off at "),

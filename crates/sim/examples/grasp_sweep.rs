@@ -4,7 +4,9 @@
 //!
 //! Each object stands at (0.25, 0.75); a lateral grasp at 0.10 m approaches along +x, closes,
 //! lifts 0.2 m and carries 0.5 m at 0.5 m/s. Slip is the motion of the object's grasp point
-//! relative to the gripper body during the carry.
+//! relative to the gripper body during the carry. Then the arm pans the base joint ten times
+//! by 0.15 rad (to 1.5 rad), and turn is the largest rotation of the object relative to the
+//! tool over the pans: what a carry's swing to the basket does to a held object.
 //!
 //! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,4,3,40,coulomb 60,12,1,40,coulomb
 //!
@@ -51,31 +53,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..SimConfig::default()
         };
         let force_n: f64 = force.parse()?;
-        let mut worst_mm = 0.0f64;
+        let (mut worst_mm, mut worst_deg) = (0.0f64, 0.0f64);
         let mut lost = 0;
         for kind in ObjectKind::YCB {
-            let slip_mm = carry(kind, &world, config, force_n)?;
-            match slip_mm {
-                Some(mm) => worst_mm = worst_mm.max(mm),
+            let held = carry_and_pan(kind, &world, config, force_n)?;
+            match held {
+                Some(Held { slip_mm, turn_deg }) => {
+                    worst_mm = worst_mm.max(slip_mm);
+                    worst_deg = worst_deg.max(turn_deg);
+                }
                 None => lost += 1,
             }
             println!(
-                "  {:16} slip {:>6}",
+                "  {:16} {}",
                 kind.name(),
-                slip_mm.map_or("lost".into(), |mm| format!("{mm:.2} mm"))
+                held.map_or("lost".into(), |h| format!(
+                    "slip {:.2} mm, turn {:.2}°",
+                    h.slip_mm, h.turn_deg
+                ))
             );
         }
-        println!("{setting}: worst slip {worst_mm:.2} mm, {lost} lost");
+        println!("{setting}: worst slip {worst_mm:.2} mm, worst turn {worst_deg:.2}°, {lost} lost");
     }
     Ok(())
 }
 
-fn carry(
+/// How an object stayed in the jaws: its grasp point's slip over the carry, and its largest
+/// turn relative to the tool over the pans.
+#[derive(Clone, Copy)]
+struct Held {
+    slip_mm: f64,
+    turn_deg: f64,
+}
+
+/// `None` when the gripper lost the object on the way.
+fn carry_and_pan(
     kind: ObjectKind,
     world: &World,
     config: SimConfig,
     force_n: f64,
-) -> Result<Option<f64>, Box<dyn std::error::Error>> {
+) -> Result<Option<Held>, Box<dyn std::error::Error>> {
     let scene = Scene {
         seed: 2,
         time_limit_s: 600.0,
@@ -118,9 +135,19 @@ fn carry(
         LinearMoveSettings::at_speed(0.5),
         StopWhen::NEVER,
     )?;
-    let after = grasp_point(&robot);
+    let slip_mm = (grasp_point(&robot) - before).norm() * 1e3;
+    let in_jaws =
+        |robot: &SimRobot| robot.tcp_pose().rotation.inverse() * robot.objects()[0].pose.rotation;
+    let (start, carried) = (in_jaws(&robot), robot.joints());
+    let mut turn_deg = 0.0f64;
+    for pan in 1..=10 {
+        let mut q = carried;
+        q[0] += 0.15 * pan as f64;
+        robot.move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)?;
+        turn_deg = turn_deg.max(start.angle_to(&in_jaws(&robot)).to_degrees());
+    }
     Ok(robot
         .gripper()
         .grip_detected
-        .then(|| (after - before).norm() * 1e3))
+        .then_some(Held { slip_mm, turn_deg }))
 }

@@ -64,13 +64,16 @@ pub struct SimConfig {
     /// with the default, objects held still crept 2–6 mm in the jaws within 1.5 s; with this,
     /// about 1 mm.
     pub coulomb_friction: bool,
-    /// A contact pair whose relative pose drifted less than this since its last full update
-    /// keeps its old contact points and normal (rapier's contact recycling). rapier's default,
-    /// 5 cm, let a finger carry an edge contact of the table across a 4–20 mm gap: its stale
-    /// normal made the solver push with 100–370 N on nothing. Below half a millimetre a stale
-    /// contact cannot matter: fingers sink 1.5 mm into what they hold, and a pad fires at 2 mm.
-    /// Resting pairs keep the speed-up.
-    pub contact_recycle_distance_m: f64,
+    /// rapier's contact recycling: a pair that moved little since its last full update keeps
+    /// its contact points, and its normals and lever arms frozen in world space, until it
+    /// moves more than a distance or either body turns more than about 11.5°. Off, as it keeps
+    /// neither stale contact physical: with its default distance (5 cm) a finger carried an
+    /// edge contact of the table across a 4–20 mm gap and pushed with 100–370 N on nothing;
+    /// at 0.5 mm, an object held in the jaws turns with them by up to 11.5° between updates
+    /// and is squeezed along a stale normal, and it turned 35–126° in the jaws over ten pans of
+    /// the base (`grasp_sweep`; MuJoCo 0.03–0.24°). Off, `map`'s shape campaign took 31.8 s
+    /// of wall time against 31.1 s (BENCHMARKS.md).
+    pub contact_recycling: bool,
     /// Free-space fast path: skip the solver when every object is at rest and no robot shape
     /// can come within `free_space_margin_m` of any object before the next skin sample. Off
     /// only to check that resting objects really rest (the fast path freezes them).
@@ -98,7 +101,7 @@ impl Default for SimConfig {
             solver_pgs_iterations: 3,
             solver_substeps_free_gripper: 2,
             coulomb_friction: true,
-            contact_recycle_distance_m: 5e-4,
+            contact_recycling: false,
             free_space_fast_path: true,
             free_space_margin_m: 0.03,
             rest_linear_m_s: 2e-3,

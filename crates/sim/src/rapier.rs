@@ -100,7 +100,7 @@ impl RapierWorld {
             softness.fixed.natural_frequency_hz as f32,
             softness.fixed.damping_ratio as f32,
         );
-        params.normalized_contact_recycle_distance = config.contact_recycle_distance_m as f32;
+        params.contact_recycling = config.contact_recycling;
         if config.coulomb_friction {
             params.friction_model = FrictionModel::Coulomb;
             params.friction_in_bias_pass = true;

@@ -3,8 +3,6 @@
 
 mod support;
 
-use std::f64::consts::PI;
-
 use blindgrasp_hardware::{JointMoveSettings, Robot, StopWhen};
 use blindgrasp_model::objects::ObjectKind;
 use blindgrasp_model::ur10e::Ur10e;
@@ -177,7 +175,8 @@ fn friction_decides_whether_a_diagonal_grasp_on_the_block_holds() {
 }
 
 /// The wood block grasped square and lifted, then the arm panned 0.15 rad at a time, ten
-/// times: how far the block turned beyond the gripper, in degrees, and whether it is held.
+/// times: the largest rotation of the block relative to the tool (turned or tilted), in
+/// degrees, and whether it is held.
 fn turn_in_the_jaws_deg(engine: Engine) -> (f64, bool) {
     let scene = scene(
         vec![placed(ObjectKind::WoodBlock, 0.25, 0.75, 0.0)],
@@ -188,45 +187,33 @@ fn turn_in_the_jaws_deg(engine: Engine) -> (f64, bool) {
     lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
     let lifted = tcp(&robot) + Vector3::z() * 0.2;
     line(&mut robot, lifted, 0.1);
-    let yaw = |robot: &blindgrasp_sim::SimRobot| robot.objects()[0].pose.rotation.euler_angles().2;
-    let (start_yaw, start_q) = (yaw(&robot), robot.joints());
+    let in_jaws = |robot: &blindgrasp_sim::SimRobot| {
+        robot.tcp_pose().rotation.inverse() * robot.objects()[0].pose.rotation
+    };
+    let (start, start_q) = (in_jaws(&robot), robot.joints());
     let mut worst_deg: f64 = 0.0;
     for step in 1..=10 {
-        let pan_rad = 0.15 * step as f64;
         let mut q = start_q;
-        q[0] += pan_rad;
+        q[0] += 0.15 * step as f64;
         robot
             .move_joints(q, JointMoveSettings::default(), StopWhen::NEVER)
             .expect("free motion");
-        let turned = (yaw(&robot) - start_yaw - pan_rad + PI).rem_euclid(2.0 * PI) - PI;
-        worst_deg = worst_deg.max(turned.abs().to_degrees());
+        worst_deg = worst_deg.max(start.angle_to(&in_jaws(&robot)).to_degrees());
     }
     (worst_deg, robot.gripper().grip_detected)
 }
 
-/// Held at 40 N with friction 0.8, the block turns with the jaws: what would turn it in them
-/// (its inertia under the pan's acceleration, a few mN·m) is far below what the pads' friction
-/// holds (about 1 N·m).
-#[cfg(feature = "mujoco")]
+/// Held at 40 N with friction 0.8, the block turns with the jaws in every engine: what would
+/// turn it in them (its inertia under the pan's acceleration, a few mN·m) is far below what the
+/// pads' friction holds (about 1 N·m). rapier's contact recycling once froze the pads' normals
+/// in world space while the jaws turned up to 11.5°, and the block turned 37° in them.
 #[test]
-fn mujoco_turns_a_held_object_with_the_gripper() {
-    let (turned_deg, held) = turn_in_the_jaws_deg(Engine::Mujoco);
-    assert!(
-        held && turned_deg < 2.0,
-        "turned {turned_deg:.1}° in the jaws, held {held}"
-    );
-}
-
-/// Found beside MuJoCo (issue 24): in rapier the block turns up to 37° beyond the jaws over
-/// these ten pans, in the pan's direction (set at 20° before the grasp, it turned 1.3–1.9
-/// times as far as the arm and fell by the seventh pan), with 1 to 8 solver substeps and with
-/// no rolling resistance alike. Kept as the reproducer until the cause is found.
-#[test]
-#[ignore = "fails in rapier: a held block turns in the jaws as the arm pans (issue 24)"]
-fn rapier_turns_a_held_object_with_the_gripper() {
-    let (turned_deg, held) = turn_in_the_jaws_deg(Engine::Rapier);
-    assert!(
-        held && turned_deg < 2.0,
-        "turned {turned_deg:.1}° in the jaws, held {held}"
-    );
+fn a_held_object_turns_with_the_gripper() {
+    for engine in engines() {
+        let (turned_deg, held) = turn_in_the_jaws_deg(engine);
+        assert!(
+            held && turned_deg < 2.0,
+            "{engine:?}: turned {turned_deg:.1}° in the jaws, held {held}"
+        );
+    }
 }
