@@ -357,6 +357,24 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
 }
 
 #[test]
+fn the_map_method_lowers_the_windex_into_the_basket_so_that_its_head_cannot_throw_it_out() {
+    // A pair of the map campaign (repetition 3 of Windex + chips can): let go 0.45 m up, the
+    // bottle dropped 10 cm before its trigger head landed on the top of the finger opening under
+    // it, and was thrown off it over the basket's wall to the floor.
+    let scene = Scene::from_toml(
+        "seed = 8269788272333707542\n\
+         [[object]]\nkind = \"windex_bottle\"\nx = 0.24748622049850846\ny = 0.7506587856532428\nyaw_deg = 0.6642793014561374\n\
+         [[object]]\nkind = \"chips_can\"\nx = -0.20002413482504816\ny = 0.5496665928193711\nyaw_deg = 0.7155450517444866\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let result = run(&scene, "map");
+    for object in &result.objects {
+        assert_eq!(object.outcome, Outcome::Placed, "{object:?}");
+    }
+}
+
+#[test]
 fn with_the_wrist_noise_doubled_the_map_method_measures_it_and_still_clears_the_can() {
     use blindgrasp_method::config::ForceFilter;
     use blindgrasp_model::scene::SensorSettings;

@@ -5,9 +5,10 @@
 use nalgebra::{Point3, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
+use blindgrasp_model::geometry::Cell;
 use blindgrasp_model::gripper::lateral;
 
-use crate::config::{GraspConfig, HoldCheck, MotionConfig};
+use crate::config::{GraspConfig, HoldCheck, MotionConfig, Release};
 use crate::events::{Event, FreeMove, Observer, Phase};
 use crate::force_filter::Weighing;
 use crate::session::{Session, Step, is_unreachable};
@@ -19,6 +20,24 @@ pub fn lift_target(tcp: Point3<f64>, grasp: &GraspConfig, motion: &MotionConfig)
         tcp.y,
         (tcp.z + grasp.lift_m).max(motion.travel_height_m),
     )
+}
+
+/// Where the gripper opens over the basket: at `drop_point`, or below it where the object held
+/// `grasp_height_m` over its base (the table top is z = 0) has its base `above_rim_m` over the
+/// basket's rim; never above the drop point.
+pub fn release_point(
+    drop_point: Point3<f64>,
+    release: Release,
+    grasp_height_m: f64,
+    cell: &Cell,
+) -> Point3<f64> {
+    match release {
+        Release::AtDropPoint => drop_point,
+        Release::Lowered { above_rim_m } => {
+            let z = cell.basket_rim_z_m + above_rim_m + grasp_height_m;
+            Point3::new(drop_point.x, drop_point.y, z.min(drop_point.z))
+        }
+    }
 }
 
 /// Lifts, weighs and carries one grasped object.
@@ -34,9 +53,10 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
     /// Lifts what the fingers closed on and, if it holds, carries it over the basket and lets
     /// go; whether it held (if not, the gripper opened where the lift ended).
     pub fn lift_and_place(&mut self, empty_forces: Option<Vec<Vector3<f64>>>) -> Step<bool> {
+        let grasp_height_m = self.session.tcp().z;
         let held = self.lift(empty_forces.as_deref())?;
         if held {
-            self.carry_and_release()?;
+            self.carry_and_release(grasp_height_m)?;
         }
         Ok(held)
     }
@@ -85,18 +105,43 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
         Ok(held)
     }
 
-    /// The held object carried over the basket and let go.
-    fn carry_and_release(&mut self) -> Step<()> {
-        let config = self.session.config;
+    /// The held object carried over the basket and let go where `grasp.release` says; the
+    /// gripper ends at the drop point.
+    fn carry_and_release(&mut self, grasp_height_m: f64) -> Step<()> {
+        let session = &mut *self.session;
+        let config = session.config;
         let drop_point = config.grasp.drop_point;
-        self.session.free_move(FreeMove::Carry, |session, watch| {
+        session.free_move(FreeMove::Carry, |session, watch| {
             carry_to(session, drop_point, watch)
         })?;
-        let max_opening = self.session.robot.gripper_model().max_opening_m;
-        self.session.robot.open_gripper(max_opening)?;
-        self.session.robot.wait(config.grasp.release_wait_s)?;
-        self.session.emit(Event::Released);
+        let cell = &session.robot.workcell().cell;
+        let release_at = release_point(drop_point, config.grasp.release, grasp_height_m, cell);
+        let lowered = release_at != drop_point && lower(session, release_at)?;
+        let max_opening = session.robot.gripper_model().max_opening_m;
+        session.robot.open_gripper(max_opening)?;
+        session.robot.wait(config.grasp.release_wait_s)?;
+        session.emit(Event::Released);
+        if lowered {
+            let rise = LinearMoveSettings::at_speed(config.motion.rise_speed_m_s);
+            session
+                .robot
+                .move_linear(drop_point, rise, StopWhen::NEVER)?;
+        }
         Ok(())
+    }
+}
+
+/// The held object straight down to `release_at`, watched as the carry is (a stop lets go
+/// where it stopped); whether the arm moved (not where it cannot drive the line).
+fn lower<R: Robot, O: Observer<R>>(
+    session: &mut Session<'_, R, O>,
+    release_at: Point3<f64>,
+) -> Step<bool> {
+    let down = LinearMoveSettings::at_speed(session.config.motion.descend_speed_m_s);
+    let watch = session.free_move_stop(FreeMove::Carry);
+    match session.robot.move_linear(release_at, down, watch) {
+        Err(e) if is_unreachable(&e) => Ok(false),
+        moved => moved.map(|_| true),
     }
 }
 
@@ -133,5 +178,17 @@ mod tests {
         let high = lift_target(Point3::new(0.1, 0.6, high_z), grasp, motion);
         assert!((high.z - (high_z + grasp.lift_m)).abs() < 1e-12);
         assert_eq!((high.x, high.y), (0.1, 0.6));
+    }
+
+    #[test]
+    fn a_lowered_release_puts_the_base_over_the_rim_and_never_rises_above_the_drop_point() {
+        let cell = Cell::default();
+        let drop = Point3::new(0.75, 0.85, 0.45);
+        let lowered = Release::Lowered { above_rim_m: 0.02 };
+        let at = release_point(drop, lowered, 0.10, &cell);
+        assert!((at.z - (cell.basket_rim_z_m + 0.12)).abs() < 1e-12);
+        assert_eq!((at.x, at.y), (drop.x, drop.y));
+        assert_eq!(release_point(drop, lowered, 0.60, &cell), drop);
+        assert_eq!(release_point(drop, Release::AtDropPoint, 0.10, &cell), drop);
     }
 }

@@ -476,8 +476,24 @@ pub struct GraspConfig {
     /// horizontal along +x).
     pub lift_m: f64,
     pub drop_point: Point3<f64>,
+    /// Where over the basket the gripper lets go (absent in older records: at `drop_point`).
+    #[serde(default)]
+    pub release: Release,
     /// Time the opened gripper waits over the basket for the object to fall clear.
     pub release_wait_s: f64,
+}
+
+/// Where the held object is let go over the basket.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Release {
+    /// The paper is silent: the gripper opens at `drop_point`.
+    #[default]
+    AtDropPoint,
+    /// Ours: from `drop_point` straight down, watched as the carry is, until the object's base
+    /// (where it stood when grasped) is `above_rim_m` over the basket's rim; the gripper opens
+    /// there and rises back to `drop_point`.
+    Lowered { above_rim_m: f64 },
 }
 
 /// Free motions between the phases.

@@ -15,8 +15,8 @@ use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
     LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OrthogonalOutOfReach, PadPoint,
-    PanSpeed, ProbeHeight, ProbePoint, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanFit,
-    TravelRoute, WideGrasp, WithoutSecondContact,
+    PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact, ScanConfig, ScanPattern, Search,
+    SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -225,6 +225,13 @@ pub fn map() -> MethodConfig {
                 lying_below_m: 0.14,
                 fingertip_clearance_m: 0.01,
             },
+            // Departure: let go 0.45 m up, the Windex bottle drops 10 cm before its trigger
+            // head (1.75 cm over its body's face) lands on the top of the finger opening under
+            // it, and is thrown off it sideways over the basket's wall (9 of 200 pairs runs at
+            // eedee64, in either engine: docs/workcell.md). Lowered until its base is 2 cm over
+            // the rim, it is inside the walls when it meets the finger. 2 cm: held tilted 4°
+            // (that run's carry), its 8.3 cm base's edge is 3 mm lower.
+            release: Release::Lowered { above_rim_m: 0.02 },
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -392,6 +399,8 @@ pub fn tuned() -> MethodConfig {
             // the carry line keeps the tallest object (27 cm) held at 10 cm clear of the
             // robot's base and the other objects.
             drop_point: Point3::new(0.75, 0.85, 0.45),
+            // II-D is silent on how: the gripper opens at the drop point.
+            release: Release::AtDropPoint,
             // A dropped object falls the 0.45 m in 0.3 s.
             release_wait_s: 0.5,
         },

@@ -125,7 +125,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     }
 
     /// What a free move of kind `motion` watches, starting now (`free_moves::watch`).
-    fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
+    pub(crate) fn free_move_stop(&self, motion: FreeMove) -> StopWhen {
         let pads_clear = self.robot.skin().touched_pads().is_empty();
         free_moves::watch(self.config.motion.free_move_watch, motion, pads_clear)
     }

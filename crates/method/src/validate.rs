@@ -16,8 +16,8 @@ use nalgebra::Point3;
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
-    MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, RiseAfterContact, ScanConfig,
-    ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release, RiseAfterContact,
+    ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -521,6 +521,9 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             "grasp.after_giving_up.fingertip_clearance_m",
             fingertip_clearance_m,
         )?;
+    }
+    if let Release::Lowered { above_rim_m } = g.release {
+        bounds.height("grasp.release.above_rim_m", above_rim_m)?;
     }
     check_offsets(config, bounds)?;
     up_to(

@@ -1,7 +1,7 @@
 //! Algorithm 1's control flow and the grasp retries on a scripted fake robot: the real arm
 //! kinematics and planning, fixed cylinders for objects, no physics — milliseconds per run.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Point2, Point3, Vector2};
 
 use blindgrasp_hardware::fake::{FakeObject, FakeRobot};
 use blindgrasp_method::algorithm1::SweepRole;
@@ -784,4 +784,61 @@ fn the_map_s_pan_turns_faster_past_the_table_s_edges_and_sweeps_the_same_range()
     assert_eq!(pans(&following_events), pans(&steady_events));
     let saved_s = steady.time_s() - following.time_s();
     assert!(saved_s > 2.0, "{saved_s} s saved");
+}
+
+/// The carried can's grasp and release: the tool's height where the fingers closed on it,
+/// where they opened again, and where the tool went next if it went straight.
+fn grasp_and_release(method: &Method) -> (f64, Point3<f64>, Option<Point3<f64>>) {
+    use blindgrasp_hardware::fake::FakeMotion;
+    let (robot, _, end) = run(method, vec![can(0.0, 0.6, 0.035)]);
+    assert_eq!((end, robot.cleared.clone()), (RunEnd::Completed, vec![0]));
+    let workcell = Workcell::default();
+    let tcp_at = |q| {
+        let tcp = workcell.arm.flange_pose(q) * workcell.gripper.flange_from_tcp();
+        Point3::from(tcp.translation.vector)
+    };
+    let (mut tool_at, mut grasped_z) = (None, None);
+    for (i, motion) in robot.log.iter().enumerate() {
+        match motion {
+            FakeMotion::Linear { to, contact, .. } => tool_at = Some(contact.unwrap_or(*to)),
+            FakeMotion::Joints { to, .. } => tool_at = Some(tcp_at(to)),
+            FakeMotion::Gripper {
+                closed: true,
+                held: Some(_),
+            } => grasped_z = tool_at.map(|p: Point3<f64>| p.z),
+            FakeMotion::Gripper { closed: false, .. } if grasped_z.is_some() => {
+                let then = match robot.log.get(i + 1) {
+                    Some(FakeMotion::Linear { to, .. }) => Some(*to),
+                    _ => None,
+                };
+                return (grasped_z.unwrap(), tool_at.unwrap(), then);
+            }
+            _ => {}
+        }
+    }
+    panic!("nothing carried was let go: {:?}", robot.log);
+}
+
+#[test]
+fn the_map_method_lowers_what_it_carries_into_the_basket_before_letting_go() {
+    let map = Method::named("map").unwrap();
+    let drop_point = map.config.grasp.drop_point;
+    let (grasped_z, opened_at, then) = grasp_and_release(&map);
+    let rim_z = Workcell::default().cell.basket_rim_z_m;
+    // The can's base, 2 cm over the rim; back up to the drop point after.
+    assert!(
+        (opened_at.z - (rim_z + 0.02 + grasped_z)).abs() < 1e-9,
+        "{opened_at}"
+    );
+    assert!(opened_at.z < drop_point.z - 0.2, "{opened_at}");
+    assert_eq!((opened_at.x, opened_at.y), (drop_point.x, drop_point.y));
+    assert!(
+        then.is_some_and(|p| (p - drop_point).norm() < 1e-9),
+        "{then:?}"
+    );
+    // The paper is silent: `tuned` lets go at the drop point.
+    let tuned = Method::named("tuned").unwrap();
+    let (_, opened_at, _) = grasp_and_release(&tuned);
+    let opened_off_m = (opened_at - tuned.config.grasp.drop_point).norm();
+    assert!(opened_off_m < 1e-6, "{opened_at}");
 }
