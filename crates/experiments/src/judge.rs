@@ -45,6 +45,8 @@ pub struct ObjectState {
     pub z_m: f64,
     pub lying: bool,
     pub in_basket: bool,
+    /// Above the basket's opening, not in it yet.
+    pub over_basket: bool,
     pub off_table: bool,
 }
 
@@ -59,6 +61,7 @@ pub struct Sample {
 /// Each object's state now; `xy` its base's centre, or for an object placed lying its axis's
 /// middle (its base is then an end), half `lying_half_lengths_m[i]` up its axis.
 fn states(robot: &SimRobot, lying_half_lengths_m: &[Option<f64>]) -> Vec<ObjectState> {
+    let basket = robot.workcell().cell.basket;
     robot
         .objects()
         .iter()
@@ -74,6 +77,7 @@ fn states(robot: &SimRobot, lying_half_lengths_m: &[Option<f64>]) -> Vec<ObjectS
                 z_m: p.z,
                 lying: o.tilt_rad > LYING_TILT_RAD,
                 in_basket: o.in_basket,
+                over_basket: !o.in_basket && basket.contains(xy),
                 off_table: o.off_table,
             }
         })
@@ -502,8 +506,10 @@ pub fn attribute(
             };
             problems.push(problem(cause, t, motion));
         }
+        // Down from the gripper's height, but not lowered over the basket to be let go there.
         let lifted = |s: &ObjectState| s.z_m > start.z_m + LIFTED_M && !s.in_basket;
-        if lifted(&before) && !lifted(&after) && !after.in_basket && !after.off_table {
+        let came_down = !after.in_basket && !after.over_basket && !after.off_table;
+        if lifted(&before) && !lifted(&after) && came_down {
             problems.push(problem(Cause::LostFromGripper, t, motion));
         }
         // Into the basket, but not let go there by the gripper holding it: pushed off the
@@ -589,6 +595,7 @@ mod tests {
             z_m: 0.1,
             lying: false,
             in_basket: false,
+            over_basket: false,
             off_table: false,
         }
     }
@@ -665,6 +672,43 @@ mod tests {
         let (outcome, problem) = attribute(0, &samples, &story, false);
         assert_eq!(outcome, Outcome::LyingOnTable);
         assert_eq!(problem.unwrap().cause, Cause::LostFromGripper);
+    }
+
+    /// `map` lowers what it carries until its base is just over the basket's rim, below the
+    /// height it was lifted from, and lets go there: placed, nothing lost.
+    #[test]
+    fn a_held_object_lowered_over_the_basket_and_let_go_there_is_placed() {
+        let a = standing(0.0);
+        let up = ObjectState { z_m: 0.3, ..a };
+        let over = ObjectState {
+            xy: Point2::new(0.75, 0.85),
+            z_m: -0.005,
+            over_basket: true,
+            ..a
+        };
+        let in_basket = ObjectState {
+            z_m: -0.32,
+            over_basket: false,
+            in_basket: true,
+            ..over
+        };
+        let samples = vec![
+            sample(0.0, Motion::Wait, vec![a]),
+            sample(20.0, Motion::LinearMove, vec![up]),
+            sample(24.0, Motion::LinearMove, vec![over]),
+            sample(25.0, Motion::Gripper, vec![in_basket]),
+        ];
+        let mut story = story(vec![
+            context(0.0, Phase::RoughScan, None),
+            context(15.0, Phase::Grasping, Some(0)),
+            context(19.0, Phase::Placing, Some(0)),
+        ]);
+        story.held_s[0] = Some(19.0);
+        story.releases_s = vec![25.0];
+        assert_eq!(
+            attribute(0, &samples, &story, false),
+            (Outcome::Placed, None)
+        );
     }
 
     /// The method aims at object 0, its grasp closes on object 1 (a neighbour that stood in

@@ -327,9 +327,9 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
     // A triple of the tuned campaign (repetition 0 of chips can + bleach + Windex): the
     // approach to the bleach bottle starts 20 cm out on −x, on the Windex bottle; the open
     // fingers come down around it and the grasp closes with the Windex between them, which is
-    // carried and let go over the basket; the bleach falls over during the carry. The judge
-    // once called the Windex pushed in, and the bleach lost from the gripper, because the
-    // method was aiming at the bottle in the middle.
+    // carried and let go over the basket. The judge once called the Windex pushed in, and
+    // the bleach lost from the gripper, because the method was aiming at the bottle in the
+    // middle.
     let scene = Scene::from_toml(
         "seed = 6157725879959488329\n\
          [[object]]\nkind = \"chips_can\"\nx = 0.2472560395991471\ny = 0.7503524251207645\nyaw_deg = 0.17867832074334933\n\
@@ -347,13 +347,12 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
     );
     assert_eq!(windex.outcome, Outcome::Placed, "{windex:?}");
     assert!(!windex.pushed_in);
-    // The bleach was aimed at but never held: knocked over, not lost from the gripper.
+    // The bleach was aimed at, not held, as the Windex went: nothing went wrong with it then
+    // (it once fell over during that carry; since rapier's stale contacts went, it stands and
+    // is placed by the next grasp), and it is not lost from the gripper.
     let bleach = &result.objects[1];
-    assert_eq!(
-        bleach.problem.as_ref().map(|p| p.cause),
-        Some(blindgrasp_experiments::judge::Cause::KnockedOverDuringCarry),
-        "{bleach:?}"
-    );
+    assert_eq!(bleach.outcome, Outcome::Placed, "{bleach:?}");
+    assert!(bleach.problem.is_none(), "{bleach:?}");
 }
 
 #[test]
@@ -517,7 +516,6 @@ fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
 
 #[test]
 fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
-    use blindgrasp_experiments::judge::{Cause, Motion};
     use blindgrasp_method::config::{FreeMoveWatch, TravelRoute};
     // A Windex bottle at one of the position protocol's places, (−0.26, 0.50): from the end
     // of the orthogonal sweep to the grasp's start 20 cm along +x the tool turns from pointing
@@ -543,16 +541,21 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     };
     assert_eq!(count(&stopped, on_force), 1);
 
-    // Direct and blind, the swing goes through the bottle's head and knocks it over.
+    // Direct and blind, the swing goes through the bottle's head and shoves the bottle away:
+    // the first grasp, on an estimate 5 mm off, closes on nothing.
     direct.config.motion.free_move_watch = FreeMoveWatch::Blind;
     let through = run_method(&scene, &direct);
     let bottle = &through.objects[0];
-    assert_eq!(bottle.outcome, Outcome::LyingOnTable, "{bottle:?}");
-    assert_eq!(
-        bottle.problem.as_ref().map(|p| (p.cause, p.motion)),
-        Some((Cause::KnockedOverByItsOwnHandling, Some(Motion::JointMove))),
+    assert_ne!(bottle.outcome, Outcome::Placed, "{bottle:?}");
+    assert!(
+        bottle.localization_error_m.is_some_and(|e| e < 0.01),
         "{bottle:?}"
     );
+    let first_grasp = through.timeline.iter().find_map(|e| match e.event {
+        Event::GraspAttempt { width_m, .. } => Some(width_m),
+        _ => None,
+    });
+    assert!(first_grasp.is_some_and(|w| w < 0.01), "{first_grasp:?}");
     assert_eq!(
         count(&through, |e| matches!(e, Event::FreeMoveStopped { .. })),
         0
@@ -705,28 +708,18 @@ fn tuned_goes_on_from_its_own_force_limit_stop_without_retrying_the_move() {
     assert_eq!(watched_stops, 0);
 }
 
-/// Repetition 3 of the pairs `bleach_cleanser+wood_block`: the block, at (−0.2, 0.55), is
-/// grasped 9.9 cm wide, across a corner. Held on two edges it falls out on the carry; turned
-/// by 30°, the grasp closes on two faces and the block reaches the basket.
+/// Repetition 0 of the shape protocol's `wood_block@+90`: the block is grasped 10.8 cm wide,
+/// across a corner. Turned by 30°, the grasp closes on two faces. Lifted as it closed, held on
+/// two edges, the block once pivoted out on the carry; that was rapier's stale contacts (the
+/// jaws' normals frozen while they turned), and now it is carried to the basket too.
 #[test]
-fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_basket() {
-    use blindgrasp_experiments::judge::Cause;
+fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_held_either_way() {
     use blindgrasp_method::config::WideGrasp;
-    let scene = Scene::from_toml(
-        "seed = 4015281294874792940
-         [[object]]
-         kind = \"bleach_cleanser\"
-         x = 0.24823959595210446
-         y = 0.7514701948256993
-         yaw_deg = -1.2810048951177826
-         [[object]]
-         kind = \"wood_block\"
-         x = -0.20135215482939944
-         y = 0.5476848301695492
-         yaw_deg = 1.5860258660661382",
-        &blindgrasp_model::geometry::Cell::default(),
-    )
-    .unwrap();
+    let scene = campaign_scene(
+        1919073316011640607,
+        "wood_block",
+        [-0.0007546880287670538, 0.59972895978651, 89.03714620180105],
+    );
     let widths_m = |result: &RunResult| -> Vec<f64> {
         let widths = result.timeline.iter().filter_map(|e| match e.event {
             Event::GraspAttempt { width_m, .. } => Some(width_m),
@@ -734,36 +727,35 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_reaches_the_bas
         });
         widths.collect()
     };
-    let turned = run_method(&scene, &map_with_constant_pan());
-    let block = &turned.objects[1];
-    assert_eq!(block.outcome, Outcome::Placed, "{block:?}");
-    let too_wide_m: Vec<f64> = turned
-        .timeline
-        .iter()
-        .filter_map(|e| match e.event {
-            Event::GraspTooWide { width_m, .. } => Some(width_m),
-            _ => None,
-        })
-        .collect();
+    let map = Method::named("map").unwrap();
+    let turned = run_method(&scene, &map);
+    let too_wide = count(&turned, |e| matches!(e, Event::GraspTooWide { .. }));
+    let turned_widths_m = widths_m(&turned);
     assert!(
-        too_wide_m.len() == 1 && too_wide_m[0] > 0.0975,
-        "{too_wide_m:?}"
+        too_wide == 1 && turned_widths_m[0] > 0.0975,
+        "{turned_widths_m:?}"
     );
     // The grasp lifted closed across two faces (the block is 8.5 cm).
-    let turned_widths_m = widths_m(&turned);
     assert!(
         turned_widths_m.last().is_some_and(|&w| w < 0.09),
         "{turned_widths_m:?}"
     );
+    assert_eq!(turned.objects[0].outcome, Outcome::Placed);
+    assert!(
+        turned.objects[0].problem.is_none(),
+        "{:?}",
+        turned.objects[0]
+    );
 
-    let mut lifting = map_with_constant_pan();
+    let mut lifting = map;
     lifting.config.grasp.wide_grasp = WideGrasp::Lift;
-    let lost = run_method(&scene, &lifting);
-    assert!(widths_m(&lost).iter().any(|&w| w > 0.0975));
-    let block = &lost.objects[1];
+    let lifted = run_method(&scene, &lifting);
+    assert_eq!(widths_m(&lifted).len(), 1);
+    assert!(widths_m(&lifted)[0] > 0.0975);
+    let block = &lifted.objects[0];
     assert_eq!(
-        block.problem.as_ref().map(|p| p.cause),
-        Some(Cause::LostFromGripper),
+        (block.outcome, block.problem.is_none()),
+        (Outcome::Placed, true),
         "{block:?}"
     );
 }
