@@ -348,8 +348,8 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
     assert_eq!(windex.outcome, Outcome::Placed, "{windex:?}");
     assert!(!windex.pushed_in);
     // The bleach was aimed at, not held, as the Windex went: nothing went wrong with it then
-    // (it once fell over during that carry; since rapier's stale contacts went, it stands and
-    // is placed by the next grasp), and it is not lost from the gripper.
+    // (it once fell over during that carry; since the simulator's stale contacts went, it
+    // stands and is placed by the next grasp), and it is not lost from the gripper.
     let bleach = &result.objects[1];
     assert_eq!(bleach.outcome, Outcome::Placed, "{bleach:?}");
     assert!(bleach.problem.is_none(), "{bleach:?}");
@@ -690,19 +690,20 @@ fn a_grasp_approach_that_meets_the_object_stops_on_the_palms_touch() {
 
 #[test]
 fn tuned_goes_on_from_its_own_force_limit_stop_without_retrying_the_move() {
-    // Repetition 3 of the position protocol at (−0.02, 0.74): one of `tuned`'s moves
+    // Repetition 4 of the position protocol at (−0.02, 0.30): one of `tuned`'s moves
     // force-limit stops, and the can is placed all the same.
     let scene = campaign_scene(
-        5479118555553038483,
+        300261418307197290,
         "chips_can",
         [
-            -0.021328630105676025,
-            0.7428809841142024,
-            -1.4673942174473078,
+            -0.017640427094995994,
+            0.3017738012198612,
+            -1.7943212277918694,
         ],
     );
     let result = run(&scene, "tuned");
     assert!(result.force_limit_stops > 0);
+    assert_eq!(result.objects[0].outcome, Outcome::Placed);
     // Its free moves watch nothing, so no stop is theirs to react to.
     let watched_stops = count(&result, |e| matches!(e, Event::FreeMoveStopped { .. }));
     assert_eq!(watched_stops, 0);
@@ -710,7 +711,7 @@ fn tuned_goes_on_from_its_own_force_limit_stop_without_retrying_the_move() {
 
 /// Repetition 0 of the shape protocol's `wood_block@+90`: the block is grasped 10.8 cm wide,
 /// across a corner. Turned by 30°, the grasp closes on two faces. Lifted as it closed, held on
-/// two edges, the block once pivoted out on the carry; that was rapier's stale contacts (the
+/// two edges, the block once pivoted out on the carry; that was the simulator's stale contacts (the
 /// jaws' normals frozen while they turned), and now it is carried to the basket too.
 #[test]
 fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_held_either_way() {

@@ -210,9 +210,9 @@ pub fn map() -> MethodConfig {
             // bottle's widest (10.2 cm body: 10 of its 490 grasps, up to 9.9 cm), which are
             // tried turned too and come back to the first. 30° is the paper's largest turn
             // of the approach (II-D): from a corner grasp 15-45° off a face, one of the two
-            // turns comes within 15° of one. (The pivot was found since to be rapier's stale
-            // contacts, eedee64: with them gone, a block held across a corner is carried to the
-            // basket. Kept until an ablation says whether the turned grasp still pays.)
+            // turns comes within 15° of one. (The pivot was found since to be the simulator's
+            // stale contacts, eedee64: with them gone, a block held across a corner is carried
+            // to the basket. Kept until an ablation says whether the turned grasp still pays.)
             wide_grasp: WideGrasp::TryTurned {
                 wider_than_m: 0.0975,
                 turn_rad: 30.0 * DEG,
