@@ -151,7 +151,7 @@ fn mutated_methods_are_refused_in_one_line_or_run_to_an_end() {
             Ok(mutated) => mutated,
         };
         // Running every accepted mutant would take minutes; a spread of them shows the rest.
-        if case % 15 != 0 {
+        if case % 13 != 0 {
             continue;
         }
         ran += 1;

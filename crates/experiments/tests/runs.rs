@@ -47,6 +47,19 @@ fn map_with_constant_pan() -> Method {
     map
 }
 
+/// `map` letting go lowered into the basket (`grasp.release`, not its default yet: BENCHMARKS.md,
+/// "Letting go lower"), at spots `spot_spacing_m` apart, passing touches off the table.
+fn map_lowered(spot_spacing_m: f64) -> Method {
+    use blindgrasp_method::config::{OffTableTouches, Release};
+    let mut map = Method::named("map").unwrap();
+    map.config.grasp.release = Release::Lowered {
+        above_rim_m: 0.02,
+        spot_spacing_m,
+    };
+    map.config.scan.as_mut().unwrap().off_table_touches = OffTableTouches::Passed;
+    map
+}
+
 /// The lab's workcell in the `physical` world.
 fn physical() -> Simulation {
     let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
@@ -356,7 +369,7 @@ fn an_object_the_gripper_carries_into_the_basket_is_placed_whichever_was_aimed_a
 }
 
 #[test]
-fn the_map_method_lowers_the_windex_into_the_basket_so_that_its_head_cannot_throw_it_out() {
+fn lowered_into_the_basket_the_windex_cannot_be_thrown_out_by_its_head() {
     // A pair of the map campaign (repetition 3 of Windex + chips can): let go 0.45 m up, the
     // bottle dropped 10 cm before its trigger head landed on the top of the finger opening under
     // it, and was thrown off it over the basket's wall to the floor.
@@ -367,10 +380,53 @@ fn the_map_method_lowers_the_windex_into_the_basket_so_that_its_head_cannot_thro
         &blindgrasp_model::geometry::Cell::default(),
     )
     .unwrap();
-    let result = run(&scene, "map");
+    let result = run_method(&scene, &map_lowered(0.0));
+    assert_eq!(count(&result, |e| matches!(e, Event::Released)), 2);
     for object in &result.objects {
         assert_eq!(object.outcome, Outcome::Placed, "{object:?}");
     }
+}
+
+#[test]
+fn lowered_each_to_its_own_spot_objects_stand_apart_and_what_stands_in_the_basket_is_passed() {
+    use blindgrasp_method::config::OffTableTouches;
+    // A triple of the map campaign at 7373939 (repetition 8 of chips can + bleach + mustard),
+    // when every object was lowered at the drop point: the bleach stood on the can, and the
+    // second pass, sweeping past the table's +x edge, met it; searched, the probe knocked the
+    // mustard bottle over into the basket (pushed, not placed). Now each object has its spot.
+    let scene = Scene::from_toml(
+        "seed = 5320988825932740498\n\
+         [[object]]\nkind = \"chips_can\"\nx = 0.249640235255485\ny = 0.7474037836991564\nyaw_deg = 1.464405458243717\n\
+         [[object]]\nkind = \"bleach_cleanser\"\nx = -0.0018607413091603067\ny = 0.6005549348717067\nyaw_deg = 1.5967448420076003\n\
+         [[object]]\nkind = \"mustard_bottle\"\nx = -0.19703661263485733\ny = 0.5489568411590185\nyaw_deg = -0.6766670504139998\n",
+        &blindgrasp_model::geometry::Cell::default(),
+    )
+    .unwrap();
+    let spread = run_method(&scene, &map_lowered(0.20));
+    for object in &spread.objects {
+        assert_eq!(object.outcome, Outcome::Placed, "{object:?}");
+    }
+    let passed_off_table = |r: &RunResult| count(r, |e| matches!(e, Event::TouchOffTable));
+    assert_eq!(passed_off_table(&spread), 0);
+
+    // At one spot the pan meets the stack in the basket and passes it, searched nowhere.
+    let mut one_spot = map_lowered(0.0);
+    let stacked = run_method(&scene, &one_spot);
+    assert!(passed_off_table(&stacked) > 0);
+    let scan = one_spot.config.scan.as_mut().unwrap();
+    scan.off_table_touches = OffTableTouches::Searched;
+    let searched = run_method(&scene, &one_spot);
+    assert_eq!(passed_off_table(&searched), 0);
+    // Searched, the same touch sends the probe into the basket.
+    let localizing = |e: &Event| {
+        matches!(
+            e,
+            Event::Phase {
+                phase: blindgrasp_method::Phase::Localization
+            }
+        )
+    };
+    assert!(count(&searched, localizing) > count(&stacked, localizing));
 }
 
 #[test]

@@ -22,20 +22,27 @@ pub fn lift_target(tcp: Point3<f64>, grasp: &GraspConfig, motion: &MotionConfig)
     )
 }
 
-/// Where the gripper opens over the basket: at `drop_point`, or below it where the object held
+/// Where the gripper opens over the basket for the object released `earlier` others before
+/// it: at `drop_point`, or at its spot beside it and below, where the object held
 /// `grasp_height_m` over its base (the table top is z = 0) has its base `above_rim_m` over the
 /// basket's rim; never above the drop point.
 pub fn release_point(
     drop_point: Point3<f64>,
     release: Release,
-    grasp_height_m: f64,
+    (earlier, grasp_height_m): (usize, f64),
     cell: &Cell,
 ) -> Point3<f64> {
     match release {
         Release::AtDropPoint => drop_point,
-        Release::Lowered { above_rim_m } => {
+        Release::Lowered {
+            above_rim_m,
+            spot_spacing_m,
+        } => {
+            let half = spot_spacing_m / 2.0;
+            let [dx, dy] =
+                [[-half, -half], [half, half], [half, -half], [-half, half]][earlier % 4];
             let z = cell.basket_rim_z_m + above_rim_m + grasp_height_m;
-            Point3::new(drop_point.x, drop_point.y, z.min(drop_point.z))
+            Point3::new(drop_point.x + dx, drop_point.y + dy, z.min(drop_point.z))
         }
     }
 }
@@ -106,7 +113,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
     }
 
     /// The held object carried over the basket and let go where `grasp.release` says; the
-    /// gripper ends at the drop point.
+    /// gripper ends at the drop point's height, straight above where it opened.
     fn carry_and_release(&mut self, grasp_height_m: f64) -> Step<()> {
         let session = &mut *self.session;
         let config = session.config;
@@ -115,7 +122,13 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
             carry_to(session, drop_point, watch)
         })?;
         let cell = &session.robot.workcell().cell;
-        let release_at = release_point(drop_point, config.grasp.release, grasp_height_m, cell);
+        let earlier = session
+            .timeline
+            .iter()
+            .filter(|e| e.event == Event::Released)
+            .count();
+        let release = config.grasp.release;
+        let release_at = release_point(drop_point, release, (earlier, grasp_height_m), cell);
         let lowered = release_at != drop_point && lower(session, release_at)?;
         let max_opening = session.robot.gripper_model().max_opening_m;
         session.robot.open_gripper(max_opening)?;
@@ -123,26 +136,36 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
         session.emit(Event::Released);
         if lowered {
             let rise = LinearMoveSettings::at_speed(config.motion.rise_speed_m_s);
-            session
-                .robot
-                .move_linear(drop_point, rise, StopWhen::NEVER)?;
+            let above = Point3::new(release_at.x, release_at.y, drop_point.z);
+            session.robot.move_linear(above, rise, StopWhen::NEVER)?;
         }
         Ok(())
     }
 }
 
-/// The held object straight down to `release_at`, watched as the carry is (a stop lets go
-/// where it stopped); whether the arm moved (not where it cannot drive the line).
+/// The held object over its spot and straight down to `release_at`, watched as the carry is
+/// (a stop lets go where it stopped); whether the arm moved (not where it cannot drive the
+/// lines).
 fn lower<R: Robot, O: Observer<R>>(
     session: &mut Session<'_, R, O>,
     release_at: Point3<f64>,
 ) -> Step<bool> {
+    let drop_z = session.config.grasp.drop_point.z;
+    let over = Point3::new(release_at.x, release_at.y, drop_z);
+    let carry = session.config.motion.carry;
     let down = LinearMoveSettings::at_speed(session.config.motion.descend_speed_m_s);
-    let watch = session.free_move_stop(FreeMove::Carry);
-    match session.robot.move_linear(release_at, down, watch) {
-        Err(e) if is_unreachable(&e) => Ok(false),
-        moved => moved.map(|_| true),
+    let tcp = session.tcp();
+    let moves = [(over, carry), (release_at, down)];
+    for (to, settings) in moves.into_iter().filter(|(to, _)| (to - tcp).norm() > 1e-9) {
+        let watch = session.free_move_stop(FreeMove::Carry);
+        match session.robot.move_linear(to, settings, watch) {
+            Err(e) if is_unreachable(&e) => return Ok(false),
+            Err(e) => return Err(e),
+            Ok(moved) if moved.detection.is_some() => return Ok(true),
+            Ok(_) => {}
+        }
     }
+    Ok(true)
 }
 
 /// The held object to `drop_point`, stopping as `stop` says. A straight line at the carry
@@ -181,14 +204,26 @@ mod tests {
     }
 
     #[test]
-    fn a_lowered_release_puts_the_base_over_the_rim_and_never_rises_above_the_drop_point() {
+    fn a_lowered_release_puts_the_base_over_the_rim_at_its_spot_and_never_above_the_drop_point() {
         let cell = Cell::default();
         let drop = Point3::new(0.75, 0.85, 0.45);
-        let lowered = Release::Lowered { above_rim_m: 0.02 };
-        let at = release_point(drop, lowered, 0.10, &cell);
-        assert!((at.z - (cell.basket_rim_z_m + 0.12)).abs() < 1e-12);
-        assert_eq!((at.x, at.y), (drop.x, drop.y));
-        assert_eq!(release_point(drop, lowered, 0.60, &cell), drop);
-        assert_eq!(release_point(drop, Release::AtDropPoint, 0.10, &cell), drop);
+        let lowered = Release::Lowered {
+            above_rim_m: 0.02,
+            spot_spacing_m: 0.2,
+        };
+        let at = |earlier, height_m| release_point(drop, lowered, (earlier, height_m), &cell);
+        assert!((at(0, 0.10).z - (cell.basket_rim_z_m + 0.12)).abs() < 1e-12);
+        let spots: Vec<_> = (0..4).map(|n| (at(n, 0.1) - drop).xy()).collect();
+        for (i, a) in spots.iter().enumerate() {
+            assert!((a.abs() - Vector2::new(0.1, 0.1)).norm() < 1e-12, "{a}");
+            for b in &spots[i + 1..] {
+                assert!((a - b).norm() >= 0.2 - 1e-12, "{a} {b}");
+            }
+            assert!(cell.basket.contains(drop.xy() + a));
+        }
+        assert_eq!(at(4, 0.1), at(0, 0.1));
+        assert_eq!(at(0, 0.60).z, drop.z);
+        let at_drop = release_point(drop, Release::AtDropPoint, (3, 0.1), &cell);
+        assert_eq!(at_drop, drop);
     }
 }

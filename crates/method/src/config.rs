@@ -60,6 +60,22 @@ pub struct ScanConfig {
     pub pad_margin_m: f64,
     /// How the stretched arm moves over the table.
     pub pattern: ScanPattern,
+    /// What a touch whose area lies wholly off the table is (absent in older records:
+    /// searched).
+    #[serde(default)]
+    pub off_table_touches: OffTableTouches,
+}
+
+/// A pad's touch whose area to search lies wholly off the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OffTableTouches {
+    /// The paper: every touch is searched.
+    #[default]
+    Searched,
+    /// Ours: it is what the basket holds (or the cell), not an object to clear; the scan goes
+    /// on past it.
+    Passed,
 }
 
 /// The motion that looks for objects with the skin.
@@ -490,10 +506,14 @@ pub enum Release {
     /// The paper is silent: the gripper opens at `drop_point`.
     #[default]
     AtDropPoint,
-    /// Ours: from `drop_point` straight down, watched as the carry is, until the object's base
-    /// (where it stood when grasped) is `above_rim_m` over the basket's rim; the gripper opens
-    /// there and rises back to `drop_point`.
-    Lowered { above_rim_m: f64 },
+    /// Ours: the n-th object goes to the n-th of four spots `spot_spacing_m` apart in a square
+    /// about `drop_point` (the fifth to the first again), then straight down, watched as the
+    /// carry is, until its base (where it stood when grasped) is `above_rim_m` over the
+    /// basket's rim; the gripper opens there and rises straight back to `drop_point`'s height.
+    Lowered {
+        above_rim_m: f64,
+        spot_spacing_m: f64,
+    },
 }
 
 /// Free motions between the phases.

@@ -53,6 +53,9 @@ pub enum Event {
         pad_lowest_m: f64,
         pad_highest_m: f64,
     },
+    /// The last touch's area lies wholly off the table (`scan.off_table_touches = passed`):
+    /// not searched.
+    TouchOffTable,
     /// A probe sweep, why it ran, and where it felt something (the tool centre), if it did;
     /// the leading finger's front is `lead_m` ahead of the tool centre, `finger_width_m` wide.
     Sweep {

@@ -14,9 +14,9 @@ use blindgrasp_model::workcell::Workcell;
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
-    LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OrthogonalOutOfReach, PadPoint,
-    PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact, ScanConfig, ScanPattern, Search,
-    SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OffTableTouches,
+    OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact,
+    ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -227,13 +227,6 @@ pub fn map() -> MethodConfig {
                 lying_below_m: 0.14,
                 fingertip_clearance_m: 0.01,
             },
-            // Departure: let go 0.45 m up, the Windex bottle drops 10 cm before its trigger
-            // head (1.75 cm over its body's face) lands on the top of the finger opening under
-            // it, and is thrown off it sideways over the basket's wall (9 of 200 pairs runs at
-            // eedee64, in either engine: docs/workcell.md). Lowered until its base is 2 cm over
-            // the rim, it is inside the walls when it meets the finger. 2 cm: held tilted 4°
-            // (that run's carry), its 8.3 cm base's edge is 3 mm lower.
-            release: Release::Lowered { above_rim_m: 0.02 },
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -458,6 +451,8 @@ fn scan() -> ScanConfig {
             // Fig. 3: on to the next step.
             after_clearing: AfterClearing::NextStep,
         },
+        // II-B: every touch is searched.
+        off_table_touches: OffTableTouches::Searched,
     }
 }
 

@@ -7,11 +7,12 @@ use serde::Serialize;
 
 use blindgrasp_hardware::{Detection, JointMoveSettings, Robot, StopCause, StopWhen};
 use blindgrasp_model::Joints;
+use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 
-use crate::config::{PanSpeed, ScanConfig, ScanPattern};
+use crate::config::{OffTableTouches, PanSpeed, ScanConfig, ScanPattern};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{OrientedRect, beside_footprint, pad_footprint, pan_clear_of};
 use crate::grasp::{GraspOutcome, GraspPlan, Grasper, Reprobe, estimate_event};
@@ -62,6 +63,12 @@ pub fn touch_area(footprint: &OrientedRect, met: Met, scan: &ScanConfig) -> Orie
         }
         _ => footprint.inflated(scan.pad_margin_m),
     }
+}
+
+/// Whether a touch's `area` is searched: always, or where `rule` passes touches wholly off the
+/// table, only where it overlaps the table.
+pub fn is_searched(area: &OrientedRect, table: &Rect, rule: OffTableTouches) -> bool {
+    rule == OffTableTouches::Searched || OrientedRect::of_rect(table).overlaps(area)
 }
 
 /// Where a pass over `(from, to)` that stopped at `stopped` goes on once the touch there was
@@ -402,6 +409,11 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             pad_lowest_m: touch.pad_lowest_m,
             pad_highest_m: touch.pad_highest_m,
         });
+        let table = &self.session.robot.workcell().cell.table;
+        if !is_searched(&touch.area, table, self.scan.off_table_touches) {
+            self.session.emit(Event::TouchOffTable);
+            return Ok(GraspOutcome::GaveUp);
+        }
         self.session.go_home()?;
         self.session.emit(Event::Phase {
             phase: Phase::Localization,
@@ -638,5 +650,23 @@ mod tests {
         assert!(!another_pass(1, false));
         assert!(another_pass(2, false));
         assert!(another_pass(1, true));
+    }
+
+    #[test]
+    fn a_touch_wholly_off_the_table_is_passed_only_where_the_rule_says() {
+        let table = Workcell::default().cell.table;
+        let area = |x: f64| OrientedRect {
+            centre: Point2::new(x, 0.85),
+            rear: Vector2::new(0.8, 0.6),
+            half_length_m: 0.11,
+            half_width_m: 0.04,
+        };
+        // Over the basket (x 0.5-1.0): the strip comes no nearer than 0.66 m.
+        let over_basket = area(0.77);
+        assert!(!is_searched(&over_basket, &table, OffTableTouches::Passed));
+        assert!(is_searched(&over_basket, &table, OffTableTouches::Searched));
+        // Across the table's +x edge (0.4275 m): searched either way.
+        let across_edge = area(0.45);
+        assert!(is_searched(&across_edge, &table, OffTableTouches::Passed));
     }
 }

@@ -522,8 +522,19 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             fingertip_clearance_m,
         )?;
     }
-    if let Release::Lowered { above_rim_m } = g.release {
+    if let Release::Lowered {
+        above_rim_m,
+        spot_spacing_m,
+    } = g.release
+    {
         bounds.height("grasp.release.above_rim_m", above_rim_m)?;
+        // Zero: every object at the drop point.
+        at_most(
+            "grasp.release.spot_spacing_m",
+            spot_spacing_m,
+            bounds.across_m,
+            "the table's diagonal",
+        )?;
     }
     check_offsets(config, bounds)?;
     up_to(

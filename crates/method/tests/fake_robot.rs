@@ -820,23 +820,31 @@ fn grasp_and_release(method: &Method) -> (f64, Point3<f64>, Option<Point3<f64>>)
 }
 
 #[test]
-fn the_map_method_lowers_what_it_carries_into_the_basket_before_letting_go() {
-    let map = Method::named("map").unwrap();
+fn a_lowered_release_lets_go_with_the_base_over_the_rim_at_the_objects_spot() {
+    use blindgrasp_method::config::Release;
+    let mut map = Method::named("map").unwrap();
+    map.config.grasp.release = Release::Lowered {
+        above_rim_m: 0.02,
+        spot_spacing_m: 0.2,
+    };
     let drop_point = map.config.grasp.drop_point;
     let (grasped_z, opened_at, then) = grasp_and_release(&map);
     let rim_z = Workcell::default().cell.basket_rim_z_m;
-    // The can's base, 2 cm over the rim; back up to the drop point after.
+    // The can's base, 2 cm over the rim, at the first spot (the basket's corner nearest the
+    // table); straight back up to the drop point's height after.
     assert!(
         (opened_at.z - (rim_z + 0.02 + grasped_z)).abs() < 1e-9,
         "{opened_at}"
     );
     assert!(opened_at.z < drop_point.z - 0.2, "{opened_at}");
-    assert_eq!((opened_at.x, opened_at.y), (drop_point.x, drop_point.y));
+    let spot = opened_at.xy() - drop_point.xy();
     assert!(
-        then.is_some_and(|p| (p - drop_point).norm() < 1e-9),
-        "{then:?}"
+        (spot - Vector2::new(-0.1, -0.1)).norm() < 1e-9,
+        "{opened_at}"
     );
-    // The paper is silent: `tuned` lets go at the drop point.
+    let above = Point3::new(opened_at.x, opened_at.y, drop_point.z);
+    assert!(then.is_some_and(|p| (p - above).norm() < 1e-9), "{then:?}");
+    // The paper is silent: `tuned` (and `map`, for now) lets go at the drop point.
     let tuned = Method::named("tuned").unwrap();
     let (_, opened_at, _) = grasp_and_release(&tuned);
     let opened_off_m = (opened_at - tuned.config.grasp.drop_point).norm();
