@@ -2,7 +2,7 @@
 //! measurement behind the `physical` world's contact stiffness and `SimConfig`'s iterations
 //! and friction model.
 //!
-//! Each object stands at (0.25, 0.75); a lateral grasp at 0.10 m approaches along +x, closes,
+//! Each object stands at (0.25, 0.75); a lateral grasp (at 0.10 m) approaches along +x, closes,
 //! lifts 0.2 m and carries 0.5 m at 0.5 m/s. Slip is the motion of the object's grasp point
 //! relative to the gripper body during the carry. Then the arm pans the base joint ten times
 //! by 0.15 rad (to 1.5 rad), and turn is the largest rotation of the object relative to the
@@ -11,7 +11,9 @@
 //! cargo run --release -p blindgrasp-sim --example grasp_sweep -- 60,4,3,40,coulomb 60,12,1,40,coulomb
 //!
 //! A sixth field names the engine (`rapier`, the default, or `mujoco` with the `mujoco`
-//! feature): `60,4,3,40,coulomb,mujoco`.
+//! feature): `60,4,3,40,coulomb,mujoco`; a seventh the grasp's height instead of 0.10 m (the
+//! paper's, at the touched pad's lowest point, comes near the objects' tops):
+//! `60,4,3,40,coulomb,rapier,0.245`.
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings, Robot, StopWhen};
 use blindgrasp_model::Pose;
@@ -26,14 +28,18 @@ use nalgebra::{Point3, Translation3, Vector2, Vector3};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings: Vec<String> = std::env::args().skip(1).collect();
     if settings.is_empty() {
-        return Err("give settings as HZ,SUBSTEPS,PASSES,FORCE_N,coulomb|simple[,ENGINE]".into());
+        return Err(
+            "give settings as HZ,SUBSTEPS,PASSES,FORCE_N,coulomb|simple[,ENGINE[,HEIGHT_M]]".into(),
+        );
     }
     for setting in settings {
         let fields: Vec<&str> = setting.split(',').collect();
-        let (engine, fields) = match fields[..] {
-            [.., engine] if fields.len() == 6 => (engine, &fields[..5]),
-            _ => ("rapier", &fields[..]),
+        let (engine, height, fields) = match fields[..] {
+            [.., engine, height] if fields.len() == 7 => (engine, height, &fields[..5]),
+            [.., engine] if fields.len() == 6 => (engine, "0.10", &fields[..5]),
+            _ => ("rapier", "0.10", &fields[..]),
         };
+        let height_m: f64 = height.parse()?;
         let [hz, substeps, passes, force, friction] = fields[..] else {
             return Err(format!("bad setting `{setting}`").into());
         };
@@ -56,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (mut worst_mm, mut worst_deg) = (0.0f64, 0.0f64);
         let mut lost = 0;
         for kind in ObjectKind::YCB {
-            let held = carry_and_pan(kind, &world, config, force_n)?;
+            let held = carry_and_pan(kind, &world, config, (force_n, height_m))?;
             match held {
                 Some(Held { slip_mm, turn_deg }) => {
                     worst_mm = worst_mm.max(slip_mm);
@@ -91,7 +97,7 @@ fn carry_and_pan(
     kind: ObjectKind,
     world: &World,
     config: SimConfig,
-    force_n: f64,
+    (force_n, height_m): (f64, f64),
 ) -> Result<Option<Held>, Box<dyn std::error::Error>> {
     let scene = Scene {
         seed: 2,
@@ -111,7 +117,7 @@ fn carry_and_pan(
     let workcell = std::sync::Arc::new(blindgrasp_model::workcell::Workcell::default());
     let mut robot = SimRobot::new(&scene, &workcell, world, config, Ur10e::HOME)?;
     robot.open_gripper(0.15)?;
-    let centre = Point3::new(0.25, 0.75, 0.10);
+    let centre = Point3::new(0.25, 0.75, height_m);
     let approach = Pose::from_parts(
         Translation3::from(centre.coords - Vector3::x() * 0.25),
         lateral(Vector2::x()),
@@ -127,7 +133,8 @@ fn carry_and_pan(
     let lifted = centre + Vector3::z() * 0.2;
     robot.move_linear(lifted, slow, StopWhen::NEVER)?;
     let grasp_point = |robot: &SimRobot| {
-        (robot.objects()[0].pose * Point3::new(0.0, 0.0, 0.10)).coords - robot.palm_origin().coords
+        (robot.objects()[0].pose * Point3::new(0.0, 0.0, height_m)).coords
+            - robot.palm_origin().coords
     };
     let before = grasp_point(&robot);
     robot.move_linear(
