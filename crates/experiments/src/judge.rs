@@ -649,6 +649,17 @@ mod tests {
         assert_eq!(problem.motion, Some(Motion::LinearMove));
     }
 
+    /// Object 0 searched for, grasped at 15 s and held from `held_s` on, then carried.
+    fn object_0_held_from(held_s: f64) -> Story {
+        let mut story = story(vec![
+            context(0.0, Phase::RoughScan, None),
+            context(15.0, Phase::Grasping, Some(0)),
+            context(held_s, Phase::Placing, Some(0)),
+        ]);
+        story.held_s[0] = Some(held_s);
+        story
+    }
+
     #[test]
     fn a_held_object_that_falls_on_the_carry_is_lost_from_the_gripper() {
         let a = standing(0.0);
@@ -663,12 +674,7 @@ mod tests {
             sample(20.0, Motion::LinearMove, vec![up]),
             sample(24.0, Motion::LinearMove, vec![fallen]),
         ];
-        let mut story = story(vec![
-            context(0.0, Phase::RoughScan, None),
-            context(15.0, Phase::Grasping, Some(0)),
-            context(19.0, Phase::Placing, Some(0)),
-        ]);
-        story.held_s[0] = Some(19.0);
+        let story = object_0_held_from(19.0);
         let (outcome, problem) = attribute(0, &samples, &story, false);
         assert_eq!(outcome, Outcome::LyingOnTable);
         assert_eq!(problem.unwrap().cause, Cause::LostFromGripper);
@@ -698,12 +704,7 @@ mod tests {
             sample(24.0, Motion::LinearMove, vec![over]),
             sample(25.0, Motion::Gripper, vec![in_basket]),
         ];
-        let mut story = story(vec![
-            context(0.0, Phase::RoughScan, None),
-            context(15.0, Phase::Grasping, Some(0)),
-            context(19.0, Phase::Placing, Some(0)),
-        ]);
-        story.held_s[0] = Some(19.0);
+        let mut story = object_0_held_from(19.0);
         story.releases_s = vec![25.0];
         assert_eq!(
             attribute(0, &samples, &story, false),

@@ -129,33 +129,32 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
             .count();
         let release = config.grasp.release;
         let release_at = release_point(drop_point, release, (earlier, grasp_height_m), cell);
-        let lowered = release_at != drop_point && lower(session, release_at)?;
+        let above = Point3::new(release_at.x, release_at.y, drop_point.z);
+        let lowered = release_at != drop_point && lower(session, above, release_at)?;
         let max_opening = session.robot.gripper_model().max_opening_m;
         session.robot.open_gripper(max_opening)?;
         session.robot.wait(config.grasp.release_wait_s)?;
         session.emit(Event::Released);
         if lowered {
             let rise = LinearMoveSettings::at_speed(config.motion.rise_speed_m_s);
-            let above = Point3::new(release_at.x, release_at.y, drop_point.z);
             session.robot.move_linear(above, rise, StopWhen::NEVER)?;
         }
         Ok(())
     }
 }
 
-/// The held object over its spot and straight down to `release_at`, watched as the carry is
-/// (a stop lets go where it stopped); whether the arm moved (not where it cannot drive the
-/// lines).
+/// The held object to `above` its spot and straight down to `release_at`, watched as the
+/// carry is (a stop lets go where it stopped); whether the arm moved (not where it cannot drive
+/// the lines).
 fn lower<R: Robot, O: Observer<R>>(
     session: &mut Session<'_, R, O>,
+    above: Point3<f64>,
     release_at: Point3<f64>,
 ) -> Step<bool> {
-    let drop_z = session.config.grasp.drop_point.z;
-    let over = Point3::new(release_at.x, release_at.y, drop_z);
     let carry = session.config.motion.carry;
     let down = LinearMoveSettings::at_speed(session.config.motion.descend_speed_m_s);
     let tcp = session.tcp();
-    let moves = [(over, carry), (release_at, down)];
+    let moves = [(above, carry), (release_at, down)];
     for (to, settings) in moves.into_iter().filter(|(to, _)| (to - tcp).norm() > 1e-9) {
         let watch = session.free_move_stop(FreeMove::Carry);
         match session.robot.move_linear(to, settings, watch) {

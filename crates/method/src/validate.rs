@@ -157,6 +157,31 @@ impl CellBounds {
         at_most(field, value, self.opening_m, "the RG6's stroke")
     }
 
+    /// Spots `spacing_m` apart in a square about `drop_point` (zero: all at it), every one over
+    /// the basket.
+    fn spot_spacing(
+        &self,
+        field: &str,
+        spacing_m: f64,
+        drop_point: Point3<f64>,
+    ) -> Result<(), ConfigError> {
+        let b = self.basket;
+        let room_m = [
+            drop_point.x - b.min.x,
+            b.max.x - drop_point.x,
+            drop_point.y - b.min.y,
+            b.max.y - drop_point.y,
+        ]
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+        at_most(
+            field,
+            spacing_m,
+            2.0 * room_m,
+            "the basket round the drop point",
+        )
+    }
+
     fn drop_point(&self, field: &str, point: Point3<f64>) -> Result<(), ConfigError> {
         let b = self.basket;
         within(
@@ -522,20 +547,6 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             fingertip_clearance_m,
         )?;
     }
-    if let Release::Lowered {
-        above_rim_m,
-        spot_spacing_m,
-    } = g.release
-    {
-        bounds.height("grasp.release.above_rim_m", above_rim_m)?;
-        // Zero: every object at the drop point.
-        at_most(
-            "grasp.release.spot_spacing_m",
-            spot_spacing_m,
-            bounds.across_m,
-            "the table's diagonal",
-        )?;
-    }
     check_offsets(config, bounds)?;
     up_to(
         "grasp.force_n",
@@ -553,6 +564,14 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
         "the arm's reach above the table",
     )?;
     bounds.drop_point("grasp.drop_point", g.drop_point)?;
+    if let Release::Lowered {
+        above_rim_m,
+        spot_spacing_m,
+    } = g.release
+    {
+        bounds.height("grasp.release.above_rim_m", above_rim_m)?;
+        bounds.spot_spacing("grasp.release.spot_spacing_m", spot_spacing_m, g.drop_point)?;
+    }
     pause("grasp.release_wait_s", g.release_wait_s)
 }
 
@@ -782,6 +801,11 @@ mod tests {
                 "paper",
                 "[grasp]\ndrop_point = [0.75, 0.85, -0.2]",
                 "grasp.drop_point[2]",
+            ),
+            (
+                "map",
+                "[grasp.release]\nkind = \"lowered\"\nabove_rim_m = 0.02\nspot_spacing_m = 0.5",
+                "grasp.release.spot_spacing_m",
             ),
             (
                 "paper",
