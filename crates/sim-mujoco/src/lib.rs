@@ -279,9 +279,12 @@ impl MujocoWorld {
             let speed = self.data.qvel()[self.finger_joints[k].dof];
             let pull_n = implicit_gain * (target_m_s - speed);
             let held_back_n = &mut self.finger_held_back_n[k];
-            // Once the finger runs ahead of its target, nothing holds it back any more: the
-            // integral would push on beyond the target speed (it flung released bottles).
-            *held_back_n = if touching[k] && pull_n * *held_back_n >= 0.0 {
+            // A command the other way (the jaws opening on what they squeezed) drops it: kept
+            // through the opening, it flung a released spray bottle over the crate. A finger
+            // that only runs ahead of its target unwinds it: dropped there too, a bottle held
+            // by its neck swung the fingers past their target every few steps, and the
+            // squeeze fell to 9 N and let it go.
+            *held_back_n = if touching[k] && target_m_s * *held_back_n >= 0.0 {
                 (*held_back_n + pull_n * dt / SQUEEZE_TAKE_UP_S).clamp(-max_force_n, max_force_n)
             } else {
                 0.0

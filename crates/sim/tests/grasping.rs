@@ -174,17 +174,13 @@ fn friction_decides_whether_a_diagonal_grasp_on_the_block_holds() {
     }
 }
 
-/// The wood block grasped square and lifted, then the arm panned 0.15 rad at a time, ten
-/// times: the largest rotation of the block relative to the tool (turned or tilted), in
-/// degrees, and whether it is held.
-fn turn_in_the_jaws_deg(engine: Engine) -> (f64, bool) {
-    let scene = scene(
-        vec![placed(ObjectKind::WoodBlock, 0.25, 0.75, 0.0)],
-        NO_NOISE,
-        2,
-    );
+/// `kind` grasped square at `height_m` and lifted, then the arm panned 0.15 rad at a time,
+/// ten times: the largest rotation of the object relative to the tool (turned or tilted), in
+/// degrees, whether it is held, and the fingers' squeeze at the end.
+fn turn_in_the_jaws_deg(engine: Engine, kind: ObjectKind, height_m: f64) -> (f64, bool, [f64; 2]) {
+    let scene = scene(vec![placed(kind, 0.25, 0.75, 0.0)], NO_NOISE, 2);
     let mut robot = robot_on(&scene, engine, Ur10e::HOME);
-    lateral_grasp(&mut robot, Point3::new(0.25, 0.75, GRASP_HEIGHT_M));
+    lateral_grasp(&mut robot, Point3::new(0.25, 0.75, height_m));
     let lifted = tcp(&robot) + Vector3::z() * 0.2;
     line(&mut robot, lifted, 0.1);
     let in_jaws = |robot: &blindgrasp_sim::SimRobot| {
@@ -200,20 +196,40 @@ fn turn_in_the_jaws_deg(engine: Engine) -> (f64, bool) {
             .expect("free motion");
         worst_deg = worst_deg.max(start.angle_to(&in_jaws(&robot)).to_degrees());
     }
-    (worst_deg, robot.gripper().grip_detected)
+    (
+        worst_deg,
+        robot.gripper().grip_detected,
+        robot.finger_squeeze_n(),
+    )
 }
 
-/// Held at 40 N with friction 0.8, the block turns with the jaws in every engine: what would
-/// turn it in them (its inertia under the pan's acceleration, a few mN·m) is far below what the
-/// pads' friction holds (about 1 N·m). rapier's contact recycling once froze the pads' normals
-/// in world space while the jaws turned up to 11.5°, and the block turned 37° in them.
 #[test]
 fn a_held_object_turns_with_the_gripper() {
     for engine in engines() {
-        let (turned_deg, held) = turn_in_the_jaws_deg(engine);
+        let (turned_deg, held, _) =
+            turn_in_the_jaws_deg(engine, ObjectKind::WoodBlock, GRASP_HEIGHT_M);
         assert!(
             held && turned_deg < 2.0,
             "{engine:?}: turned {turned_deg:.1}° in the jaws, held {held}"
+        );
+    }
+}
+
+/// The paper grasps at the touched pad's lowest point, and on a bottle that can be its neck:
+/// the bleach bottle pinched 5 mm below its top, over 1.8 cm of the pads. It swings in the
+/// jaws as the arm pans, and the fingers keep squeezing with their force in every engine:
+/// MuJoCo's finger servo once dropped what it had taken up whenever the swing ran a finger
+/// past its target speed, the squeeze fell to 9 N, and the bottle fell out.
+#[test]
+fn a_bottle_pinched_by_its_neck_stays_squeezed_through_the_pans() {
+    for engine in engines() {
+        let (turned_deg, held, squeeze_n) =
+            turn_in_the_jaws_deg(engine, ObjectKind::BleachCleanser, 0.245);
+        assert!(
+            held && squeeze_n
+                .iter()
+                .all(|f| (f - GRIP_FORCE_N).abs() < 0.1 * GRIP_FORCE_N),
+            "{engine:?}: held {held}, squeeze {squeeze_n:?} N, turned {turned_deg:.1}°"
         );
     }
 }
