@@ -203,6 +203,10 @@ fn turn_in_the_jaws_deg(engine: Engine, kind: ObjectKind, height_m: f64) -> (f64
     )
 }
 
+/// Held at 40 N with friction 0.8, the block turns with the jaws in every engine: what would
+/// turn it in them (its inertia under the pan's acceleration, a few mN·m) is far below what the
+/// pads' friction holds (about 1 N·m). rapier's contact recycling once froze the pads' normals
+/// in world space while the jaws turned up to 11.5°, and the block turned 37° in them.
 #[test]
 fn a_held_object_turns_with_the_gripper() {
     for engine in engines() {
