@@ -29,7 +29,8 @@ pub fn lift_target(tcp: Point3<f64>, grasp: &GraspConfig, motion: &MotionConfig)
 pub fn release_point(
     drop_point: Point3<f64>,
     release: Release,
-    (earlier, grasp_height_m): (usize, f64),
+    earlier: usize,
+    grasp_height_m: f64,
     cell: &Cell,
 ) -> Point3<f64> {
     match release {
@@ -128,7 +129,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
             .filter(|e| e.event == Event::Released)
             .count();
         let release = config.grasp.release;
-        let release_at = release_point(drop_point, release, (earlier, grasp_height_m), cell);
+        let release_at = release_point(drop_point, release, earlier, grasp_height_m, cell);
         let above = Point3::new(release_at.x, release_at.y, drop_point.z);
         let lowered = release_at != drop_point && lower(session, above, release_at)?;
         let max_opening = session.robot.gripper_model().max_opening_m;
@@ -210,7 +211,7 @@ mod tests {
             above_rim_m: 0.02,
             spot_spacing_m: 0.2,
         };
-        let at = |earlier, height_m| release_point(drop, lowered, (earlier, height_m), &cell);
+        let at = |earlier, height_m| release_point(drop, lowered, earlier, height_m, &cell);
         assert!((at(0, 0.10).z - (cell.basket_rim_z_m + 0.12)).abs() < 1e-12);
         let spots: Vec<_> = (0..4).map(|n| (at(n, 0.1) - drop).xy()).collect();
         for (i, a) in spots.iter().enumerate() {
@@ -222,7 +223,7 @@ mod tests {
         }
         assert_eq!(at(4, 0.1), at(0, 0.1));
         assert_eq!(at(0, 0.60).z, drop.z);
-        let at_drop = release_point(drop, Release::AtDropPoint, (3, 0.1), &cell);
+        let at_drop = release_point(drop, Release::AtDropPoint, 3, 0.1, &cell);
         assert_eq!(at_drop, drop);
     }
 }

@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (mut worst_mm, mut worst_deg) = (0.0f64, 0.0f64);
         let mut lost = 0;
         for kind in ObjectKind::YCB {
-            let held = carry_and_pan(kind, &world, config, (force_n, height_m))?;
+            let held = carry_and_pan(kind, &world, config, force_n, height_m)?;
             match held {
                 Some(Held { slip_mm, turn_deg }) => {
                     worst_mm = worst_mm.max(slip_mm);
@@ -97,7 +97,8 @@ fn carry_and_pan(
     kind: ObjectKind,
     world: &World,
     config: SimConfig,
-    (force_n, height_m): (f64, f64),
+    force_n: f64,
+    height_m: f64,
 ) -> Result<Option<Held>, Box<dyn std::error::Error>> {
     let scene = Scene {
         seed: 2,
