@@ -11,7 +11,8 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::config::{
-    CentreEstimate, LocalizationConfig, OrthogonalOutOfReach, SpanFit, WithoutSecondContact,
+    CentreEstimate, LocalizationConfig, OrthogonalOutOfReach, SpanCheckStart, SpanFit,
+    WithoutSecondContact,
 };
 use crate::geometry::{
     OrientedRect, Sweep, circle_through, orthogonal_sweep, ray_intersection, surfaces_plus_radius,
@@ -139,6 +140,7 @@ pub struct Algorithm1 {
     orthogonal_out_of_reach: OrthogonalOutOfReach,
     estimate: CentreEstimate,
     span_fit: SpanFit,
+    span_check_start: SpanCheckStart,
     state: State,
     /// Times the current line ran again after an unconfirmed p1.
     repeats: usize,
@@ -155,6 +157,7 @@ impl Algorithm1 {
             orthogonal_out_of_reach: config.orthogonal_out_of_reach,
             estimate: config.centre_estimate,
             span_fit: config.span_fit,
+            span_check_start: config.span_check_start,
             state: State::Exhausted,
             repeats: 0,
             finds: 0,
@@ -191,9 +194,9 @@ impl Algorithm1 {
                 SweepRole::Line { index },
                 self.line(index).expect("entered"),
             ),
-            State::SpanCheck { index, .. } => sweep(
+            State::SpanCheck { index, p1 } => sweep(
                 SweepRole::SpanCheck { index: index + 1 },
-                self.line(index + 1).expect("checked"),
+                self.span_check(self.line(index + 1).expect("checked"), p1),
             ),
             State::Orthogonal { index, p1, spanned } => {
                 let v1 = self.line(index).expect("entered").direction();
@@ -229,6 +232,22 @@ impl Algorithm1 {
             }
             State::Found { localization, .. } => Next::Found(localization),
             State::Exhausted => Next::Exhausted,
+        }
+    }
+
+    /// The span check's `line` after the first line touched at `p1`, started as the rule says;
+    /// never before the line's own start.
+    fn span_check(&self, line: Sweep, p1: Point2<f64>) -> Sweep {
+        let (SpanCheckStart::NearFirstContact, CentreEstimate::SurfacesPlusRadius { radius_m, .. }) =
+            (self.span_check_start, self.estimate)
+        else {
+            return line;
+        };
+        let v = line.direction();
+        let skipped_m = (p1 - line.start).dot(&v) - 2.0 * radius_m - self.geometry.clearance_m;
+        Sweep {
+            start: line.start + v * skipped_m.max(0.0),
+            ..line
         }
     }
 

@@ -64,6 +64,24 @@ pub struct ScanConfig {
     /// searched).
     #[serde(default)]
     pub off_table_touches: OffTableTouches,
+    /// How the arm gets back to a scan pose from the probe or the basket (absent in older
+    /// records: by way of the home pose).
+    #[serde(default)]
+    pub way_back: WayBack,
+}
+
+/// The way from where an object's handling left the arm (over the basket, or the probe at the
+/// travel height) back to the stretched arm of the scan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WayBack {
+    /// By way of the home pose, folded above the table (the paper is silent).
+    #[default]
+    ViaHome,
+    /// Ours: one joint move where no part of the robot passes over the table lower than the
+    /// map allows (`TableMap::known_top_at`; `motion.travel_route`'s clear height where it
+    /// knows nothing); by way of the home pose otherwise.
+    DirectOverKnownGround,
 }
 
 /// A pad's touch whose area to search lies wholly off the table.
@@ -302,6 +320,23 @@ pub struct LocalizationConfig {
     pub force_filter: ForceFilter,
     /// What the probe's rise after a contact watches.
     pub rise_after_contact: RiseAfterContact,
+    /// Where the span check's line starts (absent in older records: at the line's start).
+    #[serde(default)]
+    pub span_check_start: SpanCheckStart,
+}
+
+/// Where the line after the one that touched (`SweepRole::SpanCheck`) starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SpanCheckStart {
+    /// Where every line starts, beyond the area's far edge.
+    #[default]
+    LineStart,
+    /// Ours (with `SpanFit::WithinDiameter`): the tool centre the circle's diameter and the
+    /// sweeps' clearance before where the first line touched. A contact earlier than the
+    /// diameter before it is another object's, which the check would not count; the way there
+    /// is sweeping nothing the rule reads.
+    NearFirstContact,
 }
 
 /// The probe's rise from beside an object it touched.

@@ -63,7 +63,13 @@ pub struct TableMap {
     /// something, and free moves that stopped on something: evidence of an object the map
     /// does not hold.
     pub unexplained_evidence: usize,
+    /// The highest floor of a pad that swept a cell: nothing in a swept cell reaches above it.
+    swept_floor_m: f64,
 }
+
+/// A localized object is this near its centre estimate: the largest object's half diagonal
+/// (7 cm, the wood block) plus the estimate's error.
+const OBJECT_REACH_M: f64 = 0.10;
 
 impl TableMap {
     pub fn new(workcell: &Workcell) -> Self {
@@ -80,6 +86,7 @@ impl TableMap {
             contacts: Vec::new(),
             objects: Vec::new(),
             unexplained_evidence: 0,
+            swept_floor_m: 0.0,
         }
     }
 
@@ -223,12 +230,39 @@ impl TableMap {
     fn carve_arm(&mut self, pan_rad: f64, raise_rad: f64) {
         let q = Ur10e::stretched(pan_rad, raise_rad);
         for k in 0..self.pads.len() {
-            let (footprint, _) = pad_footprint(&self.arm, &self.pads[k], &q);
+            let (footprint, [floor_m, _]) = pad_footprint(&self.arm, &self.pads[k], &q);
+            if footprint.overlaps(&OrientedRect::of_rect(&self.table)) {
+                self.swept_floor_m = self.swept_floor_m.max(floor_m);
+            }
             self.carve(&footprint, |cell| cell.swept_by_pads = true);
         }
     }
 
-    fn carve(&mut self, rect: &OrientedRect, mark: impl Fn(&mut CellKnowledge)) {
+    /// How high something may stand at `p` on the table as far as the map knows: nothing
+    /// where the probe's finger passed, nothing above the pads' floor where they swept;
+    /// `None` where the map knows nothing, or near an object it localized and did not place.
+    pub fn known_top_at(&self, p: Point2<f64>) -> Option<f64> {
+        let near_an_object = self
+            .objects
+            .iter()
+            .any(|o| o.state != ObjectState::Placed && (o.centre - p).norm() <= OBJECT_REACH_M);
+        if near_an_object || !self.table.contains(p) {
+            return None;
+        }
+        let ix = ((p.x - self.table.min.x) / CELL_M).floor() as usize;
+        let iy = ((p.y - self.table.min.y) / CELL_M).floor() as usize;
+        let cell = self.cells[iy.min(self.ny - 1) * self.nx + ix.min(self.nx - 1)];
+        if cell.probed {
+            Some(0.0)
+        } else if cell.swept_by_pads {
+            Some(self.swept_floor_m)
+        } else {
+            None
+        }
+    }
+
+    /// Marks every cell inside `rect`; which cells those were.
+    fn carve(&mut self, rect: &OrientedRect, mark: impl Fn(&mut CellKnowledge)) -> Vec<usize> {
         let corners = rect.corners();
         let index = |v: f64, min: f64, n: usize| {
             ((v - min) / CELL_M).floor().clamp(0.0, n as f64 - 1.0) as usize
@@ -248,17 +282,20 @@ impl TableMap {
             || hi_y < self.table.min.y
             || lo_y > self.table.max.y
         {
-            return;
+            return Vec::new();
         }
+        let mut marked = Vec::new();
         for iy in index(lo_y, self.table.min.y, self.ny)..=index(hi_y, self.table.min.y, self.ny) {
             for ix in
                 index(lo_x, self.table.min.x, self.nx)..=index(hi_x, self.table.min.x, self.nx)
             {
                 if rect.contains(self.cell_centre(ix, iy)) {
                     mark(&mut self.cells[iy * self.nx + ix]);
+                    marked.push(iy * self.nx + ix);
                 }
             }
         }
+        marked
     }
 }
 

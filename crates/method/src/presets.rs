@@ -16,7 +16,8 @@ use crate::config::{
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
     LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OffTableTouches,
     OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact,
-    ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
+    WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -161,6 +162,10 @@ pub fn map() -> MethodConfig {
                     step_rad: 10.0 * DEG,
                 },
             },
+            // Departure: from the basket back to the pan by way of the home pose took two
+            // joint moves (8.4 s of the one-object table's 90 s); the one between them passes
+            // over ground the pan swept, high over what it did not (2.3 s).
+            way_back: WayBack::DirectOverKnownGround,
             ..tuned_scan
         }),
         grasp: GraspConfig {
@@ -263,6 +268,11 @@ pub fn map() -> MethodConfig {
             // 30 cm apart along the lines), and a 4 cm circle through them lies between the
             // two: the grasp then closes on an edge.
             span_fit: SpanFit::WithinDiameter,
+            // Departure: the span check swept from the line's start, 0.3 m before the area's
+            // middle, though only a contact within the diameter of the first counts: started
+            // the diameter and the clearance before the first contact, it is shorter by what
+            // the first line ran beyond that (the one-object table: from 5.4 s to 3.4 s).
+            span_check_start: SpanCheckStart::NearFirstContact,
             ..tuned.localization
         },
         motion: MotionConfig {
@@ -338,6 +348,8 @@ pub fn tuned() -> MethodConfig {
             },
             // Measured on single objects, where two lines' contacts are one object's.
             span_fit: SpanFit::AnyTwo,
+            // Every line alike.
+            span_check_start: SpanCheckStart::LineStart,
             // Twice the contact force: coming down, the tool's own deceleration reads on the
             // same axis.
             landing_force_n: 6.0,
@@ -453,6 +465,9 @@ fn scan() -> ScanConfig {
         },
         // II-B: every touch is searched.
         off_table_touches: OffTableTouches::Searched,
+        // The paper is silent: by way of the home pose, a safe pose between the stretched arm
+        // and the tool's poses over the table.
+        way_back: WayBack::ViaHome,
     }
 }
 

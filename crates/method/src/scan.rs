@@ -9,10 +9,11 @@ use blindgrasp_hardware::{Detection, JointMoveSettings, Robot, StopCause, StopWh
 use blindgrasp_model::Joints;
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::skin::PadBox;
+use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 
-use crate::config::{OffTableTouches, PanSpeed, ScanConfig, ScanPattern};
+use crate::config::{OffTableTouches, PanSpeed, ScanConfig, ScanPattern, WayBack};
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{OrientedRect, beside_footprint, pad_footprint, pan_clear_of};
 use crate::grasp::{GraspOutcome, GraspPlan, Grasper, Reprobe, estimate_event};
@@ -176,6 +177,12 @@ struct PanPass {
     speed_over_table: PanSpeed,
     resume_back_rad: f64,
     explained_within_m: f64,
+}
+
+/// Whether `q` is the stretched arm of a scan pose, at whatever pan and raise.
+fn is_scan_pose(q: &Joints) -> bool {
+    let stretched = Ur10e::stretched(q[0], -q[1]);
+    (0..6).all(|i| (q[i] - stretched[i]).abs() < 1e-6)
 }
 
 /// Runs the rough scan on the robot, clearing what each touch found.
@@ -362,6 +369,9 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
     fn reach_scan_pose(&mut self, raised: Joints) -> Step<()> {
         let travel = self.session.config.motion.travel;
+        if !self.way_is_known_clear(raised, travel) {
+            self.session.go_home()?;
+        }
         for _ in 0..self.scan.max_touches_per_move {
             let moved = self
                 .session
@@ -378,6 +388,19 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             .robot
             .move_joints(raised, travel, StopWhen::NEVER)?;
         Ok(())
+    }
+
+    /// Whether the joint move from where the arm is to `target` needs no detour under
+    /// `scan.way_back`: always by way of the home pose (the handling of an object ended
+    /// there), from a scan pose or the home pose itself, or else where the map knows the way
+    /// clear (`Session::clear_over_known_ground`).
+    fn way_is_known_clear(&self, target: Joints, settings: JointMoveSettings) -> bool {
+        let from = self.session.robot.joints();
+        if self.scan.way_back == WayBack::ViaHome || is_scan_pose(&from) || from == Ur10e::HOME {
+            return true;
+        }
+        Trajectory::joint_move(self.session.robot.arm(), from, target, settings)
+            .is_ok_and(|path| self.session.clear_over_known_ground(&path))
     }
 
     /// The touch a detection means: the strongest pad, its footprint and height. Read before
@@ -436,7 +459,9 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             };
             outcome = Grasper::new(self.session, reprobe).grasp_and_place(plan)?;
         }
-        self.session.go_home()?;
+        if self.scan.way_back == WayBack::ViaHome {
+            self.session.go_home()?;
+        }
         Ok(outcome)
     }
 }

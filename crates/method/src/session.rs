@@ -9,7 +9,9 @@ use nalgebra::{Point2, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use blindgrasp_hardware::{
     Detection, HardwareError, LinearMoveSettings, MotionOutcome, PlanError, Robot, StopWhen,
 };
-use blindgrasp_model::clearance::{first_collision_along, lowest_gripper_over_table_along};
+use blindgrasp_model::clearance::{
+    first_collision_along, lowest_gripper_over_table_along, underside_over_table,
+};
 use blindgrasp_model::geometry::lowest_arm_point;
 use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
@@ -215,6 +217,40 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
             let clear = !dips(&up) && self.check_clearance(&up).is_ok();
             (clear && self.check_clearance(&down).is_ok()).then_some(q)
         })
+    }
+
+    /// Whether `path` is clear of the fixed workcell and keeps every part of the robot over
+    /// the table above what the map says may stand there (`TableMap::known_top_at`), and above
+    /// the travel route's clear height where it knows nothing. Without that route, never.
+    pub fn clear_over_known_ground(&self, path: &Trajectory) -> bool {
+        let TravelRoute::AboveObjects { clear_height_m, .. } = self.config.motion.travel_route
+        else {
+            return false;
+        };
+        let (workcell, opening_m) = (self.robot.workcell(), self.robot.gripper().width_m / 2.0);
+        let steps = (path.duration() / CLEARANCE_CHECK_STEP_S).ceil() as usize;
+        let clear_at = |t: f64| {
+            let frames = workcell.arm.link_frames(&path.joints_at(t));
+            underside_over_table(workcell, &frames, opening_m)
+                .iter()
+                .all(|p| {
+                    let ok = p.z > self.map.known_top_at(p.xy()).unwrap_or(clear_height_m);
+                    if !ok && std::env::var("KDBG").is_ok() {
+                        eprintln!(
+                            "t={t:.2}/{:.2} fails at {:.3},{:.3},{:.3} known {:?}",
+                            path.duration(),
+                            p.x,
+                            p.y,
+                            p.z,
+                            self.map.known_top_at(p.xy())
+                        );
+                    }
+                    ok
+                })
+        };
+        self.check_clearance(path).is_ok()
+            && (0..=steps)
+                .all(|k| clear_at((k as f64 * CLEARANCE_CHECK_STEP_S).min(path.duration())))
     }
 
     /// An error for a planned motion that would meet the fixed workcell somewhere along it.

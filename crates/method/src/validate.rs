@@ -17,7 +17,8 @@ use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
     ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
     MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release, RiseAfterContact,
-    ScanConfig, ScanPattern, Search, SpanFit, TravelRoute, WideGrasp, WithoutSecondContact,
+    ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
+    WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -345,7 +346,22 @@ fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigEr
     bounds.joint_move("scan.descent", scan.descent)?;
     count("scan.max_touches_per_move", scan.max_touches_per_move, 0)?;
     bounds.distance("scan.pad_margin_m", scan.pad_margin_m)?;
+    check_known_ground_rules(config, scan)?;
     check_scan_pattern(scan, bounds)
+}
+
+/// The way back over known ground needs a height to keep over ground the map does not know:
+/// the travel route's over the objects.
+fn check_known_ground_rules(config: &MethodConfig, scan: &ScanConfig) -> Result<(), ConfigError> {
+    let above_objects = matches!(config.motion.travel_route, TravelRoute::AboveObjects { .. });
+    if scan.way_back == WayBack::DirectOverKnownGround && !above_objects {
+        return Err(ConfigError::new(
+            "scan.way_back",
+            "direct_over_known_ground needs motion.travel_route = above_objects: its clear \
+             height is kept where the map knows nothing",
+        ));
+    }
+    Ok(())
 }
 
 fn check_scan_pattern(scan: &ScanConfig, bounds: &CellBounds) -> Result<(), ConfigError> {
@@ -415,6 +431,15 @@ fn check_localization(config: &MethodConfig, bounds: &CellBounds) -> Result<(), 
         )?;
     }
     check_circle_only_rules(l)?;
+    if l.span_check_start == SpanCheckStart::NearFirstContact
+        && l.span_fit != SpanFit::WithinDiameter
+    {
+        return Err(ConfigError::new(
+            "localization.span_check_start",
+            "near_first_contact skips only what span_fit.kind = \"within_diameter\" would not \
+             count",
+        ));
+    }
     positive("localization.probe_opening_m", l.probe_opening_m)?;
     bounds.opening("localization.probe_opening_m", l.probe_opening_m)?;
     bounds.tool_speed("localization.sweep_speed_m_s", l.sweep_speed_m_s)?;
@@ -487,6 +512,12 @@ fn check_circle_only_rules(l: &LocalizationConfig) -> Result<(), ConfigError> {
         return Err(ConfigError::new(
             "localization.span_fit",
             format!("within_diameter {unread}: use any_two"),
+        ));
+    }
+    if l.span_check_start != SpanCheckStart::LineStart {
+        return Err(ConfigError::new(
+            "localization.span_check_start",
+            format!("near_first_contact {unread}: use line_start"),
         ));
     }
     Ok(())

@@ -703,8 +703,10 @@ fn the_map_methods_joint_moves_keep_the_gripper_above_the_tallest_object() {
     };
     let above = lowest(&map);
     assert!(above >= clear_height_m, "{above} m");
-    // The same moves direct, turning the tool between a sweep and a grasp, dip under it.
+    // The same moves direct, turning the tool between a sweep and a grasp, dip under it (the
+    // way back over known ground needs the route's clear height: home it goes).
     map.config.motion.travel_route = TravelRoute::Direct;
+    map.config.scan.as_mut().unwrap().way_back = blindgrasp_method::config::WayBack::ViaHome;
     let direct = lowest(&map);
     assert!(direct < clear_height_m, "{direct} m");
 }
