@@ -841,3 +841,23 @@ fn a_can_placed_lying_is_judged_where_its_middle_lies_and_not_as_knocked_over() 
     let off_m = (object.final_x - 0.0).hypot(object.final_y - 0.6);
     assert!(off_m < 0.01, "judged {off_m} m from where it lies");
 }
+
+/// A can beside the base, touched by a pad on the way to the first scan pose, that the probe
+/// cannot reach from that touch. Its search found nothing; the way on to the scan pose went
+/// straight from where the search left the arm, unchecked, and the shoulder's pad came down
+/// on the can (a touch behind the base, searched out of reach), and the can was never
+/// localized. Left by the home pose, as every way the map does not know clear, the pan
+/// meets it again and it is placed.
+#[test]
+fn after_a_search_that_found_nothing_the_way_to_the_scan_pose_is_checked_again() {
+    // Repetition 0 of the position experiment at (−0.02, 0.30).
+    let scene = campaign_scene(
+        300257020260684446,
+        "chips_can",
+        [-0.018619221596536246, 0.3011227205121967, -0.39768],
+    );
+    let result = run(&scene, "map");
+    placed_without_a_force_limit_stop(&result);
+    let shoulder_touches = count(&result, |e| matches!(e, Event::SkinTouch { pad: 0, .. }));
+    assert!(shoulder_touches <= 1, "{shoulder_touches}");
+}

@@ -763,6 +763,31 @@ mod tests {
     }
 
     #[test]
+    fn the_map_s_span_check_starts_the_diameter_and_the_clearance_before_the_first_contact() {
+        let span_check_start = |config: &LocalizationConfig, p1_y: f64| {
+            let mut planner = Algorithm1::new(area(), geometry(), config);
+            planner.report(SweepOutcome::Touched(Point2::new(-0.1, p1_y)));
+            match planner.next() {
+                Next::Sweep {
+                    role: SweepRole::SpanCheck { index: 1 },
+                    sweep,
+                } => sweep.start,
+                other => panic!("the span check: {other:?}"),
+            }
+        };
+        // Lines run towards the base from y = 0.6 + 0.2 + 0.1 + 0.02 = 0.92; the circle's 4 cm
+        // radius and the 2 cm clearance put the start 10 cm before p1.
+        let map = map().localization;
+        let start = span_check_start(&map, 0.65);
+        assert!((start - Point2::new(-0.02, 0.75)).norm() < 1e-9, "{start}");
+        // Never before the line's own start, which is where every line starts in `tuned`.
+        let line_start = Point2::new(-0.02, 0.92);
+        assert!((span_check_start(&map, 0.85) - line_start).norm() < 1e-9);
+        let tuned = tuned().localization;
+        assert!((span_check_start(&tuned, 0.65) - line_start).norm() < 1e-9);
+    }
+
+    #[test]
     fn the_map_fits_no_circle_through_two_lines_that_touched_two_objects() {
         // Line 0 meets a block's face at y = 0.64, line 1 a bottle 20 cm further out.
         let lead = Vector2::new(0.0, 0.1);

@@ -4,9 +4,10 @@
 //! localized with what became of it. It is built from the method's own events alone, so the
 //! method keeps it as it goes and the pictures rebuild the same map from a run's timeline.
 
-use nalgebra::Point2;
+use nalgebra::{Point2, Point3};
 
 use blindgrasp_model::geometry::Rect;
+use blindgrasp_model::scene::MIN_REACH_M;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
@@ -63,13 +64,21 @@ pub struct TableMap {
     /// something, and free moves that stopped on something: evidence of an object the map
     /// does not hold.
     pub unexplained_evidence: usize,
-    /// The highest floor of a pad that swept a cell: nothing in a swept cell reaches above it.
-    swept_floor_m: f64,
+    /// Per cell, the lowest floor of the pads that swept it: nothing there reaches above it.
+    swept_floor_m: Vec<f64>,
+    /// Per cell, the lowest point of the robot standing over it with its skin silent
+    /// (`note_silent_skin`): nothing there reaches above it.
+    silent_under_m: Vec<f64>,
 }
 
-/// A localized object is this near its centre estimate: the largest object's half diagonal
-/// (7 cm, the wood block) plus the estimate's error.
-const OBJECT_REACH_M: f64 = 0.10;
+/// The largest object's half diagonal (the wood block's, rounded up).
+const LARGEST_HALF_DIAGONAL_M: f64 = 0.07;
+/// A localized object is this near its centre estimate: its half diagonal plus the estimate's
+/// error.
+const OBJECT_REACH_M: f64 = LARGEST_HALF_DIAGONAL_M + 0.03;
+/// Nearer the base's axis than this nothing stands: a scene puts no object's centre nearer
+/// than the grasps reach, and the base and the shoulder turn there.
+const NOTHING_NEARER_M: f64 = MIN_REACH_M - LARGEST_HALF_DIAGONAL_M;
 
 impl TableMap {
     pub fn new(workcell: &Workcell) -> Self {
@@ -86,7 +95,8 @@ impl TableMap {
             contacts: Vec::new(),
             objects: Vec::new(),
             unexplained_evidence: 0,
-            swept_floor_m: 0.0,
+            swept_floor_m: vec![f64::INFINITY; nx * ny],
+            silent_under_m: vec![f64::INFINITY; nx * ny],
         }
     }
 
@@ -231,15 +241,15 @@ impl TableMap {
         let q = Ur10e::stretched(pan_rad, raise_rad);
         for k in 0..self.pads.len() {
             let (footprint, [floor_m, _]) = pad_footprint(&self.arm, &self.pads[k], &q);
-            if footprint.overlaps(&OrientedRect::of_rect(&self.table)) {
-                self.swept_floor_m = self.swept_floor_m.max(floor_m);
+            for i in self.carve(&footprint, |cell| cell.swept_by_pads = true) {
+                self.swept_floor_m[i] = self.swept_floor_m[i].min(floor_m);
             }
-            self.carve(&footprint, |cell| cell.swept_by_pads = true);
         }
     }
 
     /// How high something may stand at `p` on the table as far as the map knows: nothing
-    /// where the probe's finger passed, nothing above the pads' floor where they swept;
+    /// where the probe's finger passed, nothing above the lowest floor of the pads that swept
+    /// or above the robot where it stood with its skin silent, nothing beside the base;
     /// `None` where the map knows nothing, or near an object it localized and did not place.
     pub fn known_top_at(&self, p: Point2<f64>) -> Option<f64> {
         let near_an_object = self
@@ -249,16 +259,29 @@ impl TableMap {
         if near_an_object || !self.table.contains(p) {
             return None;
         }
-        let ix = ((p.x - self.table.min.x) / CELL_M).floor() as usize;
-        let iy = ((p.y - self.table.min.y) / CELL_M).floor() as usize;
-        let cell = self.cells[iy.min(self.ny - 1) * self.nx + ix.min(self.nx - 1)];
-        if cell.probed {
-            Some(0.0)
-        } else if cell.swept_by_pads {
-            Some(self.swept_floor_m)
-        } else {
-            None
+        let i = self.index_of(p);
+        if self.cells[i].probed || p.coords.norm() < NOTHING_NEARER_M {
+            return Some(0.0);
         }
+        let swept = self.cells[i].swept_by_pads.then_some(self.swept_floor_m[i]);
+        let silent = Some(self.silent_under_m[i]).filter(|z| z.is_finite());
+        swept.into_iter().chain(silent).reduce(f64::min)
+    }
+
+    /// The robot stands with its underside at `points` and its skin silent: under each, nothing
+    /// reaches higher.
+    pub fn note_silent_skin(&mut self, points: &[Point3<f64>]) {
+        for p in points.iter().filter(|p| self.table.contains(p.xy())) {
+            let i = self.index_of(p.xy());
+            self.silent_under_m[i] = self.silent_under_m[i].min(p.z);
+        }
+    }
+
+    /// The cell holding `p`, a point on the table.
+    fn index_of(&self, p: Point2<f64>) -> usize {
+        let ix = (((p.x - self.table.min.x) / CELL_M).floor() as usize).min(self.nx - 1);
+        let iy = (((p.y - self.table.min.y) / CELL_M).floor() as usize).min(self.ny - 1);
+        iy * self.nx + ix
     }
 
     /// Marks every cell inside `rect`; which cells those were.
@@ -388,5 +411,43 @@ mod tests {
         assert_eq!(map.objects[0].state, ObjectState::LeftBehind);
         assert!(map.needs_another_look(0.10));
         assert!(TableMap::from_events(&workcell, &[Event::NothingFound]).needs_another_look(0.10));
+    }
+
+    #[test]
+    fn the_known_top_is_nothing_where_the_probe_passed_the_pads_floor_where_they_swept() {
+        let workcell = Workcell::default();
+        let pan = Event::Pan {
+            from_rad: 35f64.to_radians(),
+            to_rad: 145f64.to_radians(),
+            touched: false,
+            raise_rad: 0.0,
+        };
+        let estimate = Event::CentreEstimate {
+            p1: Point2::new(0.2, 0.6),
+            v1: -Vector2::y(),
+            p2: Point2::new(0.2, 0.6),
+            v2: Vector2::x(),
+            centre: Point2::new(0.2, 0.55),
+            grasp_height_m: 0.1,
+        };
+        let events = [pan, sweep_to(0.4, Some(0.7)), estimate];
+        let map = TableMap::from_events(&workcell, &events);
+        // The forearm's pads swept 10-11 cm over the table.
+        let floor = map.known_top_at(Point2::new(-0.3, 0.5)).unwrap();
+        assert!((0.09..0.12).contains(&floor), "{floor}");
+        assert_eq!(map.known_top_at(Point2::new(0.0, 0.65)), Some(0.0));
+        // Behind the base nothing was swept; beside the base's axis nothing stands.
+        assert_eq!(map.known_top_at(Point2::new(0.3, -0.1)), None);
+        assert_eq!(map.known_top_at(Point2::new(0.0, -0.1)), Some(0.0));
+        // Under the robot standing with its skin silent, nothing reaches above it.
+        let mut stood = map.clone();
+        stood.note_silent_skin(&[Point3::new(0.3, -0.1, 0.2)]);
+        assert_eq!(stood.known_top_at(Point2::new(0.3, -0.1)), Some(0.2));
+        // Near an object localized and still there, nothing is known; once placed, the ground
+        // is what the pads saw.
+        assert_eq!(map.known_top_at(Point2::new(0.25, 0.55)), None);
+        let placed = TableMap::from_events(&workcell, events.iter().chain([&Event::Released]));
+        let swept = placed.known_top_at(Point2::new(0.25, 0.55)).unwrap();
+        assert!((0.09..0.12).contains(&swept), "{swept}");
     }
 }

@@ -369,10 +369,8 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
     /// Moves to a raised scan pose, handling any object the arm meets on the way.
     fn reach_scan_pose(&mut self, raised: Joints) -> Step<()> {
         let travel = self.session.config.motion.travel;
-        if !self.way_is_known_clear(raised, travel) {
-            self.session.go_home()?;
-        }
         for _ in 0..self.scan.max_touches_per_move {
+            self.leave_for(raised, travel)?;
             let moved = self
                 .session
                 .robot
@@ -384,23 +382,47 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
                 self.search_and_clear(touch)?;
             }
         }
+        self.leave_for(raised, travel)?;
         self.session
             .robot
             .move_joints(raised, travel, StopWhen::NEVER)?;
         Ok(())
     }
 
+    /// To the home pose first, unless the way from here to `target` needs no detour
+    /// (`way_is_known_clear`): wherever the arm stands, a search or a stop may have left it.
+    fn leave_for(&mut self, target: Joints, settings: JointMoveSettings) -> Step<()> {
+        if !self.way_is_known_clear(target, settings) {
+            self.session.go_home()?;
+        }
+        Ok(())
+    }
+
     /// Whether the joint move from where the arm is to `target` needs no detour under
     /// `scan.way_back`: always by way of the home pose (the handling of an object ended
-    /// there), from a scan pose or the home pose itself, or else where the map knows the way
-    /// clear (`Session::clear_over_known_ground`).
+    /// there), from a scan pose or the home pose itself, or else where the move passes no
+    /// deeper under what the map allows than the way by the home pose would
+    /// (`Session::depth_under_known_ground_m`).
     fn way_is_known_clear(&self, target: Joints, settings: JointMoveSettings) -> bool {
         let from = self.session.robot.joints();
         if self.scan.way_back == WayBack::ViaHome || is_scan_pose(&from) || from == Ur10e::HOME {
             return true;
         }
-        Trajectory::joint_move(self.session.robot.arm(), from, target, settings)
-            .is_ok_and(|path| self.session.clear_over_known_ground(&path))
+        let arm = self.session.robot.arm();
+        let path = |a, b| Trajectory::joint_move(arm, a, b, settings).ok();
+        let depth = |paths: Option<Vec<Trajectory>>| {
+            paths.and_then(|paths| self.session.depth_under_known_ground_m(&paths))
+        };
+        let direct = depth(path(from, target).map(|p| vec![p]));
+        let via_home = depth(
+            path(from, Ur10e::HOME)
+                .zip(path(Ur10e::HOME, target))
+                .map(|(a, b)| vec![a, b]),
+        );
+        match (direct, via_home) {
+            (Some(direct), Some(via_home)) => direct <= via_home,
+            (direct, _) => direct.is_some(),
+        }
     }
 
     /// The touch a detection means: the strongest pad, its footprint and height. Read before

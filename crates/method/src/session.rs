@@ -219,38 +219,43 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         })
     }
 
-    /// Whether `path` is clear of the fixed workcell and keeps every part of the robot over
-    /// the table above what the map says may stand there (`TableMap::known_top_at`), and above
-    /// the travel route's clear height where it knows nothing. Without that route, never.
-    pub fn clear_over_known_ground(&self, path: &Trajectory) -> bool {
+    /// How far below what the map allows over the table any part of the robot passes along
+    /// `paths`, one after the other (0 where they keep above it): the map's known top
+    /// (`TableMap::known_top_at`, with what the silent skin says of the ground under the robot
+    /// now), the travel route's clear height where it knows nothing. `None` for a path that
+    /// meets the fixed workcell, and without that route.
+    pub fn depth_under_known_ground_m(&self, paths: &[Trajectory]) -> Option<f64> {
         let TravelRoute::AboveObjects { clear_height_m, .. } = self.config.motion.travel_route
         else {
-            return false;
+            return None;
         };
         let (workcell, opening_m) = (self.robot.workcell(), self.robot.gripper().width_m / 2.0);
-        let steps = (path.duration() / CLEARANCE_CHECK_STEP_S).ceil() as usize;
-        let clear_at = |t: f64| {
-            let frames = workcell.arm.link_frames(&path.joints_at(t));
-            underside_over_table(workcell, &frames, opening_m)
+        let underside =
+            |q: &Joints| underside_over_table(workcell, &workcell.arm.link_frames(q), opening_m);
+        // Where the robot stands now, nothing presses its silent skin.
+        let mut map = self.map.clone();
+        if self.robot.skin().touched_pads().is_empty() {
+            map.note_silent_skin(&underside(&self.robot.joints()));
+        }
+        // A pad that comes that much lower than the known top at worst fires on what stands
+        // there, and stops the move.
+        let firing_m = workcell.skin.touch_threshold / workcell.skin.gain_per_m;
+        let depth_at = |q: &Joints| {
+            underside(q)
                 .iter()
-                .all(|p| {
-                    let ok = p.z > self.map.known_top_at(p.xy()).unwrap_or(clear_height_m);
-                    if !ok && std::env::var("KDBG").is_ok() {
-                        eprintln!(
-                            "t={t:.2}/{:.2} fails at {:.3},{:.3},{:.3} known {:?}",
-                            path.duration(),
-                            p.x,
-                            p.y,
-                            p.z,
-                            self.map.known_top_at(p.xy())
-                        );
-                    }
-                    ok
-                })
+                .map(|p| map.known_top_at(p.xy()).unwrap_or(clear_height_m) - firing_m - p.z)
+                .fold(0.0, f64::max)
         };
-        self.check_clearance(path).is_ok()
-            && (0..=steps)
-                .all(|k| clear_at((k as f64 * CLEARANCE_CHECK_STEP_S).min(path.duration())))
+        let mut deepest_m: f64 = 0.0;
+        for path in paths {
+            self.check_clearance(path).ok()?;
+            let steps = (path.duration() / CLEARANCE_CHECK_STEP_S).ceil() as usize;
+            for k in 0..=steps {
+                let t = (k as f64 * CLEARANCE_CHECK_STEP_S).min(path.duration());
+                deepest_m = deepest_m.max(depth_at(&path.joints_at(t)));
+            }
+        }
+        Some(deepest_m)
     }
 
     /// An error for a planned motion that would meet the fixed workcell somewhere along it.
@@ -406,5 +411,69 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// `stop` with the force mean this run chose.
     pub fn force_stop(&self, stop: StopWhen) -> StopWhen {
         with_force_mean(stop, self.rest_noise)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use blindgrasp_hardware::fake::FakeRobot;
+    use blindgrasp_model::gripper::lateral;
+    use blindgrasp_model::workcell::Workcell;
+
+    use super::*;
+    use crate::presets::Method;
+
+    #[test]
+    fn the_way_from_the_basket_to_the_pan_passes_low_only_over_ground_the_map_knows() {
+        let config = Method::named("map").unwrap().config;
+        let mut robot = FakeRobot::new(Workcell::default(), vec![], 600.0);
+        let mut observer = ();
+        let mut session = Session::new(&mut robot, &config, &mut observer);
+        let drop = session
+            .reach(config.grasp.drop_point, lateral(Vector2::x()))
+            .unwrap();
+        session
+            .robot
+            .move_joints(drop, config.motion.travel, StopWhen::NEVER)
+            .unwrap();
+        let raised = Ur10e::stretched(1.2, config.scan.as_ref().unwrap().raise_rad);
+        let way = Trajectory::joint_move(session.robot.arm(), drop, raised, config.motion.travel)
+            .unwrap();
+        let depth = |session: &Session<'_, FakeRobot, ()>| {
+            session
+                .depth_under_known_ground_m(std::slice::from_ref(&way))
+                .unwrap()
+        };
+        // Nothing known: the raised arm's upper half is lower over the table than the tallest
+        // object.
+        let unknown = depth(&session);
+        assert!(unknown > 0.10, "{unknown}");
+        session.emit(Event::Pan {
+            from_rad: config.scan.as_ref().unwrap().pan_start_rad,
+            to_rad: config.scan.as_ref().unwrap().pan_end_rad,
+            touched: false,
+            raise_rad: 0.0,
+        });
+        // Over ground the pan swept, only the shoulder's pad dips a few centimetres under its
+        // floor beside the base.
+        let over_swept_ground = depth(&session);
+        assert!(over_swept_ground < 0.05, "{over_swept_ground}");
+        // An object left behind where the arm passes lowest, its upper arm 21 cm up beside
+        // the base.
+        let beside_the_base = Point2::new(-0.12, 0.25);
+        session.emit(Event::CentreEstimate {
+            p1: beside_the_base,
+            v1: -Vector2::y(),
+            p2: beside_the_base,
+            v2: Vector2::x(),
+            centre: beside_the_base,
+            grasp_height_m: 0.1,
+        });
+        session.emit(Event::GaveUp);
+        assert!(
+            depth(&session) > over_swept_ground + 0.04,
+            "{}",
+            depth(&session)
+        );
     }
 }

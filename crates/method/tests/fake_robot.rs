@@ -852,3 +852,39 @@ fn a_lowered_release_lets_go_with_the_base_over_the_rim_at_the_objects_spot() {
     let opened_off_m = (opened_at - tuned.config.grasp.drop_point).norm();
     assert!(opened_off_m < 1e-6, "{opened_at}");
 }
+
+#[test]
+fn the_map_goes_back_from_the_basket_to_the_pan_in_one_move_where_it_knows_the_way() {
+    use blindgrasp_hardware::fake::FakeMotion;
+    use blindgrasp_method::config::WayBack;
+    use blindgrasp_model::ur10e::Ur10e;
+    // The joint moves from the object's release up to the first that ends on the stretched
+    // arm of a scan pose.
+    let way_back = |way_back: WayBack| {
+        let mut map = Method::named("map").unwrap();
+        map.config.scan.as_mut().unwrap().way_back = way_back;
+        let (robot, events, _) = run(&map, vec![can(0.0, 0.6, 0.035)]);
+        assert!(events.contains(&Event::Released), "the can is placed");
+        let released = robot
+            .log
+            .iter()
+            .rposition(|m| matches!(m, FakeMotion::Gripper { closed: false, .. }))
+            .unwrap();
+        let targets = robot.log[released + 1..].iter().filter_map(|m| match m {
+            FakeMotion::Joints { to, .. } => Some(*to),
+            _ => None,
+        });
+        let mut moves = Vec::new();
+        for to in targets {
+            moves.push(to);
+            if to == Ur10e::stretched(to[0], -to[1]) {
+                break;
+            }
+        }
+        moves
+    };
+    assert_eq!(way_back(WayBack::DirectOverKnownGround).len(), 1);
+    let via_home = way_back(WayBack::ViaHome);
+    assert_eq!(via_home.len(), 2);
+    assert_eq!(via_home[0], Ur10e::HOME);
+}

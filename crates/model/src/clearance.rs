@@ -2,10 +2,10 @@
 //! table and the basket. Pure geometry, so the simulator's protective stop and the method's
 //! planning ask the same question.
 
-use nalgebra::{Point2, Point3, Vector3};
+use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
-use crate::geometry::{Cell, LinkCapsule, lowest_arm_point};
+use crate::geometry::{Cell, lowest_arm_point};
 use crate::trajectory::Trajectory;
 use crate::ur10e::{Link, LinkFrames};
 use crate::workcell::Workcell;
@@ -214,22 +214,18 @@ pub fn lowest_gripper_over_table_along(
         .reduce(f64::min)
 }
 
-/// The robot's underside over the table at `frames`: each arm capsule's lowest point every
-/// radius along its axis, and each gripper box's lowest corner, where they stand over the
-/// table. What a free move passing low would strike an object with — but for the shoulder's
-/// housing: on the lift axis, it only turns with the pan, the same whichever way the arm goes.
+/// The robot's underside over the table at `frames`: a grid on every face of each skin pad
+/// (the pads stand out of the arm by their air cushion, and meet an object first), each arm
+/// capsule's lowest point every radius along its axis, and each gripper box's lowest corner,
+/// where they stand over the table: what a free move passing low would strike an object with.
 pub fn underside_over_table(
     workcell: &Workcell,
     frames: &LinkFrames,
     finger_opening_m: f64,
 ) -> Vec<Point3<f64>> {
-    let on_lift_axis = |c: &&LinkCapsule| {
-        c.link == Link::UpperArm && c.a.xy() == Point2::origin() && c.b.xy() == Point2::origin()
-    };
     let mut points: Vec<Point3<f64>> = workcell
         .capsules
         .iter()
-        .filter(|c| !on_lift_axis(c))
         .flat_map(|capsule| {
             let pose = frames.pose(capsule.link);
             let (a, b) = (pose * capsule.a, pose * capsule.b);
@@ -241,6 +237,15 @@ pub fn underside_over_table(
         })
         .collect();
     points.extend(gripper_lowest_points(workcell, frames, finger_opening_m));
+    for pad in &workcell.pads {
+        let pose = frames.pose(pad.link);
+        let centre = pad.centre().coords;
+        points.extend(
+            box_surface_points(&pad.half_extents())
+                .into_iter()
+                .map(|p| pose * Point3::from(centre + p)),
+        );
+    }
     points.retain(|p| workcell.cell.table.contains(p.xy()));
     points
 }
