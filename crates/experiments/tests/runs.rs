@@ -48,10 +48,14 @@ fn map_with_constant_pan() -> Method {
 }
 
 /// `map` letting go lowered into the basket (`grasp.release`, not its default yet: BENCHMARKS.md,
-/// "Letting go lower"), at spots `spot_spacing_m` apart, passing touches off the table.
+/// "Letting go lower"), at spots `spot_spacing_m` apart, passing touches off the table; back to
+/// the pan by way of the home pose and its span check from the line's start, as when the run
+/// its test pins showed the mechanism.
 fn map_lowered(spot_spacing_m: f64) -> Method {
-    use blindgrasp_method::config::{OffTableTouches, Release};
+    use blindgrasp_method::config::{OffTableTouches, Release, SpanCheckStart, WayBack};
     let mut map = Method::named("map").unwrap();
+    map.config.scan.as_mut().unwrap().way_back = WayBack::ViaHome;
+    map.config.localization.span_check_start = SpanCheckStart::LineStart;
     map.config.grasp.release = Release::Lowered {
         above_rim_m: 0.02,
         spot_spacing_m,
@@ -572,7 +576,7 @@ fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
 
 #[test]
 fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
-    use blindgrasp_method::config::{FreeMoveWatch, TravelRoute};
+    use blindgrasp_method::config::{FreeMoveWatch, TravelRoute, WayBack};
     // A Windex bottle at one of the position protocol's places, (−0.26, 0.50): from the end
     // of the orthogonal sweep to the grasp's start 20 cm along +x the tool turns from pointing
     // down to pointing along −x, and the joints' straight line swings the fingers down through
@@ -580,9 +584,11 @@ fn a_move_that_turns_the_tool_goes_above_the_objects_instead_of_through_them() {
     let scene = campaign_scene(13074580196699416886, "windex_bottle", [-0.26, 0.50, 0.0]);
     placed_without_a_force_limit_stop(&run_method(&scene, &map_with_constant_pan()));
 
-    // Direct, the watched travel stops on the bottle's head, too late for the bottle.
+    // Direct, the watched travel stops on the bottle's head, too late for the bottle (the way
+    // back over known ground needs the route's clear height: home it goes).
     let mut direct = map_with_constant_pan();
     direct.config.motion.travel_route = TravelRoute::Direct;
+    direct.config.scan.as_mut().unwrap().way_back = WayBack::ViaHome;
     let stopped = run_method(&scene, &direct);
     assert_ne!(stopped.objects[0].outcome, Outcome::Placed);
     assert_eq!(stopped.force_limit_stops, 0);

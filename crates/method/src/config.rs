@@ -72,16 +72,28 @@ pub struct ScanConfig {
 
 /// The way from where an object's handling left the arm (over the basket, or the probe at the
 /// travel height) back to the stretched arm of the scan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WayBack {
     /// By way of the home pose, folded above the table (the paper is silent).
     #[default]
     ViaHome,
-    /// Ours: one joint move where no part of the robot passes over the table lower than the
-    /// map allows (`TableMap::known_top_at`; `motion.travel_route`'s clear height where it
-    /// knows nothing); by way of the home pose otherwise.
-    DirectOverKnownGround,
+    /// Ours: one joint move where no part of the robot (its pads first) passes deeper under
+    /// what the map allows over the table (`KnownGround`) than on the way by the home pose
+    /// (`Session::depth_under_known_ground_m`; `motion.travel_route`'s clear height where the
+    /// map knows nothing); by way of the home pose otherwise. Judged again from wherever a
+    /// touch on the way, and its search, left the arm.
+    DirectOverKnownGround(KnownGround),
+}
+
+/// What the map is taken to know of the ground a way passes over (`TableMap::known_top_at`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KnownGround {
+    /// Within this of an object localized and still on the table, nothing is known.
+    pub object_reach_m: f64,
+    /// Within this of the base's axis nothing stands.
+    pub nothing_nearer_m: f64,
 }
 
 /// A pad's touch whose area to search lies wholly off the table.

@@ -7,12 +7,12 @@
 use nalgebra::{Point2, Point3};
 
 use blindgrasp_model::geometry::Rect;
-use blindgrasp_model::scene::MIN_REACH_M;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::algorithm1::Blocked;
+use crate::config::KnownGround;
 use crate::events::Event;
 use crate::geometry::{OrientedRect, pad_footprint};
 
@@ -70,15 +70,6 @@ pub struct TableMap {
     /// (`note_silent_skin`): nothing there reaches above it.
     silent_under_m: Vec<f64>,
 }
-
-/// The largest object's half diagonal (the wood block's, rounded up).
-const LARGEST_HALF_DIAGONAL_M: f64 = 0.07;
-/// A localized object is this near its centre estimate: its half diagonal plus the estimate's
-/// error.
-const OBJECT_REACH_M: f64 = LARGEST_HALF_DIAGONAL_M + 0.03;
-/// Nearer the base's axis than this nothing stands: a scene puts no object's centre nearer
-/// than the grasps reach, and the base and the shoulder turn there.
-const NOTHING_NEARER_M: f64 = MIN_REACH_M - LARGEST_HALF_DIAGONAL_M;
 
 impl TableMap {
     pub fn new(workcell: &Workcell) -> Self {
@@ -250,17 +241,17 @@ impl TableMap {
     /// How high something may stand at `p` on the table as far as the map knows: nothing
     /// where the probe's finger passed, nothing above the lowest floor of the pads that swept
     /// or above the robot where it stood with its skin silent, nothing beside the base;
-    /// `None` where the map knows nothing, or near an object it localized and did not place.
-    pub fn known_top_at(&self, p: Point2<f64>) -> Option<f64> {
-        let near_an_object = self
-            .objects
-            .iter()
-            .any(|o| o.state != ObjectState::Placed && (o.centre - p).norm() <= OBJECT_REACH_M);
+    /// `None` where the map knows nothing, or near an object it localized and did not place
+    /// (both as `known` says).
+    pub fn known_top_at(&self, p: Point2<f64>, known: &KnownGround) -> Option<f64> {
+        let near_an_object = self.objects.iter().any(|o| {
+            o.state != ObjectState::Placed && (o.centre - p).norm() <= known.object_reach_m
+        });
         if near_an_object || !self.table.contains(p) {
             return None;
         }
         let i = self.index_of(p);
-        if self.cells[i].probed || p.coords.norm() < NOTHING_NEARER_M {
+        if self.cells[i].probed || p.coords.norm() < known.nothing_nearer_m {
             return Some(0.0);
         }
         let swept = self.cells[i].swept_by_pads.then_some(self.swept_floor_m[i]);
@@ -432,22 +423,31 @@ mod tests {
         };
         let events = [pan, sweep_to(0.4, Some(0.7)), estimate];
         let map = TableMap::from_events(&workcell, &events);
+        let known = KnownGround {
+            object_reach_m: 0.10,
+            nothing_nearer_m: 0.18,
+        };
         // The forearm's pads swept 10-11 cm over the table.
-        let floor = map.known_top_at(Point2::new(-0.3, 0.5)).unwrap();
+        let floor = map.known_top_at(Point2::new(-0.3, 0.5), &known).unwrap();
         assert!((0.09..0.12).contains(&floor), "{floor}");
-        assert_eq!(map.known_top_at(Point2::new(0.0, 0.65)), Some(0.0));
+        assert_eq!(map.known_top_at(Point2::new(0.0, 0.65), &known), Some(0.0));
         // Behind the base nothing was swept; beside the base's axis nothing stands.
-        assert_eq!(map.known_top_at(Point2::new(0.3, -0.1)), None);
-        assert_eq!(map.known_top_at(Point2::new(0.0, -0.1)), Some(0.0));
+        assert_eq!(map.known_top_at(Point2::new(0.3, -0.1), &known), None);
+        assert_eq!(map.known_top_at(Point2::new(0.0, -0.1), &known), Some(0.0));
         // Under the robot standing with its skin silent, nothing reaches above it.
         let mut stood = map.clone();
         stood.note_silent_skin(&[Point3::new(0.3, -0.1, 0.2)]);
-        assert_eq!(stood.known_top_at(Point2::new(0.3, -0.1)), Some(0.2));
+        assert_eq!(
+            stood.known_top_at(Point2::new(0.3, -0.1), &known),
+            Some(0.2)
+        );
         // Near an object localized and still there, nothing is known; once placed, the ground
         // is what the pads saw.
-        assert_eq!(map.known_top_at(Point2::new(0.25, 0.55)), None);
+        assert_eq!(map.known_top_at(Point2::new(0.25, 0.55), &known), None);
         let placed = TableMap::from_events(&workcell, events.iter().chain([&Event::Released]));
-        let swept = placed.known_top_at(Point2::new(0.25, 0.55)).unwrap();
+        let swept = placed
+            .known_top_at(Point2::new(0.25, 0.55), &known)
+            .unwrap();
         assert!((0.09..0.12).contains(&swept), "{swept}");
     }
 }

@@ -9,12 +9,13 @@ use serde::Serialize;
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 use blindgrasp_model::params::{as_table, fingerprint, overlay, refuse_non_finite};
+use blindgrasp_model::scene::MIN_REACH_M;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
-    LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OffTableTouches,
+    KnownGround, LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OffTableTouches,
     OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact,
     ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
     WithoutSecondContact,
@@ -163,9 +164,16 @@ pub fn map() -> MethodConfig {
                 },
             },
             // Departure: from the basket back to the pan by way of the home pose took two
-            // joint moves (8.4 s of the one-object table's 90 s); the one between them passes
-            // over ground the pan swept, high over what it did not (2.3 s).
-            way_back: WayBack::DirectOverKnownGround,
+            // joint moves (8.4 s of the one-object table's 92 s); the one between them (2.3 s)
+            // passes over ground the pan swept, where the home pose's way passes as low.
+            way_back: WayBack::DirectOverKnownGround(KnownGround {
+                // As `explained_within_m`: the largest object's half diagonal (7 cm) and the
+                // estimate's error.
+                object_reach_m: 0.10,
+                // No scene puts an object's centre nearer than 0.25 m (the grasps' least
+                // reach), and none reaches farther from it than the 7 cm half diagonal.
+                nothing_nearer_m: MIN_REACH_M - 0.07,
+            }),
             ..tuned_scan
         }),
         grasp: GraspConfig {
@@ -271,7 +279,7 @@ pub fn map() -> MethodConfig {
             // Departure: the span check swept from the line's start, 0.3 m before the area's
             // middle, though only a contact within the diameter of the first counts: started
             // the diameter and the clearance before the first contact, it is shorter by what
-            // the first line ran beyond that (the one-object table: from 5.4 s to 3.4 s).
+            // the first line ran beyond that (the one-object table: from 5.4 s to 3.3 s).
             span_check_start: SpanCheckStart::NearFirstContact,
             ..tuned.localization
         },
@@ -592,6 +600,22 @@ mod tests {
         assert!(
             map_error("[grasp.after_giving_up]\nlying_below_m = -0.1")
                 .starts_with("grasp.after_giving_up.lying_below_m: must be positive")
+        );
+        assert!(
+            map_error("[motion.travel_route]\nkind = \"direct\"")
+                .starts_with("scan.way_back: direct_over_known_ground needs motion.travel_route")
+        );
+        assert!(
+            map_error("[scan.way_back]\nnothing_nearer_m = 0.3")
+                .starts_with("scan.way_back.nothing_nearer_m: must be within 0..0.25")
+        );
+        assert!(
+            map_error("[localization.span_fit]\nkind = \"any_two\"")
+                .starts_with("localization.span_check_start: near_first_contact skips only")
+        );
+        assert!(
+            error("[localization]\nspan_check_start = \"near_first_contact\"")
+                .starts_with("localization.span_check_start: near_first_contact is read only by")
         );
         for message in [
             error("[grasp]\nforse_n = 3.0"),

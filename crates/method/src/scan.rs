@@ -405,13 +405,16 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
     /// (`Session::depth_under_known_ground_m`).
     fn way_is_known_clear(&self, target: Joints, settings: JointMoveSettings) -> bool {
         let from = self.session.robot.joints();
-        if self.scan.way_back == WayBack::ViaHome || is_scan_pose(&from) || from == Ur10e::HOME {
+        let WayBack::DirectOverKnownGround(known) = self.scan.way_back else {
+            return true;
+        };
+        if is_scan_pose(&from) || from == Ur10e::HOME {
             return true;
         }
         let arm = self.session.robot.arm();
         let path = |a, b| Trajectory::joint_move(arm, a, b, settings).ok();
         let depth = |paths: Option<Vec<Trajectory>>| {
-            paths.and_then(|paths| self.session.depth_under_known_ground_m(&paths))
+            paths.and_then(|paths| self.session.depth_under_known_ground_m(&paths, &known))
         };
         let direct = depth(path(from, target).map(|p| vec![p]));
         let via_home = depth(

@@ -17,7 +17,7 @@ use blindgrasp_model::trajectory::Trajectory;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::{Joints, Pose};
 
-use crate::config::{ForceFilter, FreeMoveWatch, MethodConfig, TravelRoute};
+use crate::config::{ForceFilter, FreeMoveWatch, KnownGround, MethodConfig, TravelRoute};
 use crate::events::{Event, FreeMove, Observer, TimedEvent};
 use crate::force_filter::{RestNoise, weighing_window, with_force_mean};
 use crate::free_moves;
@@ -224,7 +224,11 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
     /// (`TableMap::known_top_at`, with what the silent skin says of the ground under the robot
     /// now), the travel route's clear height where it knows nothing. `None` for a path that
     /// meets the fixed workcell, and without that route.
-    pub fn depth_under_known_ground_m(&self, paths: &[Trajectory]) -> Option<f64> {
+    pub fn depth_under_known_ground_m(
+        &self,
+        paths: &[Trajectory],
+        known: &KnownGround,
+    ) -> Option<f64> {
         let TravelRoute::AboveObjects { clear_height_m, .. } = self.config.motion.travel_route
         else {
             return None;
@@ -243,7 +247,7 @@ impl<'a, R: Robot, O: Observer<R>> Session<'a, R, O> {
         let depth_at = |q: &Joints| {
             underside(q)
                 .iter()
-                .map(|p| map.known_top_at(p.xy()).unwrap_or(clear_height_m) - firing_m - p.z)
+                .map(|p| map.known_top_at(p.xy(), known).unwrap_or(clear_height_m) - firing_m - p.z)
                 .fold(0.0, f64::max)
         };
         let mut deepest_m: f64 = 0.0;
@@ -439,9 +443,14 @@ mod tests {
         let raised = Ur10e::stretched(1.2, config.scan.as_ref().unwrap().raise_rad);
         let way = Trajectory::joint_move(session.robot.arm(), drop, raised, config.motion.travel)
             .unwrap();
+        let crate::config::WayBack::DirectOverKnownGround(known) =
+            config.scan.as_ref().unwrap().way_back
+        else {
+            panic!("map goes back over known ground");
+        };
         let depth = |session: &Session<'_, FakeRobot, ()>| {
             session
-                .depth_under_known_ground_m(std::slice::from_ref(&way))
+                .depth_under_known_ground_m(std::slice::from_ref(&way), &known)
                 .unwrap()
         };
         // Nothing known: the raised arm's upper half is lower over the table than the tallest

@@ -8,7 +8,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::params::{short, within};
-use blindgrasp_model::scene::MAX_TIME_LIMIT_S;
+use blindgrasp_model::scene::{MAX_TIME_LIMIT_S, MIN_REACH_M};
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 use nalgebra::Point3;
@@ -353,15 +353,24 @@ fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigEr
 /// The way back over known ground needs a height to keep over ground the map does not know:
 /// the travel route's over the objects.
 fn check_known_ground_rules(config: &MethodConfig, scan: &ScanConfig) -> Result<(), ConfigError> {
-    let above_objects = matches!(config.motion.travel_route, TravelRoute::AboveObjects { .. });
-    if scan.way_back == WayBack::DirectOverKnownGround && !above_objects {
+    let WayBack::DirectOverKnownGround(known) = scan.way_back else {
+        return Ok(());
+    };
+    if !matches!(config.motion.travel_route, TravelRoute::AboveObjects { .. }) {
         return Err(ConfigError::new(
             "scan.way_back",
             "direct_over_known_ground needs motion.travel_route = above_objects: its clear \
              height is kept where the map knows nothing",
         ));
     }
-    Ok(())
+    positive("scan.way_back.object_reach_m", known.object_reach_m)?;
+    within(
+        "scan.way_back.nothing_nearer_m",
+        known.nothing_nearer_m,
+        0.0,
+        MIN_REACH_M,
+        "no object's centre is nearer the base's axis than the scene's least reach",
+    )
 }
 
 fn check_scan_pattern(scan: &ScanConfig, bounds: &CellBounds) -> Result<(), ConfigError> {

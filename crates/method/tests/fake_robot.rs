@@ -883,7 +883,9 @@ fn the_map_goes_back_from_the_basket_to_the_pan_in_one_move_where_it_knows_the_w
         }
         moves
     };
-    assert_eq!(way_back(WayBack::DirectOverKnownGround).len(), 1);
+    let map_s = Method::named("map").unwrap().config.scan.unwrap().way_back;
+    assert!(matches!(map_s, WayBack::DirectOverKnownGround(_)));
+    assert_eq!(way_back(map_s).len(), 1);
     let via_home = way_back(WayBack::ViaHome);
     assert_eq!(via_home.len(), 2);
     assert_eq!(via_home[0], Ur10e::HOME);
