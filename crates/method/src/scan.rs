@@ -398,10 +398,10 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
         Ok(())
     }
 
-    /// Whether the joint move from where the arm is to `target` needs no detour under
-    /// `scan.way_back`: always by way of the home pose (the handling of an object ended
-    /// there), from a scan pose or the home pose itself, or else where the move passes no
-    /// deeper under what the map allows than the way by the home pose would
+    /// Whether the joint move from where the arm is to `target` needs no detour by the home
+    /// pose: under `via_home` none (every handling of an object ends there already); from a
+    /// scan pose or the home pose itself none; otherwise where the move passes no deeper under
+    /// what the map allows than the way by the home pose would
     /// (`Session::depth_under_known_ground_m`).
     fn way_is_known_clear(&self, target: Joints, settings: JointMoveSettings) -> bool {
         let from = self.session.robot.joints();
