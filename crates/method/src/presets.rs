@@ -164,8 +164,8 @@ pub fn map() -> MethodConfig {
                 },
             },
             // Departure: from the basket back to the pan by way of the home pose took two
-            // joint moves (8.4 s of the one-object table's 92 s); the one between them (2.3 s)
-            // passes over ground the pan swept, where the home pose's way passes as low.
+            // joint moves (8.4 s of the one-object table's 92 s); one joint move takes 2.3 s,
+            // taken where it passes no deeper under what the map allows than the way home.
             way_back: WayBack::DirectOverKnownGround(KnownGround {
                 // As `explained_within_m`: the largest object's half diagonal (7 cm) and the
                 // estimate's error.
