@@ -270,17 +270,14 @@ impl TableMap {
 
     /// The cell holding `p`, a point on the table.
     fn index_of(&self, p: Point2<f64>) -> usize {
-        let ix = (((p.x - self.table.min.x) / CELL_M).floor() as usize).min(self.nx - 1);
-        let iy = (((p.y - self.table.min.y) / CELL_M).floor() as usize).min(self.ny - 1);
-        iy * self.nx + ix
+        let (table, (nx, ny)) = (self.table, (self.nx, self.ny));
+        axis_cell(p.y, table.min.y, ny) * nx + axis_cell(p.x, table.min.x, nx)
     }
 
     /// Marks every cell inside `rect`; which cells those were.
     fn carve(&mut self, rect: &OrientedRect, mark: impl Fn(&mut CellKnowledge)) -> Vec<usize> {
         let corners = rect.corners();
-        let index = |v: f64, min: f64, n: usize| {
-            ((v - min) / CELL_M).floor().clamp(0.0, n as f64 - 1.0) as usize
-        };
+        let index = axis_cell;
         let lo_x = corners.iter().map(|c| c.x).fold(f64::INFINITY, f64::min);
         let hi_x = corners
             .iter()
@@ -311,6 +308,12 @@ impl TableMap {
         }
         marked
     }
+}
+
+/// The grid's column (or row) of `v` along an axis starting at `min` with `n` cells, the
+/// nearest one for a value off the grid.
+fn axis_cell(v: f64, min: f64, n: usize) -> usize {
+    ((v - min) / CELL_M).floor().clamp(0.0, n as f64 - 1.0) as usize
 }
 
 #[cfg(test)]

@@ -416,16 +416,18 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
         let depth = |paths: Option<Vec<Trajectory>>| {
             paths.and_then(|paths| self.session.depth_under_known_ground_m(&paths, &known))
         };
-        let direct = depth(path(from, target).map(|p| vec![p]));
-        let via_home = depth(
-            path(from, Ur10e::HOME)
-                .zip(path(Ur10e::HOME, target))
-                .map(|(a, b)| vec![a, b]),
-        );
-        match (direct, via_home) {
-            (Some(direct), Some(via_home)) => direct <= via_home,
-            (direct, _) => direct.is_some(),
-        }
+        let Some(direct) = depth(path(from, target).map(|p| vec![p])) else {
+            return false;
+        };
+        // Clear of what the map allows, no way is better; else the way home decides.
+        let via_home = || {
+            depth(
+                path(from, Ur10e::HOME)
+                    .zip(path(Ur10e::HOME, target))
+                    .map(|(a, b)| vec![a, b]),
+            )
+        };
+        direct == 0.0 || via_home().is_none_or(|via_home| direct <= via_home)
     }
 
     /// The touch a detection means: the strongest pad, its footprint and height. Read before

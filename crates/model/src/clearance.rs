@@ -116,9 +116,7 @@ pub fn collision(
                 obstacle: Obstacle::SafetyPlane,
             });
         }
-        let samples = ((b - a).norm() / (capsule.radius_m / 4.0)).ceil().max(1.0) as usize;
-        for k in 0..=samples {
-            let p = a + (b - a) * (k as f64 / samples as f64);
+        for p in along_axis(a, b, capsule.radius_m / 4.0) {
             if let Some((obstacle, _)) = blocks
                 .iter()
                 .find(|(_, block)| block.distance_to(&p) < capsule.radius_m)
@@ -228,12 +226,8 @@ pub fn underside_over_table(
         .iter()
         .flat_map(|capsule| {
             let pose = frames.pose(capsule.link);
-            let (a, b) = (pose * capsule.a, pose * capsule.b);
-            let samples = ((b - a).norm() / capsule.radius_m).ceil().max(1.0) as usize;
-            (0..=samples).map(move |k| {
-                let p = a + (b - a) * (k as f64 / samples as f64);
-                Point3::new(p.x, p.y, p.z - capsule.radius_m)
-            })
+            along_axis(pose * capsule.a, pose * capsule.b, capsule.radius_m)
+                .map(|p| Point3::new(p.x, p.y, p.z - capsule.radius_m))
         })
         .collect();
     points.extend(gripper_lowest_points(workcell, frames, finger_opening_m));
@@ -248,6 +242,12 @@ pub fn underside_over_table(
     }
     points.retain(|p| workcell.cell.table.contains(p.xy()));
     points
+}
+
+/// Points from `a` to `b`, both included, at most `spacing_m` apart.
+fn along_axis(a: Point3<f64>, b: Point3<f64>, spacing_m: f64) -> impl Iterator<Item = Point3<f64>> {
+    let samples = ((b - a).norm() / spacing_m).ceil().max(1.0) as usize;
+    (0..=samples).map(move |k| a + (b - a) * (k as f64 / samples as f64))
 }
 
 /// Points on a box's surface about its centre: a 5 × 5 grid on each face.
