@@ -33,9 +33,20 @@ fn run_method(scene: &Scene, method: &Method) -> RunResult {
 /// `map` with its pan at one speed, as when the runs two tests pin showed their mechanisms
 /// (before `scan.pattern.speed_over_table` followed the table): on the same seed the arm then
 /// meets the objects at the same instants.
+/// `map` as it ran before it looked for lying objects: the stretched arm's pan and lateral
+/// grasps only, for the runs that showed a mechanism of that method.
+fn map_stretched() -> Method {
+    use blindgrasp_method::config::GraspFrom;
+    let mut map = Method::named("map").unwrap();
+    map.config.scan.as_mut().unwrap().lowest_dip_rad = 0.0;
+    map.config.grasp.from = GraspFrom::Side;
+    map
+}
+
+/// `map_stretched` panning at its pattern's speed all the way.
 fn map_with_constant_pan() -> Method {
     use blindgrasp_method::config::PanSpeed;
-    let mut map = Method::named("map").unwrap();
+    let mut map = map_stretched();
     let scan = map.config.scan.as_mut().unwrap();
     let ScanPattern::Pan {
         speed_over_table, ..
@@ -72,6 +83,15 @@ fn physical() -> Simulation {
 
 fn count(result: &RunResult, matches: impl Fn(&Event) -> bool) -> usize {
     result.timeline.iter().filter(|e| matches(&e.event)).count()
+}
+
+/// Where the fingers stopped at each grasp that closed, in order.
+fn widths_m(result: &RunResult) -> Vec<f64> {
+    let widths = result.timeline.iter().filter_map(|e| match e.event {
+        Event::GraspAttempt { width_m, .. } => Some(width_m),
+        _ => None,
+    });
+    widths.collect()
 }
 
 #[test]
@@ -558,10 +578,10 @@ fn a_finger_backed_off_past_a_bottles_head_rises_without_lifting_it() {
         "windex_bottle",
         [0.0025619117445841327, 0.6000492296776452, -91.8621643653275],
     );
-    placed_without_a_force_limit_stop(&run(&scene, "map"));
+    placed_without_a_force_limit_stop(&run_method(&scene, &map_stretched()));
 
     // Backed off 3 cm and risen blind, the finger lifts the head and tips the bottle over.
-    let mut near = Method::named("map").unwrap();
+    let mut near = map_stretched();
     near.config.localization.back_off_m = 0.03;
     near.config.localization.rise_after_contact = RiseAfterContact::Blind;
     let tipped = run_method(&scene, &near);
@@ -783,13 +803,6 @@ fn a_block_grasped_across_its_corner_is_grasped_again_turned_and_held_either_way
         "wood_block",
         [-0.0007546880287670538, 0.59972895978651, 89.03714620180105],
     );
-    let widths_m = |result: &RunResult| -> Vec<f64> {
-        let widths = result.timeline.iter().filter_map(|e| match e.event {
-            Event::GraspAttempt { width_m, .. } => Some(width_m),
-            _ => None,
-        });
-        widths.collect()
-    };
     let map = Method::named("map").unwrap();
     let turned = run_method(&scene, &map);
     let too_wide = count(&turned, |e| matches!(e, Event::GraspTooWide { .. }));
@@ -836,16 +849,53 @@ fn a_can_placed_lying_is_judged_where_its_middle_lies_and_not_as_knocked_over() 
         objects: vec![can],
         ..Scene::default()
     };
-    let result = run(&scene, "map");
+    let result = run_method(&scene, &map_stretched());
     let object = &result.objects[0];
     assert!(object.lying);
     assert_eq!(object.outcome, Outcome::LyingOnTable);
-    // It lay so from the start: nothing knocked it over; no pad met it (the pan passed over).
+    // It lay so from the start: nothing knocked it over; no pad met it (the stretched arm's
+    // pan passed over).
     let cause = object.problem.as_ref().map(|p| p.cause);
     assert_eq!(cause, Some(Cause::NeverTouched));
     // Its middle, not its base's end 12.5 cm along its axis.
     let off_m = (object.final_x - 0.0).hypot(object.final_y - 0.6);
     assert!(off_m < 0.01, "judged {off_m} m from where it lies");
+}
+
+#[test]
+fn a_lying_can_is_felt_by_the_dipped_arm_and_grasped_from_above_into_the_basket() {
+    // Lying across the table's middle, 30° off x: the probe's sweeps leave it where it lay
+    // (lying along y at (0, 0.6), it rolls 15 cm along −x under them).
+    let can = PlacedObject::at(
+        ObjectModel::ycb(ObjectKind::ChipsCan).expect("a YCB kind"),
+        0.1,
+        0.7,
+        30f64.to_radians(),
+    )
+    .lying();
+    let scene = Scene {
+        objects: vec![can],
+        ..Scene::default()
+    };
+    let result = run(&scene, "map");
+    let touched = count(&result, |e| matches!(e, Event::SkinTouch { .. }));
+    assert!(touched > 0, "the dipped arm's pads met it");
+    let from_above: Vec<f64> = result
+        .timeline
+        .iter()
+        .filter_map(|t| match t.event {
+            Event::GraspFromAbove { top_m, .. } => Some(top_m),
+            _ => None,
+        })
+        .collect();
+    // The probe landed on its side, 7.5 cm up (the can's diameter).
+    assert_eq!(from_above.len(), 1, "{from_above:?}");
+    assert!((from_above[0] - 0.075).abs() < 0.01, "{from_above:?}");
+    let object = &result.objects[0];
+    assert_eq!(object.outcome, Outcome::Placed, "{object:?}");
+    // The fingers that held it closed across it: about its 7.5 cm diameter.
+    let held_m = widths_m(&result).last().copied().unwrap();
+    assert!((held_m - 0.075).abs() < 0.01, "{held_m}");
 }
 
 /// A can beside the base, touched by a pad on the way to the first scan pose, that the probe

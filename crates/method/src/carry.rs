@@ -2,11 +2,11 @@
 //! II-D): `Carrier` drives it; where the lift ends is the pure function here, the weighing's
 //! rule is `force_filter`'s.
 
-use nalgebra::{Point3, Vector2, Vector3};
+use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
 use blindgrasp_model::geometry::Cell;
-use blindgrasp_model::gripper::lateral;
+use blindgrasp_model::gripper::{lateral, tool_down};
 
 use crate::config::{GraspConfig, HoldCheck, MotionConfig, Release};
 use crate::events::{Event, FreeMove, Observer, Phase};
@@ -48,6 +48,24 @@ pub fn release_point(
     }
 }
 
+/// How the fingers hold what they closed on: the tool horizontal (the lateral grasp) or
+/// pointing down (`GraspFrom::AboveWhenLow`). The carry keeps the tool so.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grip {
+    Lateral,
+    FromAbove,
+}
+
+impl Grip {
+    /// The tool's turn over the basket where the carry's line cannot be driven.
+    fn at_drop(self) -> UnitQuaternion<f64> {
+        match self {
+            Grip::Lateral => lateral(Vector2::x()),
+            Grip::FromAbove => tool_down(Vector2::y()),
+        }
+    }
+}
+
 /// Lifts, weighs and carries one grasped object.
 pub(crate) struct Carrier<'s, 'a, R: Robot, O: Observer<R>> {
     session: &'s mut Session<'a, R, O>,
@@ -60,11 +78,15 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
 
     /// Lifts what the fingers closed on and, if it holds, carries it over the basket and lets
     /// go; whether it held (if not, the gripper opened where the lift ended).
-    pub fn lift_and_place(&mut self, empty_forces: Option<Vec<Vector3<f64>>>) -> Step<bool> {
+    pub fn lift_and_place(
+        &mut self,
+        empty_forces: Option<Vec<Vector3<f64>>>,
+        grip: Grip,
+    ) -> Step<bool> {
         let grasp_height_m = self.session.tcp().z;
         let held = self.lift(empty_forces.as_deref())?;
         if held {
-            self.carry_and_release(grasp_height_m)?;
+            self.carry_and_release(grasp_height_m, grip)?;
         }
         Ok(held)
     }
@@ -115,12 +137,12 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
 
     /// The held object carried over the basket and let go where `grasp.release` says; the
     /// gripper ends at the drop point's height, straight above where it opened.
-    fn carry_and_release(&mut self, grasp_height_m: f64) -> Step<()> {
+    fn carry_and_release(&mut self, grasp_height_m: f64, grip: Grip) -> Step<()> {
         let session = &mut *self.session;
         let config = session.config;
         let drop_point = config.grasp.drop_point;
         session.free_move(FreeMove::Carry, |session, watch| {
-            carry_to(session, drop_point, watch)
+            carry_to(session, drop_point, grip, watch)
         })?;
         let cell = &session.robot.workcell().cell;
         let earlier = session
@@ -174,12 +196,13 @@ fn lower<R: Robot, O: Observer<R>>(
 fn carry_to<R: Robot, O: Observer<R>>(
     session: &mut Session<'_, R, O>,
     drop_point: Point3<f64>,
+    grip: Grip,
     stop: StopWhen,
 ) -> Step<MotionOutcome> {
     let motion = &session.config.motion;
     match session.robot.move_linear(drop_point, motion.carry, stop) {
         Err(e) if is_unreachable(&e) => {
-            let drop = session.reach(drop_point, lateral(Vector2::x()))?;
+            let drop = session.reach(drop_point, grip.at_drop())?;
             session.robot.move_joints(drop, motion.travel, stop)
         }
         carried => carried,

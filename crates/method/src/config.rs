@@ -8,6 +8,7 @@ use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
+use blindgrasp_model::ur10e::ScanArm;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::geometry::{GraspOffset, OrientedRect};
@@ -53,6 +54,11 @@ pub struct ScanConfig {
     /// Shoulder raise of the stretched arm between descents, and at the descent's bottom.
     pub raise_rad: f64,
     pub lowest_raise_rad: f64,
+    /// At the descent's bottom the upper arm dips this much more and the elbow bends back as
+    /// much (`ScanArm`): the forearm stays level, nearer the table (absent in older records:
+    /// 0, the arm stretched).
+    #[serde(default)]
+    pub lowest_dip_rad: f64,
     pub descent: JointMoveSettings,
     /// Touches met while getting back to a scan pose before it is reached without watching.
     pub max_touches_per_move: usize,
@@ -68,6 +74,21 @@ pub struct ScanConfig {
     /// records: by way of the home pose).
     #[serde(default)]
     pub way_back: WayBack,
+}
+
+impl ScanConfig {
+    /// The arm between descents and passes.
+    pub fn raised(&self) -> ScanArm {
+        ScanArm::stretched(self.raise_rad)
+    }
+
+    /// The arm at the descent's bottom, as it pans.
+    pub fn lowered(&self) -> ScanArm {
+        ScanArm {
+            raise_rad: self.lowest_raise_rad,
+            dip_rad: self.lowest_dip_rad,
+        }
+    }
 }
 
 /// The way from where an object's handling left the arm (over the basket, or the probe at the
@@ -501,6 +522,36 @@ pub enum AfterGivingUp {
     },
 }
 
+/// Which way the grasps come at an object.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GraspFrom {
+    /// The paper (II-D): from the side, the jaws parallel to the table.
+    #[default]
+    Side,
+    /// Ours: before the first grasp, the closed probe comes down on the estimate for the
+    /// object's top (as `AfterGivingUp::ProbeTop`'s does); an object whose top it finds under
+    /// `FromAbove::side_from_top_m` — lying, or too low for the lateral grasp — is grasped
+    /// from above.
+    AboveWhenLow(FromAbove),
+}
+
+/// The grasp from above: the tool pointing down over the estimate, the open fingers come
+/// down across it; where they land on the object (it is longer than the stroke that way),
+/// they rise and turn by `turn_step_rad`, up to half a turn; where they reach the grasp height,
+/// they close, and the lift is weighed and carried as a lateral one is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FromAbove {
+    /// A top under this is grasped from above.
+    pub side_from_top_m: f64,
+    /// The top probe, and the grasp's way down, keep the fingertips this far over the table.
+    pub fingertip_clearance_m: f64,
+    /// The fingers' upper ends this far over the top, so the gripper's body clears it.
+    pub body_clearance_m: f64,
+    pub turn_step_rad: f64,
+}
+
 /// Grasping with retries and placing in the basket (paper II-D).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -534,6 +585,9 @@ pub struct GraspConfig {
     /// What follows giving up on an object (absent in older records: moving on).
     #[serde(default)]
     pub after_giving_up: AfterGivingUp,
+    /// Which way the grasps come at an object (absent in older records: from the side).
+    #[serde(default)]
+    pub from: GraspFrom,
     /// Lift after a successful grasp (to the travel height at least); the held object is then
     /// carried in a straight line to `drop_point` and let go there (above the basket, tool
     /// horizontal along +x).

@@ -3,6 +3,7 @@
 use nalgebra::{Point2, Point3, Vector2};
 
 use blindgrasp_hardware::StopCause;
+use blindgrasp_model::ur10e::ScanArm;
 use serde::Serialize;
 
 use crate::algorithm1::{Blocked, SweepRole};
@@ -31,19 +32,21 @@ pub enum Event {
         samples: usize,
         window_samples: usize,
     },
-    /// One descent of the rough scan at a pan angle, down to the shoulder raise
-    /// `raise_rad` unless it touched.
+    /// One descent of the rough scan at a pan angle, down to the arm's shape `arm` unless it
+    /// touched.
     Descent {
         pan_rad: f64,
         touched: bool,
-        raise_rad: f64,
+        #[serde(flatten)]
+        arm: ScanArm,
     },
-    /// One pan of the arm stretched at `raise_rad`, from a pan angle to where it stopped.
+    /// One pan of the arm in the shape `arm`, from a pan angle to where it stopped.
     Pan {
         from_rad: f64,
         to_rad: f64,
         touched: bool,
-        raise_rad: f64,
+        #[serde(flatten)]
+        arm: ScanArm,
     },
     /// A pad fired; its footprint (inflated) is the area to search, its lowest and highest
     /// points at the detection how tall what it met can be.
@@ -88,6 +91,13 @@ pub enum Event {
         pose: GraspPose,
         width_m: f64,
         success: bool,
+    },
+    /// The closed probe found the object's top at `top_m` under `GraspFrom::AboveWhenLow`'s
+    /// height: the grasps come from above, the tool centre at `height_m`.
+    GraspFromAbove {
+        centre: Point2<f64>,
+        top_m: f64,
+        height_m: f64,
     },
     /// The grasp closed wider than a face, taken as across a corner: turned grasps follow.
     GraspTooWide {

@@ -7,7 +7,7 @@ use blindgrasp_model::Joints;
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::gripper::Rg6;
 use blindgrasp_model::skin::PadBox;
-use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::ur10e::{ScanArm, Ur10e};
 
 /// A rectangle on the table, oriented: `rear` is the unit direction away from the robot base
 /// along its length; "left" is `rear` turned 90° counter-clockwise (seen from above).
@@ -84,13 +84,13 @@ impl OrientedRect {
 /// forearm's end.
 const PAN_CLEAR_STEP_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
-/// The first pan from `from_rad` towards `to_rad` at which no pad of the arm stretched at
-/// `raise_rad` lies over `area`; `to_rad` if the arm is over it all the way.
+/// The first pan from `from_rad` towards `to_rad` at which no pad of the arm in the shape
+/// `shape` lies over `area`; `to_rad` if the arm is over it all the way.
 pub fn pan_clear_of(
     arm: &Ur10e,
     pads: &[PadBox],
     area: &OrientedRect,
-    raise_rad: f64,
+    shape: ScanArm,
     from_rad: f64,
     to_rad: f64,
 ) -> f64 {
@@ -99,7 +99,7 @@ pub fn pan_clear_of(
     (0..=steps)
         .map(pan_at)
         .find(|&pan| {
-            let q = Ur10e::stretched(pan, raise_rad);
+            let q = shape.at(pan);
             pads.iter()
                 .all(|pad| !pad_footprint(arm, pad, &q).0.overlaps(area))
         })
@@ -553,11 +553,25 @@ mod tests {
         };
         let from = 75f64.to_radians();
         assert!(over(from));
-        let clear = pan_clear_of(&arm, &pads, &area, 0.0, from, 145f64.to_radians());
+        let clear = pan_clear_of(
+            &arm,
+            &pads,
+            &area,
+            ScanArm::stretched(0.0),
+            from,
+            145f64.to_radians(),
+        );
         assert!(clear > from && !over(clear), "{}", clear.to_degrees());
         assert!(over(clear - PAN_CLEAR_STEP_RAD), "{}", clear.to_degrees());
         // The other way round the arm clears it on the other side.
-        let back = pan_clear_of(&arm, &pads, &area, 0.0, from, 35f64.to_radians());
+        let back = pan_clear_of(
+            &arm,
+            &pads,
+            &area,
+            ScanArm::stretched(0.0),
+            from,
+            35f64.to_radians(),
+        );
         assert!(back < from && !over(back));
     }
 

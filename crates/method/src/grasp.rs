@@ -11,10 +11,10 @@ use blindgrasp_model::gripper::{Rg6, lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 
 use crate::algorithm1::Localization;
-use crate::carry::Carrier;
+use crate::carry::{Carrier, Grip};
 use crate::config::{
-    AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, GraspConfig, GraspHeight,
-    HoldCheck, WideGrasp,
+    AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, FromAbove, GraspConfig, GraspFrom,
+    GraspHeight, HoldCheck, WideGrasp,
 };
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{GraspOffset, GraspPose, OrientedRect};
@@ -176,6 +176,27 @@ pub fn relocalization_area(centre: Point2<f64>, half_size_m: f64) -> OrientedRec
     }
 }
 
+/// The tool centre's height for a grasp from above on a top at `top_m`, with fingers
+/// reaching `finger_half_length_m` either side of it: the fingers' upper ends
+/// `body_clearance_m` over the top, and no lower than keeps the fingertips
+/// `fingertip_clearance_m` over the table.
+pub fn above_grasp_height_m(top_m: f64, finger_half_length_m: f64, above: &FromAbove) -> f64 {
+    let body_clear_m = top_m + above.body_clearance_m - finger_half_length_m;
+    let tips_clear_m = above.fingertip_clearance_m + finger_half_length_m;
+    body_clear_m.max(tips_clear_m)
+}
+
+/// The directions the fingers close along in turn for a grasp from above planned on
+/// `approach`: across it first (as the lateral grasp's fingers close), then turned by
+/// `turn_step_rad` each time, short of half a turn (which closes along the first again).
+pub fn above_turns(approach: Vector2<f64>, turn_step_rad: f64) -> Vec<Vector2<f64>> {
+    let across = Vector2::new(-approach.y, approach.x);
+    let turns = (std::f64::consts::PI / turn_step_rad - 1e-9).ceil() as usize;
+    (0..turns)
+        .map(|k| nalgebra::Rotation2::new(k as f64 * turn_step_rad) * across)
+        .collect()
+}
+
 /// `WideGrasp::TryTurned`'s choice among a grasp that closed too wide (across a corner) and
 /// the same grasp turned either way: the first narrow enough, else the narrowest (the
 /// earliest of equals).
@@ -250,6 +271,13 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
             phase: Phase::Grasping,
         });
         let config = &self.session.config.grasp;
+        if let GraspFrom::AboveWhenLow(above) = config.from
+            && let Some(Some(top_m)) = self.probe_top_m(plan.initial.centre, &above)?
+            && top_m < above.side_from_top_m
+        {
+            return self.grasps_from_above(&plan, top_m, above);
+        }
+        let config = &self.session.config.grasp;
         let (max_times, half_size_m) = relocalizations(config.after_failure);
         let mut plan = plan;
         for relocalized in 0..=max_times {
@@ -279,6 +307,31 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         else {
             return Ok(());
         };
+        if let Some(top_m) = self.landing_on(centre, fingertip_clearance_m)? {
+            self.session.emit(Event::ObjectTop {
+                centre,
+                top_m,
+                lying: top_m.is_some_and(|z| z < lying_below_m),
+            });
+        }
+        Ok(())
+    }
+
+    /// Before a grasp under `GraspFrom::AboveWhenLow`: the object's top as the closed probe
+    /// finds it on `centre` (as `landing_on` says).
+    fn probe_top_m(&mut self, centre: Point2<f64>, above: &FromAbove) -> Step<Option<Option<f64>>> {
+        self.landing_on(centre, above.fingertip_clearance_m)
+    }
+
+    /// The closed probe, pointing down, comes down on `centre` until it lands or its
+    /// fingertips are `fingertip_clearance_m` over the table, and rises again, the fingers
+    /// open: the height it landed at (`Some(None)`: nothing there), or `None` where it learnt
+    /// nothing (a pad met something on the way, or the probe cannot reach there).
+    fn landing_on(
+        &mut self,
+        centre: Point2<f64>,
+        fingertip_clearance_m: f64,
+    ) -> Step<Option<Option<f64>>> {
         let gripper = self.session.robot.gripper_model();
         let (tips_below_tcp_m, max_opening) = (gripper.finger_half_m.z, gripper.max_opening_m);
         self.session.rise()?;
@@ -301,14 +354,114 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         };
         self.session.rise()?;
         self.session.robot.open_gripper(max_opening)?;
-        if let Some(top_m) = landed {
-            self.session.emit(Event::ObjectTop {
+        Ok(landed)
+    }
+
+    /// The grasps from above on an object whose top the probe found at `top_m`, turned in
+    /// turn (`above_turns`) until one holds and is placed; given up (the object reported lying)
+    /// when none does.
+    fn grasps_from_above(
+        &mut self,
+        plan: &GraspPlan,
+        top_m: f64,
+        above: FromAbove,
+    ) -> Step<GraspOutcome> {
+        let gripper = self.session.robot.gripper_model();
+        let height_m = above_grasp_height_m(top_m, gripper.finger_half_m.z, &above);
+        let centre = plan.initial.centre;
+        self.session.emit(Event::GraspFromAbove {
+            centre,
+            top_m,
+            height_m,
+        });
+        for (attempt, along) in above_turns(plan.initial.approach, above.turn_step_rad)
+            .into_iter()
+            .enumerate()
+        {
+            let pose = GraspPose {
                 centre,
-                top_m,
-                lying: top_m.is_some_and(|z| z < lying_below_m),
-            });
+                approach: Vector2::new(along.y, -along.x),
+            };
+            if let Closing::OnSomething(closed) = self.close_from_above(attempt, pose, height_m)? {
+                if Carrier::new(self.session)
+                    .lift_and_place(closed.empty_forces, Grip::FromAbove)?
+                {
+                    return Ok(GraspOutcome::Placed);
+                }
+                self.session.rise()?;
+            }
         }
-        Ok(())
+        self.session.emit(Event::GaveUp);
+        self.session.emit(Event::ObjectTop {
+            centre,
+            top_m: Some(top_m),
+            lying: true,
+        });
+        Ok(GraspOutcome::GaveUp)
+    }
+
+    /// The open fingers down over `pose`'s centre, closing across its approach, to
+    /// `height_m`, and closed there; a way down that landed on something is not a place to
+    /// grasp from (reported unreachable), and fingers closed on nothing open and rise.
+    fn close_from_above(
+        &mut self,
+        attempt: usize,
+        pose: GraspPose,
+        height_m: f64,
+    ) -> Step<Closing> {
+        let session = &mut *self.session;
+        let max_opening = session.robot.gripper_model().max_opening_m;
+        session.robot.open_gripper(max_opening)?;
+        let along = Vector2::new(-pose.approach.y, pose.approach.x);
+        let down = session.place_tool(pose.centre, height_m, tool_down(along));
+        match down.map(|outcome| outcome.detection) {
+            Ok(None) => {}
+            Ok(Some(_)) => {
+                session.emit(Event::GraspUnreachable { attempt, pose });
+                session.rise()?;
+                return Ok(Closing::Unreachable);
+            }
+            Err(e) if is_unreachable(&e) => {
+                session.emit(Event::GraspUnreachable { attempt, pose });
+                return Ok(Closing::Unreachable);
+            }
+            Err(e) => return Err(e),
+        }
+        let closed = self.closed_here()?;
+        let session = &mut *self.session;
+        let grip_detected = session.robot.gripper().grip_detected;
+        let success = closed_on_something(&session.config.grasp, closed.width_m, grip_detected);
+        session.emit(Event::GraspAttempt {
+            attempt,
+            pose,
+            width_m: closed.width_m,
+            success,
+        });
+        if success {
+            return Ok(Closing::OnSomething(closed));
+        }
+        session.robot.open_gripper(max_opening)?;
+        session.rise()?;
+        Ok(Closing::OnNothing)
+    }
+
+    /// The wrist weighed at rest where the hold check asks for it, then the fingers closed
+    /// where they stand.
+    fn closed_here(&mut self) -> Step<Closed> {
+        let session = &mut *self.session;
+        let config = &session.config.grasp;
+        let empty_forces = match config.hold_check {
+            HoldCheck::Trust => None,
+            HoldCheck::Weigh { settle_s, .. } => {
+                session.robot.wait(settle_s)?;
+                Some(session.forces_to_weigh()?)
+            }
+        };
+        let width_m = session.robot.close_gripper(config.force_n)?.width_m;
+        Ok(Closed {
+            width_m,
+            empty_forces,
+        })
     }
 
     /// The grasps of the offset list around `plan`'s estimate, in order, until one holds (and
@@ -323,7 +476,8 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 Closing::OnSomething(closed) => {
                     if let Some(closed) =
                         self.narrowest_turn(attempt, pose, plan.height_m, closed)?
-                        && Carrier::new(self.session).lift_and_place(closed.empty_forces)?
+                        && Carrier::new(self.session)
+                            .lift_and_place(closed.empty_forces, Grip::Lateral)?
                     {
                         return Ok(Tried::Placed);
                     }
@@ -580,7 +734,7 @@ mod tests {
             from_rad: 80f64.to_radians(),
             to_rad: 100f64.to_radians(),
             touched: false,
-            raise_rad: 0.0,
+            arm: blindgrasp_model::ur10e::ScanArm::stretched(0.0),
         });
         let far = GraspPose {
             centre: Point2::new(0.0, 0.7),

@@ -6,6 +6,7 @@
 
 use nalgebra::{Point2, Point3};
 
+use blindgrasp_model::Joints;
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
@@ -107,7 +108,7 @@ impl TableMap {
                 from_rad,
                 to_rad,
                 touched,
-                raise_rad,
+                arm,
             } => {
                 // Where a pad touched, the object reaches into its footprint: carved to a
                 // step short of the stop.
@@ -119,14 +120,14 @@ impl TableMap {
                 };
                 let steps = (carved.abs() / PAN_CARVE_STEP_RAD).ceil().max(1.0);
                 for k in 0..=steps as usize {
-                    self.carve_arm(from_rad + carved * k as f64 / steps, raise_rad);
+                    self.carve_arm(arm.at(from_rad + carved * k as f64 / steps));
                 }
             }
             Event::Descent {
                 pan_rad,
                 touched: false,
-                raise_rad,
-            } => self.carve_arm(pan_rad, raise_rad),
+                arm,
+            } => self.carve_arm(arm.at(pan_rad)),
             Event::Sweep {
                 sweep,
                 contact,
@@ -227,9 +228,8 @@ impl TableMap {
         }
     }
 
-    /// Every pad's footprint with the arm stretched at `pan_rad`, `raise_rad`.
-    fn carve_arm(&mut self, pan_rad: f64, raise_rad: f64) {
-        let q = Ur10e::stretched(pan_rad, raise_rad);
+    /// Every pad's footprint with the arm at `q`.
+    fn carve_arm(&mut self, q: Joints) {
         for k in 0..self.pads.len() {
             let (footprint, [floor_m, _]) = pad_footprint(&self.arm, &self.pads[k], &q);
             for i in self.carve(&footprint, |cell| cell.swept_by_pads = true) {
@@ -351,7 +351,7 @@ mod tests {
             from_rad: 35f64.to_radians(),
             to_rad: to_deg.to_radians(),
             touched,
-            raise_rad: 0.0,
+            arm: blindgrasp_model::ur10e::ScanArm::stretched(0.0),
         };
         let map = TableMap::from_events(&workcell, [&pan(145.0, false)]);
         // Straight ahead, within the forearm's reach, and beside the base.
@@ -414,7 +414,7 @@ mod tests {
             from_rad: 35f64.to_radians(),
             to_rad: 145f64.to_radians(),
             touched: false,
-            raise_rad: 0.0,
+            arm: blindgrasp_model::ur10e::ScanArm::stretched(0.0),
         };
         let estimate = Event::CentreEstimate {
             p1: Point2::new(0.2, 0.6),

@@ -14,11 +14,11 @@ use blindgrasp_model::workcell::Workcell;
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
-    CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspConfig, GraspHeight, HoldCheck,
-    KnownGround, LineSpacing, LocalizationConfig, MethodConfig, MotionConfig, OffTableTouches,
-    OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight, ProbePoint, Release, RiseAfterContact,
-    ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
-    WithoutSecondContact,
+    CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, FromAbove, GraspConfig, GraspFrom,
+    GraspHeight, HoldCheck, KnownGround, LineSpacing, LocalizationConfig, MethodConfig,
+    MotionConfig, OffTableTouches, OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight,
+    ProbePoint, Release, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart,
+    SpanFit, TravelRoute, WayBack, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -135,6 +135,13 @@ pub fn map() -> MethodConfig {
             // (x > 0.1 m, y < 0.5 m) unswept, where the position grid has cans; from 14° the
             // pads sweep all of it from y = 0.2 m on, for 3 s more.
             pan_start_rad: 0.25,
+            // Departure: the paper's objects stand at least 10 cm tall (assumption (iv)), the
+            // stretched arm's pads 10.3 cm over the table; lying, the YCB objects stand 6.0
+            // (the Windex's body) to 8.5 cm. Dipped 0.12 rad, the forearm's pads (0.75–1.2 m
+            // out) sweep at 4.0 cm, the upper arm's at 5.4 cm 0.4 m out to 7.5 cm 0.25 m out,
+            // the pads at the elbow at 2.0 cm, the robot's lowest over the table; 0.14 rad
+            // takes the elbow's pads to 0.6 cm (`examples/scan_floors`).
+            lowest_dip_rad: 0.12,
             // Departure: the paper descends at every pan step (Fig. 3), 15 descents of 4 s
             // each and most of an empty table's time. Lowered once, the arm pans over the
             // whole table at the descents' speed, so a pad's side meets an object as a pad's
@@ -233,13 +240,25 @@ pub fn map() -> MethodConfig {
             // Departure: an object given up on has most often been knocked over. Lying, every
             // YCB object's top is at most 9.5 cm up (the Windex on its side) and its middle
             // under 5 cm, below the lowest lateral grasp the arm reaches clear of the table
-            // (7 cm), and under the pads' floor (10.3 cm), so neither a grasp nor another pan
-            // can deal with it; standing, the shortest is 19.1 cm (mustard). Midway between
-            // them, 14 cm, tells the two apart; 1 cm keeps the fingertips off the mat.
+            // (7 cm); standing, the shortest is 19.1 cm (mustard). Midway between them, 14 cm,
+            // tells the two apart; 1 cm keeps the fingertips off the mat.
             after_giving_up: AfterGivingUp::ProbeTop {
                 lying_below_m: 0.14,
                 fingertip_clearance_m: 0.01,
             },
+            // Departure: the paper's objects stand (assumption (iv)); a lying one is below
+            // every lateral grasp. The probe's landing on the estimate tells the two apart at
+            // the same 14 cm, and the fingertips keep the same 1 cm off the mat. The fingers'
+            // upper ends 1 cm over the top keep the RG6's body (wider than the stroke) off
+            // it. Turned by 30°: an object lying up to 25 cm long and 7.5 cm across (the
+            // chips can) fits the 15 cm stroke at 15° or less off square to it
+            // (25 sin 15° + 7.5 cos 15° = 13.7 cm).
+            from: GraspFrom::AboveWhenLow(FromAbove {
+                side_from_top_m: 0.14,
+                fingertip_clearance_m: 0.01,
+                body_clearance_m: 0.01,
+                turn_step_rad: 30.0 * DEG,
+            }),
             ..tuned.grasp
         },
         localization: LocalizationConfig {
@@ -409,6 +428,8 @@ pub fn tuned() -> MethodConfig {
             wide_grasp: WideGrasp::Lift,
             // II-D is silent on an object every grasp failed on: the scan goes on.
             after_giving_up: AfterGivingUp::MoveOn,
+            // II-D: from the side.
+            from: GraspFrom::Side,
             lift_m: 0.15,
             // Over the basket, 0.45 m up, 5 cm short of its middle (y 0.90) towards the table:
             // the carry line keeps the tallest object (27 cm) held at 10 cm clear of the
@@ -452,6 +473,7 @@ fn scan() -> ScanConfig {
         // The arm horizontal: its pads 10.3 cm over the table (the paper's 10 cm safety
         // height, assumption (iv)).
         lowest_raise_rad: 0.0,
+        lowest_dip_rad: 0.0,
         // The stop takes up to one skin period plus the latency (≈ 53 ms) and a deceleration;
         // 0.12 rad/s keeps the overshoot at the forearm's end (1.1 m out) under the 15–20 mm
         // of the air cushion.

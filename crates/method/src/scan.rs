@@ -10,7 +10,7 @@ use blindgrasp_model::Joints;
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::trajectory::Trajectory;
-use blindgrasp_model::ur10e::Ur10e;
+use blindgrasp_model::ur10e::{ScanArm, Ur10e};
 use blindgrasp_model::workcell::Workcell;
 
 use crate::config::{OffTableTouches, PanSpeed, ScanConfig, ScanPattern, WayBack};
@@ -94,7 +94,7 @@ pub fn resume_pan_at(
                 from
             }
         }
-        GraspOutcome::GaveUp => pan_clear_of(arm, pads, area, scan.lowest_raise_rad, stopped, to),
+        GraspOutcome::GaveUp => pan_clear_of(arm, pads, area, scan.lowered(), stopped, to),
     }
 }
 
@@ -108,7 +108,7 @@ pub fn speed_factor_at(rule: PanSpeed, pans: &[f64], scan: &ScanConfig, cell: &W
     }
     let table = OrientedRect::of_rect(&cell.cell.table);
     let farthest = |pan: f64, over_table: bool| {
-        let q = Ur10e::stretched(pan, scan.lowest_raise_rad);
+        let q = scan.lowered().at(pan);
         cell.pads
             .iter()
             .map(|pad| pad_footprint(&cell.arm, pad, &q).0)
@@ -179,10 +179,9 @@ struct PanPass {
     explained_within_m: f64,
 }
 
-/// Whether `q` is the stretched arm of a scan pose, at whatever pan and raise.
+/// Whether `q` is the arm of a scan pose, at whatever pan, raise and dip.
 fn is_scan_pose(q: &Joints) -> bool {
-    let stretched = Ur10e::stretched(q[0], -q[1]);
-    (0..6).all(|i| (q[i] - stretched[i]).abs() < 1e-6)
+    ScanArm::of(q).is_some()
 }
 
 /// Runs the rough scan on the robot, clearing what each touch found.
@@ -238,15 +237,15 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
     /// touched; whether it touched.
     fn descend_and_clear(&mut self, pan: f64) -> Step<bool> {
         let (config, scan) = (self.session.config, self.scan);
-        let raised = Ur10e::stretched(pan, scan.raise_rad);
-        let lowest = Ur10e::stretched(pan, scan.lowest_raise_rad);
+        let raised = scan.raised().at(pan);
+        let lowest = scan.lowered().at(pan);
         self.reach_scan_pose(raised)?;
         let robot = &mut *self.session.robot;
         let down = robot.move_joints(lowest, scan.descent, StopWhen::skin())?;
         self.session.emit(Event::Descent {
             pan_rad: pan,
             touched: down.detection.is_some(),
-            raise_rad: scan.lowest_raise_rad,
+            arm: scan.lowered(),
         });
         let Some(detection) = down.detection else {
             let robot = &mut *self.session.robot;
@@ -293,7 +292,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             let touch = self.touch_of(&detection, met);
             // Straight up, away from what stopped it and from everything else.
             self.session.robot.move_joints(
-                Ur10e::stretched(stopped, scan.raise_rad),
+                scan.raised().at(stopped),
                 config.motion.travel,
                 StopWhen::NEVER,
             )?;
@@ -327,8 +326,8 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
     /// anything did.
     fn lower_and_pan(&mut self, at: f64, to: f64, pass: PanPass) -> Step<Option<(Detection, Met)>> {
         let scan = self.scan;
-        let lowered = |pan| Ur10e::stretched(pan, scan.lowest_raise_rad);
-        self.reach_scan_pose(Ur10e::stretched(at, scan.raise_rad))?;
+        let lowered = |pan| scan.lowered().at(pan);
+        self.reach_scan_pose(scan.raised().at(at))?;
         let cell = self.session.robot.workcell();
         let factor = speed_factor_at(pass.speed_over_table, &[at], scan, cell);
         let descent = sped_up(scan.descent, factor, cell);
@@ -338,7 +337,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
             self.session.emit(Event::Descent {
                 pan_rad: at,
                 touched: true,
-                raise_rad: scan.lowest_raise_rad,
+                arm: scan.lowered(),
             });
             return Ok(Some((detection, Met::FromAbove)));
         }
@@ -356,7 +355,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Scanner<'s, 'a, R, O> {
                 from_rad,
                 to_rad: reached_rad,
                 touched: moved.detection.is_some(),
-                raise_rad: scan.lowest_raise_rad,
+                arm: scan.lowered(),
             });
             if let Some(detection) = moved.detection {
                 return Ok(Some((detection, met)));

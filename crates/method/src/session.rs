@@ -461,7 +461,7 @@ mod tests {
             from_rad: config.scan.as_ref().unwrap().pan_start_rad,
             to_rad: config.scan.as_ref().unwrap().pan_end_rad,
             touched: false,
-            raise_rad: 0.0,
+            arm: blindgrasp_model::ur10e::ScanArm::stretched(0.0),
         });
         // Over ground the pan swept, only the shoulder's pad dips a few centimetres under its
         // floor beside the base.

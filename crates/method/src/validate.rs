@@ -6,6 +6,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use blindgrasp_hardware::{JointMoveSettings, LinearMoveSettings};
+use blindgrasp_model::clearance::underside_over_table;
 use blindgrasp_model::geometry::Rect;
 use blindgrasp_model::params::{short, within};
 use blindgrasp_model::scene::{MAX_TIME_LIMIT_S, MIN_REACH_M};
@@ -15,7 +16,7 @@ use nalgebra::Point3;
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, FreeMoveWatch, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
+    ForceFilter, FreeMoveWatch, GraspFrom, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
     MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release, RiseAfterContact,
     ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
     WithoutSecondContact,
@@ -25,6 +26,10 @@ use crate::geometry::probe_face_width_m;
 /// Sweep lines, scan steps and repeats a run may plan at most: a step of a micrometre or a
 /// million repeats is a typo, not a plan, and would never end.
 const MAX_STEPS: f64 = 10_000.0;
+
+/// The pans at which the lowered arm is checked clear of the table: every degree (a pad's
+/// floor changes by millimetres over one).
+const PAN_CHECK_STEP_RAD: f64 = PI / 180.0;
 
 /// The ranges the cell allows, each from its description (docs/workcell.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -214,7 +219,7 @@ impl CellBounds {
 pub fn check(config: &MethodConfig, cell: &Workcell) -> Result<(), ConfigError> {
     let bounds = CellBounds::of(cell);
     check_search(config, &bounds, cell)?;
-    check_scan(config, &bounds)?;
+    check_scan(config, &bounds, cell)?;
     check_localization(config, &bounds)?;
     check_grasp(config, &bounds)?;
     check_motion(config, &bounds)
@@ -282,7 +287,11 @@ fn check_search(
     Ok(())
 }
 
-fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigError> {
+fn check_scan(
+    config: &MethodConfig,
+    bounds: &CellBounds,
+    cell: &Workcell,
+) -> Result<(), ConfigError> {
     let scan = match (&config.search, &config.scan) {
         (Search::Skin, Some(scan)) => scan,
         (Search::Skin, None) => {
@@ -343,11 +352,43 @@ fn check_scan(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigEr
             "must be below scan.raise_rad: the descent goes down",
         ));
     }
+    check_lowered_arm(scan, cell)?;
     bounds.joint_move("scan.descent", scan.descent)?;
     count("scan.max_touches_per_move", scan.max_touches_per_move, 0)?;
     bounds.distance("scan.pad_margin_m", scan.pad_margin_m)?;
     check_known_ground_rules(config, scan)?;
     check_scan_pattern(scan, bounds)
+}
+
+/// The lowered arm's dip is a bend down, never so far that a pad over the table meets it at
+/// some pan of the scan.
+fn check_lowered_arm(scan: &ScanConfig, cell: &Workcell) -> Result<(), ConfigError> {
+    const FIELD: &str = "scan.lowest_dip_rad";
+    within(
+        FIELD,
+        scan.lowest_dip_rad,
+        0.0,
+        FRAC_PI_2,
+        "level to hanging down",
+    )?;
+    let steps = ((scan.pan_end_rad - scan.pan_start_rad) / PAN_CHECK_STEP_RAD).ceil() as usize;
+    for k in 0..=steps {
+        let pan_rad =
+            scan.pan_start_rad + (scan.pan_end_rad - scan.pan_start_rad) * k as f64 / steps as f64;
+        let frames = cell.arm.link_frames(&scan.lowered().at(pan_rad));
+        let lowest = underside_over_table(cell, &frames, 0.0)
+            .into_iter()
+            .map(|p| p.z)
+            .fold(f64::INFINITY, f64::min);
+        if lowest <= 0.0 {
+            let why = format!(
+                "puts the lowered arm {:.3} m into the table at pan {pan_rad:.3} rad",
+                -lowest
+            );
+            return Err(ConfigError::new(FIELD, why));
+        }
+    }
+    Ok(())
 }
 
 /// The way back over known ground needs a height to keep over ground the map does not know:
@@ -586,6 +627,22 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             "grasp.after_giving_up.fingertip_clearance_m",
             fingertip_clearance_m,
         )?;
+    }
+    if let GraspFrom::AboveWhenLow(above) = g.from {
+        bounds.height("grasp.from.side_from_top_m", above.side_from_top_m)?;
+        bounds.height(
+            "grasp.from.fingertip_clearance_m",
+            above.fingertip_clearance_m,
+        )?;
+        bounds.height("grasp.from.body_clearance_m", above.body_clearance_m)?;
+        within(
+            "grasp.from.turn_step_rad",
+            above.turn_step_rad,
+            0.0,
+            FRAC_PI_2,
+            "a quarter turn at most: the next try closes across the first",
+        )?;
+        positive("grasp.from.turn_step_rad", above.turn_step_rad)?;
     }
     check_offsets(config, bounds)?;
     up_to(

@@ -11,6 +11,8 @@ use std::f64::consts::PI;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use serde::Serialize;
+
 use crate::{Joints, Pose};
 
 mod ik;
@@ -234,9 +236,9 @@ impl Ur10e {
 
     /// The arm stretched forward at `pan_rad`, raised by `raise_rad` above horizontal (0 is
     /// horizontal: its pads over the table then hang 10.3 cm above it), the tool pointing up
-    /// out of the way. The rough scan's pose family.
+    /// out of the way.
     pub fn stretched(pan_rad: f64, raise_rad: f64) -> Joints {
-        Joints([pan_rad, -raise_rad, 0.0, -PI / 2.0, PI / 2.0, 0.0])
+        ScanArm::stretched(raise_rad).at(pan_rad)
     }
 
     /// Poses of every link frame (`ur_description` conventions) in the world frame.
@@ -362,6 +364,30 @@ mod tests {
     }
 
     #[test]
+    fn a_dipped_scan_arm_keeps_the_tool_s_direction_and_lowers_it_by_the_upper_arm_s_turn() {
+        let arm = Ur10e::default();
+        let stretched = ScanArm::stretched(0.1);
+        let dipped = ScanArm {
+            dip_rad: 0.12,
+            ..stretched
+        };
+        let (a, b) = (
+            arm.flange_pose(&stretched.at(1.0)),
+            arm.flange_pose(&dipped.at(1.0)),
+        );
+        let drop_m = a.translation.z - b.translation.z;
+        let expected_m = 0.6127 * (0.1f64.sin() - (0.1f64 - 0.12).sin());
+        assert!((drop_m - expected_m).abs() < 1e-9, "{drop_m}");
+        assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
+        assert_eq!(ScanArm::of(&dipped.at(1.0)), Some(dipped));
+        assert_eq!(
+            ScanArm::of(&Ur10e::stretched(0.3, 0.5)),
+            Some(ScanArm::stretched(0.5))
+        );
+        assert_eq!(ScanArm::of(&Ur10e::HOME), None);
+    }
+
+    #[test]
     fn stretched_arm_at_pan_90_points_along_plus_y() {
         let arm = Ur10e::default();
         let flange = arm.flange_pose(&Joints([PI / 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
@@ -474,5 +500,48 @@ mod tests {
         let reference = Joints([PI / 2.0, -PI / 2.0, PI / 2.0, -PI / 2.0, -PI / 2.0, 0.0]);
         let far = Isometry3::translation(0.0, 2.5, 0.3);
         assert_eq!(arm.inverse_all(&far, &reference), Err(IkError::OutOfReach));
+    }
+}
+
+/// The rough scan's pose family, at any pan: the arm stretched forward and raised `raise_rad`
+/// above horizontal, then its upper arm dipped by `dip_rad` and its elbow bent back as much:
+/// the forearm and the tool keep the stretched arm's direction, lower by what the upper arm's
+/// turn from `raise_rad` to `raise_rad − dip_rad` takes off its end's height. A dip of 0 is
+/// the stretched arm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ScanArm {
+    pub raise_rad: f64,
+    pub dip_rad: f64,
+}
+
+impl ScanArm {
+    pub fn stretched(raise_rad: f64) -> ScanArm {
+        ScanArm {
+            raise_rad,
+            dip_rad: 0.0,
+        }
+    }
+
+    pub fn at(self, pan_rad: f64) -> Joints {
+        let ScanArm { raise_rad, dip_rad } = self;
+        Joints([
+            pan_rad,
+            dip_rad - raise_rad,
+            -dip_rad,
+            -PI / 2.0,
+            PI / 2.0,
+            0.0,
+        ])
+    }
+
+    /// The shape `q` stands in, if it is one of the family.
+    pub fn of(q: &Joints) -> Option<ScanArm> {
+        let dip_rad = -q[2];
+        let shape = ScanArm {
+            raise_rad: dip_rad - q[1],
+            dip_rad,
+        };
+        let same = (0..6).all(|i| (q[i] - shape.at(q[0])[i]).abs() < 1e-6);
+        same.then_some(shape)
     }
 }
