@@ -7,7 +7,7 @@
 //! - a probe sweep (tool down, force watched against the motion) stops where the leading
 //!   finger's front meets a cylinder below its top;
 //! - a descent that watches the force stops where any part of the tool's footprint comes down
-//!   on a cylinder;
+//!   on a cylinder (tool down: the body's or a finger's box, as wide open as the fingers are);
 //! - a lateral approach that watches the force stops where the palm meets one;
 //! - a joint move that watches the skin stops at the first sample where a pad's box reaches a
 //!   cylinder, from above or from the side;
@@ -245,10 +245,33 @@ impl FakeRobot {
                 }
                 // Lateral, moving along the tool axis: the palm, 4 cm behind the tool centre.
                 Some(dir) => (d + dir * 0.04).norm() <= o.radius_m,
+                // Coming down tool down: under the body or a finger.
+                None if axis.z < -0.7 => self.comes_down_on(tcp, o),
                 // Coming down: anywhere under the tool.
                 None => d.norm() <= o.radius_m + lead_m,
             }
         })
+    }
+
+    /// Whether the tool, pointing down at `tcp`, has its body or a finger over `o` and lower
+    /// than its top (each box's footprint widened by the cylinder's radius).
+    fn comes_down_on(&self, tcp: &Pose, o: &FakeObject) -> bool {
+        let gripper = &self.workcell.gripper;
+        let flange = tcp * gripper.flange_from_tcp().inverse();
+        gripper
+            .boxes(self.opening_m / 2.0)
+            .iter()
+            .any(|(centre, half)| {
+                let world = flange * Point3::from(*centre);
+                let d = o.centre - Point2::new(world.x, world.y);
+                let (x, y) = (
+                    flange.rotation * Vector3::x(),
+                    flange.rotation * Vector3::y(),
+                );
+                world.z - half.z < o.height_m
+                    && d.dot(&Vector2::new(x.x, x.y)).abs() <= half.x + o.radius_m
+                    && d.dot(&Vector2::new(y.x, y.y)).abs() <= half.y + o.radius_m
+            })
     }
 
     /// A pad whose box reaches into an object at `q`, from above or from the side: a point

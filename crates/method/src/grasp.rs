@@ -672,6 +672,45 @@ mod tests {
         Method::named(method).unwrap().config.grasp
     }
 
+    fn from_above() -> FromAbove {
+        let GraspFrom::AboveWhenLow(above) = grasp_of("map").from else {
+            panic!("map grasps low objects from above");
+        };
+        above
+    }
+
+    #[test]
+    fn a_grasp_from_above_keeps_the_body_over_the_top_and_the_fingertips_off_the_mat() {
+        let above = from_above();
+        let half_m = 0.0365;
+        // A tall top: the fingers' upper ends 1 cm over it.
+        let tall = above_grasp_height_m(0.12, half_m, &above);
+        assert!((tall + half_m - (0.12 + above.body_clearance_m)).abs() < 1e-12);
+        // A top lower than the fingers are long: the tips 1 cm over the mat.
+        let low = above_grasp_height_m(0.03, half_m, &above);
+        assert!((low - half_m - above.fingertip_clearance_m).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_grasps_from_above_close_across_the_approach_first_then_turn_short_of_half_a_turn() {
+        let turns = above_turns(Vector2::x(), 30f64.to_radians());
+        assert_eq!(turns.len(), 6);
+        assert!((turns[0] - Vector2::y()).norm() < 1e-12);
+        for (k, along) in turns.iter().enumerate() {
+            let turned = (along.y.atan2(along.x) - std::f64::consts::FRAC_PI_2)
+                .rem_euclid(std::f64::consts::TAU);
+            assert!(
+                (turned - (k as f64 * 30f64.to_radians())).abs() < 1e-9,
+                "{k}"
+            );
+        }
+        // A quarter-turn step tries the two squares.
+        assert_eq!(
+            above_turns(Vector2::x(), std::f64::consts::FRAC_PI_2).len(),
+            2
+        );
+    }
+
     fn pose() -> GraspPose {
         GraspPose {
             centre: Point2::new(0.1, 0.7),

@@ -623,6 +623,16 @@ mod tests {
             map_error("[grasp.after_giving_up]\nlying_below_m = -0.1")
                 .starts_with("grasp.after_giving_up.lying_below_m: must be positive")
         );
+        let into_table = map_error("[scan]\nlowest_dip_rad = 0.2");
+        assert!(
+            into_table.starts_with("scan.lowest_dip_rad: puts the lowered arm 0.0"),
+            "{into_table}"
+        );
+        let no_turn = map_error("[grasp.from]\nturn_step_rad = 0.0");
+        assert!(
+            no_turn.starts_with("grasp.from.turn_step_rad: must be positive"),
+            "{no_turn}"
+        );
         assert!(
             map_error("[motion.travel_route]\nkind = \"direct\"")
                 .starts_with("scan.way_back: direct_over_known_ground needs motion.travel_route")

@@ -611,7 +611,7 @@ mod tests {
         let touched_at = std::f64::consts::FRAC_PI_2;
         let past = resume(GraspOutcome::GaveUp, touched_at);
         assert!(past > touched_at && past <= pass.1, "{past}");
-        let lowered = Ur10e::stretched(past, scan.lowest_raise_rad);
+        let lowered = scan.lowered().at(past);
         let area = footprint();
         assert!(cell.pads.iter().all(|pad| {
             let (pad_area, _) = pad_footprint(&cell.arm, pad, &lowered);

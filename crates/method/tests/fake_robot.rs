@@ -890,3 +890,65 @@ fn the_map_goes_back_from_the_basket_to_the_pan_in_one_move_where_it_knows_the_w
     assert_eq!(via_home.len(), 2);
     assert_eq!(via_home[0], Ur10e::HOME);
 }
+
+/// A can lying down as the fake sees it: an upright cylinder as tall as the lying can's
+/// diameter.
+fn lying_can(x: f64, y: f64) -> FakeObject {
+    FakeObject {
+        height_m: 0.075,
+        ..can(x, y, 0.035)
+    }
+}
+
+#[test]
+fn only_the_dipped_arm_s_pads_meet_an_object_lower_than_the_stretched_arm_s_floor() {
+    let touches = |dip_rad: f64| {
+        let mut map = Method::named("map").unwrap();
+        map.config.scan.as_mut().unwrap().lowest_dip_rad = dip_rad;
+        let (_, events, _) = run(&map, vec![lying_can(0.0, 0.7)]);
+        events
+            .iter()
+            .filter(|e| matches!(e, Event::SkinTouch { .. }))
+            .count()
+    };
+    // The stretched arm's pads pass 10 cm over the table, over the 7.5 cm can.
+    assert_eq!(touches(0.0), 0);
+    assert!(touches(0.12) > 0);
+}
+
+#[test]
+fn an_object_whose_top_the_probe_finds_low_is_grasped_from_above_and_cleared() {
+    use blindgrasp_method::config::GraspFrom;
+    let cleared_from_above = |from: GraspFrom| {
+        let mut map = Method::named("map").unwrap();
+        map.config.grasp.from = from;
+        let (robot, events, end) = run(&map, vec![lying_can(0.0, 0.7)]);
+        assert_eq!(end, RunEnd::Completed);
+        let above: Vec<(f64, f64)> = events
+            .iter()
+            .filter_map(|e| match *e {
+                Event::GraspFromAbove {
+                    top_m, height_m, ..
+                } => Some((top_m, height_m)),
+                _ => None,
+            })
+            .collect();
+        (robot.cleared, above)
+    };
+    let map_from = Method::named("map").unwrap().config.grasp.from;
+    let (cleared, above) = cleared_from_above(map_from);
+    assert_eq!(cleared, [0]);
+    // The probe landed on its top; the fingers' upper ends 1 cm over it (their centre half
+    // the finger's 7.3 cm lower) leave the tips over the mat's 1 cm.
+    let [(top_m, height_m)] = above[..] else {
+        panic!("{above:?}");
+    };
+    assert!((top_m - 0.075).abs() < 0.005, "{top_m}");
+    assert!(
+        (height_m - (top_m + 0.01 - 0.0365)).abs() < 1e-9,
+        "{height_m}"
+    );
+    // From the side the fingers close 8 cm up, over its top, on nothing.
+    let (cleared, above) = cleared_from_above(GraspFrom::Side);
+    assert_eq!((cleared, above), (vec![], vec![]));
+}
