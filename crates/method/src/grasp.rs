@@ -264,27 +264,55 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         Grasper { session, reprobe }
     }
 
-    /// The initial lateral grasp, then the refinements in order until one holds; after a
-    /// grasp that did not hold, the object probed again where the rule says so.
+    /// The grasps on one object: from above where the rule finds it low
+    /// (`GraspFrom::AboveWhenLow`), else from the side (`lateral_grasps`); where the lateral
+    /// ones gave up on an object the probe then finds lying (knocked over by its own
+    /// handling), from above after all.
     pub fn grasp_and_place(&mut self, plan: GraspPlan) -> Step<GraspOutcome> {
         self.session.emit(Event::Phase {
             phase: Phase::Grasping,
         });
-        let config = &self.session.config.grasp;
-        if let GraspFrom::AboveWhenLow(above) = config.from
+        let from = self.session.config.grasp.from;
+        if let GraspFrom::AboveWhenLow(above) = from
             && let Some(Some(top_m)) = self.probe_top_m(plan.initial.centre, &above)?
             && top_m < above.side_from_top_m
         {
-            return self.grasps_from_above(&plan, top_m, above);
+            let outcome = self.grasps_from_above(&plan, top_m, above)?;
+            if outcome == GraspOutcome::GaveUp {
+                self.session.emit(Event::GaveUp);
+                self.session.emit(Event::ObjectTop {
+                    centre: plan.initial.centre,
+                    top_m: Some(top_m),
+                    lying: true,
+                });
+            }
+            return Ok(outcome);
         }
+        let (outcome, plan) = self.lateral_grasps(plan)?;
+        if outcome == GraspOutcome::Placed {
+            return Ok(outcome);
+        }
+        self.session.emit(Event::GaveUp);
+        let top_m = self.probe_top(plan.initial.centre)?;
+        match (from, top_m) {
+            (GraspFrom::AboveWhenLow(above), Some(top_m)) if top_m < above.side_from_top_m => {
+                self.grasps_from_above(&plan, top_m, above)
+            }
+            _ => Ok(GraspOutcome::GaveUp),
+        }
+    }
+
+    /// The initial lateral grasp, then the refinements in order until one holds; after a
+    /// grasp that did not hold, the object probed again where the rule says so. How it ended,
+    /// and the plan of the last estimate.
+    fn lateral_grasps(&mut self, mut plan: GraspPlan) -> Step<(GraspOutcome, GraspPlan)> {
         let config = &self.session.config.grasp;
         let (max_times, half_size_m) = relocalizations(config.after_failure);
-        let mut plan = plan;
         for relocalized in 0..=max_times {
             let gripper = self.session.robot.gripper_model();
             plan.initial = approach_side(config, gripper, &self.session.map, plan.initial);
             match self.grasps_in_turn(&plan, relocalized < max_times)? {
-                Tried::Placed => return Ok(GraspOutcome::Placed),
+                Tried::Placed => return Ok((GraspOutcome::Placed, plan)),
                 Tried::Exhausted => break,
                 Tried::NotHeld => match self.relocalize(&plan, half_size_m)? {
                     Some(fresh) => plan = fresh,
@@ -292,29 +320,29 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 },
             }
         }
-        self.session.emit(Event::GaveUp);
-        self.probe_top(plan.initial.centre)?;
-        Ok(GraspOutcome::GaveUp)
+        Ok((GraspOutcome::GaveUp, plan))
     }
 
     /// Where the method gave up on an object: the closed probe comes down on `centre` for the
-    /// object's top, when the method asks for it (`AfterGivingUp::ProbeTop`).
-    fn probe_top(&mut self, centre: Point2<f64>) -> Step<()> {
+    /// object's top, when the method asks for it (`AfterGivingUp::ProbeTop`); the top, where
+    /// it landed on one.
+    fn probe_top(&mut self, centre: Point2<f64>) -> Step<Option<f64>> {
         let AfterGivingUp::ProbeTop {
             lying_below_m,
             fingertip_clearance_m,
         } = self.session.config.grasp.after_giving_up
         else {
-            return Ok(());
+            return Ok(None);
         };
-        if let Some(top_m) = self.landing_on(centre, fingertip_clearance_m)? {
+        let landed = self.landing_on(centre, fingertip_clearance_m)?;
+        if let Some(top_m) = landed {
             self.session.emit(Event::ObjectTop {
                 centre,
                 top_m,
                 lying: top_m.is_some_and(|z| z < lying_below_m),
             });
         }
-        Ok(())
+        Ok(landed.flatten())
     }
 
     /// Before a grasp under `GraspFrom::AboveWhenLow`: the object's top as the closed probe
@@ -358,8 +386,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     }
 
     /// The grasps from above on an object whose top the probe found at `top_m`, turned in
-    /// turn (`above_turns`) until one holds and is placed; given up (the object reported lying)
-    /// when none does.
+    /// turn (`above_turns`) until one holds and is placed.
     fn grasps_from_above(
         &mut self,
         plan: &GraspPlan,
@@ -391,12 +418,6 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 self.session.rise()?;
             }
         }
-        self.session.emit(Event::GaveUp);
-        self.session.emit(Event::ObjectTop {
-            centre,
-            top_m: Some(top_m),
-            lying: true,
-        });
         Ok(GraspOutcome::GaveUp)
     }
 

@@ -621,13 +621,12 @@ fn a_lifted_grasp_that_weighs_nothing_is_found_out_and_the_object_probed_again()
 }
 
 #[test]
-fn a_can_knocked_over_by_its_grasp_is_found_lying_and_left_with_the_reason() {
-    let after_a_topple = |name: &str| {
-        let method = Method::named(name).unwrap();
+fn a_can_knocked_over_by_its_grasp_is_found_lying_and_grasped_from_above() {
+    use blindgrasp_method::config::GraspFrom;
+    let after_a_topple = |method: &Method| {
         let (robot, events, end) =
-            run_scripted(&method, vec![can(0.0, 0.6, 0.035)], FakeRobot::queue_topple);
+            run_scripted(method, vec![can(0.0, 0.6, 0.035)], FakeRobot::queue_topple);
         assert_eq!(end, RunEnd::Completed);
-        assert!(robot.cleared.is_empty(), "{name}");
         let tops: Vec<(Option<f64>, bool)> = events
             .iter()
             .filter_map(|e| match *e {
@@ -636,18 +635,25 @@ fn a_can_knocked_over_by_its_grasp_is_found_lying_and_left_with_the_reason() {
             })
             .collect();
         let gave_up = events.iter().filter(|e| matches!(e, Event::GaveUp)).count();
-        (tops, gave_up)
+        (tops, gave_up, robot.cleared)
     };
-    // Ours probes the lying can again, gives up on it once (its top is below every lateral
-    // grasp), finds its top at 7.5 cm from above and says it lies there.
-    let (tops, gave_up) = after_a_topple("map");
+    // Ours probes the lying can again, gives up on its lateral grasps once (its top is below
+    // every one), finds its top at 7.5 cm from above, and grasps it from there.
+    let map = Method::named("map").unwrap();
+    let (tops, gave_up, cleared) = after_a_topple(&map);
     let [(Some(top_m), true)] = tops[..] else {
         panic!("{tops:?}");
     };
     assert!((top_m - 0.075).abs() < 0.01, "{top_m}");
-    assert_eq!(gave_up, 1);
+    assert_eq!((gave_up, cleared), (1, vec![0]));
+    // Grasping from the side only, it says the can lies there and leaves it.
+    let mut side_only = map.clone();
+    side_only.config.grasp.from = GraspFrom::Side;
+    let (tops, _, cleared) = after_a_topple(&side_only);
+    assert_eq!((tops.len(), cleared), (1, vec![]));
     // The paper's method moves on without looking.
-    assert_eq!(after_a_topple("tuned").0, []);
+    let tuned = Method::named("tuned").unwrap();
+    assert_eq!(after_a_topple(&tuned).0, []);
 }
 
 #[test]
