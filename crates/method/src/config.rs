@@ -529,11 +529,22 @@ pub enum GraspFrom {
     /// The paper (II-D): from the side, the jaws parallel to the table.
     #[default]
     Side,
-    /// Ours: before the first grasp, the closed probe comes down on the estimate for the
-    /// object's top (as `AfterGivingUp::ProbeTop`'s does); an object whose top it finds under
-    /// `FromAbove::side_from_top_m` — lying, or too low for the lateral grasp — is grasped
-    /// from above.
+    /// Ours: where `FromAbove::probe` says, the closed probe comes down on the estimate for
+    /// the object's top (as `AfterGivingUp::ProbeTop`'s does); an object whose top it finds
+    /// under `FromAbove::side_from_top_m` — lying, or too low for the lateral grasp — is
+    /// grasped from above.
     AboveWhenLow(FromAbove),
+}
+
+/// When the top is probed for `GraspFrom::AboveWhenLow`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TopProbe {
+    /// Before the first grasp, on every object.
+    BeforeFirstGrasp,
+    /// After the first lateral grasp that closed on nothing (fingers over a low object's top
+    /// close so), once an object: one grasped at once is never probed.
+    AfterEmptyClose,
 }
 
 /// The grasp from above: the tool pointing down over the estimate, the open fingers come
@@ -543,6 +554,7 @@ pub enum GraspFrom {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FromAbove {
+    pub probe: TopProbe,
     /// A top under this is grasped from above.
     pub side_from_top_m: f64,
     /// The top probe, and the grasp's way down, keep the fingertips this far over the table.

@@ -118,9 +118,10 @@ pub enum Event {
     },
     Released,
     GaveUp,
-    /// Where the method gave up on an object, the probe came down on it: the top it landed
-    /// on (`None`: nothing there any more), and whether that is an object lying down, which
-    /// no lateral grasp holds and which is left there.
+    /// The probe came down on an object — where the method gave up on it, or before a grasp
+    /// under `GraspFrom::AboveWhenLow` — : the top it landed on (`None`: nothing there), and
+    /// whether that is an object lying down, which no lateral grasp holds (left there unless
+    /// grasped from above).
     ObjectTop {
         centre: Point2<f64>,
         top_m: Option<f64>,

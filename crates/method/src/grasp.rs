@@ -14,7 +14,7 @@ use crate::algorithm1::Localization;
 use crate::carry::{Carrier, Grip};
 use crate::config::{
     AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, FromAbove, GraspConfig, GraspFrom,
-    GraspHeight, HoldCheck, WideGrasp,
+    GraspHeight, HoldCheck, TopProbe, WideGrasp,
 };
 use crate::events::{Event, Observer, Phase};
 use crate::geometry::{GraspOffset, GraspPose, OrientedRect};
@@ -80,6 +80,8 @@ enum Closing {
 /// How a turn through the grasp list ended.
 enum Tried {
     Placed,
+    /// A grasp closed on nothing, and the probe then found the top at this height, low.
+    Low(f64),
     /// A driven grasp did not hold, and the turn stopped there.
     NotHeld,
     /// Every pose failed or was out of reach.
@@ -257,11 +259,17 @@ pub(crate) struct Grasper<'s, 'a, R: Robot, O: Observer<R>> {
     session: &'s mut Session<'a, R, O>,
     /// Where a relocalization sweeps.
     reprobe: Reprobe,
+    /// Whether `TopProbe::AfterEmptyClose` has probed this object's top.
+    top_probed: bool,
 }
 
 impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     pub fn new(session: &'s mut Session<'a, R, O>, reprobe: Reprobe) -> Self {
-        Grasper { session, reprobe }
+        Grasper {
+            session,
+            reprobe,
+            top_probed: false,
+        }
     }
 
     /// The grasps on one object: from above where the rule finds it low
@@ -274,23 +282,19 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         });
         let from = self.session.config.grasp.from;
         if let GraspFrom::AboveWhenLow(above) = from
+            && above.probe == TopProbe::BeforeFirstGrasp
             && let Some(Some(top_m)) = self.probe_top_m(plan.initial.centre, &above)?
             && top_m < above.side_from_top_m
         {
-            let outcome = self.grasps_from_above(&plan, top_m, above)?;
-            if outcome == GraspOutcome::GaveUp {
-                self.session.emit(Event::GaveUp);
-                self.session.emit(Event::ObjectTop {
-                    centre: plan.initial.centre,
-                    top_m: Some(top_m),
-                    lying: true,
-                });
-            }
-            return Ok(outcome);
+            return self.grasp_from_above_or_leave_lying(&plan, top_m, above);
         }
-        let (outcome, plan) = self.lateral_grasps(plan)?;
-        if outcome == GraspOutcome::Placed {
-            return Ok(outcome);
+        let (tried, plan) = self.lateral_grasps(plan)?;
+        match (tried, from) {
+            (Tried::Placed, _) => return Ok(GraspOutcome::Placed),
+            (Tried::Low(top_m), GraspFrom::AboveWhenLow(above)) => {
+                return self.grasp_from_above_or_leave_lying(&plan, top_m, above);
+            }
+            _ => {}
         }
         self.session.emit(Event::GaveUp);
         let top_m = self.probe_top(plan.initial.centre)?;
@@ -302,17 +306,37 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         }
     }
 
+    /// The grasps from above on a top found low before any was given up on; where none holds,
+    /// given up on and reported lying.
+    fn grasp_from_above_or_leave_lying(
+        &mut self,
+        plan: &GraspPlan,
+        top_m: f64,
+        above: FromAbove,
+    ) -> Step<GraspOutcome> {
+        let outcome = self.grasps_from_above(plan, top_m, above)?;
+        if outcome == GraspOutcome::GaveUp {
+            self.session.emit(Event::GaveUp);
+            self.session.emit(Event::ObjectTop {
+                centre: plan.initial.centre,
+                top_m: Some(top_m),
+                lying: true,
+            });
+        }
+        Ok(outcome)
+    }
+
     /// The initial lateral grasp, then the refinements in order until one holds; after a
-    /// grasp that did not hold, the object probed again where the rule says so. How it ended,
-    /// and the plan of the last estimate.
-    fn lateral_grasps(&mut self, mut plan: GraspPlan) -> Step<(GraspOutcome, GraspPlan)> {
+    /// grasp that did not hold, the object probed again where the rule says so. How it ended
+    /// (`Placed`, `Low`, or `Exhausted` for given up), and the plan of the last estimate.
+    fn lateral_grasps(&mut self, mut plan: GraspPlan) -> Step<(Tried, GraspPlan)> {
         let config = &self.session.config.grasp;
         let (max_times, half_size_m) = relocalizations(config.after_failure);
         for relocalized in 0..=max_times {
             let gripper = self.session.robot.gripper_model();
             plan.initial = approach_side(config, gripper, &self.session.map, plan.initial);
             match self.grasps_in_turn(&plan, relocalized < max_times)? {
-                Tried::Placed => return Ok((GraspOutcome::Placed, plan)),
+                tried @ (Tried::Placed | Tried::Low(_)) => return Ok((tried, plan)),
                 Tried::Exhausted => break,
                 Tried::NotHeld => match self.relocalize(&plan, half_size_m)? {
                     Some(fresh) => plan = fresh,
@@ -320,7 +344,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 },
             }
         }
-        Ok((GraspOutcome::GaveUp, plan))
+        Ok((Tried::Exhausted, plan))
     }
 
     /// Where the method gave up on an object: the closed probe comes down on `centre` for the
@@ -346,9 +370,17 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     }
 
     /// Before a grasp under `GraspFrom::AboveWhenLow`: the object's top as the closed probe
-    /// finds it on `centre` (as `landing_on` says).
+    /// finds it on `centre` (as `landing_on` says), reported.
     fn probe_top_m(&mut self, centre: Point2<f64>, above: &FromAbove) -> Step<Option<Option<f64>>> {
-        self.landing_on(centre, above.fingertip_clearance_m)
+        let landed = self.landing_on(centre, above.fingertip_clearance_m)?;
+        if let Some(top_m) = landed {
+            self.session.emit(Event::ObjectTop {
+                centre,
+                top_m,
+                lying: top_m.is_some_and(|z| z < above.side_from_top_m),
+            });
+        }
+        Ok(landed)
     }
 
     /// The closed probe, pointing down, comes down on `centre` until it lands or its
@@ -493,7 +525,11 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
             let pose = offset.seen_as(config.behind).apply(&plan.initial);
             match self.close_at(attempt, pose, plan.height_m)? {
                 Closing::Unreachable => continue,
-                Closing::OnNothing => {}
+                Closing::OnNothing => {
+                    if let Some(top_m) = self.low_top_after_empty_close(pose.centre)? {
+                        return Ok(Tried::Low(top_m));
+                    }
+                }
                 Closing::OnSomething(closed) => {
                     if let Some(closed) =
                         self.narrowest_turn(attempt, pose, plan.height_m, closed)?
@@ -509,6 +545,20 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
             }
         }
         Ok(Tried::Exhausted)
+    }
+
+    /// Under `TopProbe::AfterEmptyClose`, once an object, after a grasp that closed on nothing:
+    /// the top the probe finds on `centre`, where it is low.
+    fn low_top_after_empty_close(&mut self, centre: Point2<f64>) -> Step<Option<f64>> {
+        let GraspFrom::AboveWhenLow(above) = self.session.config.grasp.from else {
+            return Ok(None);
+        };
+        if above.probe != TopProbe::AfterEmptyClose || self.top_probed {
+            return Ok(None);
+        }
+        self.top_probed = true;
+        let top_m = self.probe_top_m(centre, &above)?.flatten();
+        Ok(top_m.filter(|&z| z < above.side_from_top_m))
     }
 
     /// One grasp driven and closed, reported; withdrawn if the fingers closed on nothing.

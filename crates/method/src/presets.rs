@@ -18,7 +18,7 @@ use crate::config::{
     GraspHeight, HoldCheck, KnownGround, LineSpacing, LocalizationConfig, MethodConfig,
     MotionConfig, OffTableTouches, OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight,
     ProbePoint, Release, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart,
-    SpanFit, TravelRoute, WayBack, WideGrasp, WithoutSecondContact,
+    SpanFit, TopProbe, TravelRoute, WayBack, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::{GraspOffset, OrientedRect, grasp_offsets};
 
@@ -252,8 +252,13 @@ pub fn map() -> MethodConfig {
             // upper ends 1 cm over the top keep the RG6's body (wider than the stroke) off
             // it. Turned by 30°: an object lying up to 25 cm long and 7.5 cm across (the
             // chips can) fits the 15 cm stroke at 15° or less off square to it
-            // (25 sin 15° + 7.5 cos 15° = 13.7 cm).
+            // (25 sin 15° + 7.5 cos 15° = 13.7 cm). Probed before the first grasp: probed
+            // only after an empty close, five standing objects gain (68.4 against 65.7 %
+            // placed), but with 30 % lying the lateral grasps then close on the lying ones and
+            // lift nothing (132 against 66 weighings not held; 52.7 against 55.7 % placed,
+            // BENCHMARKS.md).
             from: GraspFrom::AboveWhenLow(FromAbove {
+                probe: TopProbe::BeforeFirstGrasp,
                 side_from_top_m: 0.14,
                 fingertip_clearance_m: 0.01,
                 body_clearance_m: 0.01,

@@ -637,13 +637,15 @@ fn a_can_knocked_over_by_its_grasp_is_found_lying_and_grasped_from_above() {
         let gave_up = events.iter().filter(|e| matches!(e, Event::GaveUp)).count();
         (tops, gave_up, robot.cleared)
     };
-    // Ours probes the lying can again, gives up on its lateral grasps once (its top is below
-    // every one), finds its top at 7.5 cm from above, and grasps it from there.
+    // Ours finds the standing can's top first (25 cm: grasped from the side), probes the
+    // lying can again, gives up on its lateral grasps once (its top is below every one), finds
+    // its top at 7.5 cm from above, and grasps it from there.
     let map = Method::named("map").unwrap();
     let (tops, gave_up, cleared) = after_a_topple(&map);
-    let [(Some(top_m), true)] = tops[..] else {
+    let [(Some(standing_m), false), (Some(top_m), true)] = tops[..] else {
         panic!("{tops:?}");
     };
+    assert!((standing_m - 0.25).abs() < 0.01, "{standing_m}");
     assert!((top_m - 0.075).abs() < 0.01, "{top_m}");
     assert_eq!((gave_up, cleared), (1, vec![0]));
     // Grasping from the side only, it says the can lies there and leaves it.
@@ -957,4 +959,39 @@ fn an_object_whose_top_the_probe_finds_low_is_grasped_from_above_and_cleared() {
     // From the side the fingers close 8 cm up, over its top, on nothing.
     let (cleared, above) = cleared_from_above(GraspFrom::Side);
     assert_eq!((cleared, above), (vec![], vec![]));
+}
+
+#[test]
+fn probed_only_after_an_empty_close_a_tall_object_is_never_probed_and_a_low_one_is() {
+    use blindgrasp_method::config::{GraspFrom, TopProbe};
+    let mut map = Method::named("map").unwrap();
+    let GraspFrom::AboveWhenLow(above) = &mut map.config.grasp.from else {
+        panic!("map grasps low objects from above");
+    };
+    above.probe = TopProbe::AfterEmptyClose;
+    let story = |object: FakeObject| {
+        let (robot, events, _) = run(&map, vec![object]);
+        let story: Vec<&str> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::GraspAttempt { success: true, .. } => Some("held"),
+                Event::GraspAttempt { success: false, .. } => Some("empty"),
+                Event::ObjectTop { .. } => Some("probed"),
+                Event::GraspFromAbove { .. } => Some("from above"),
+                Event::Released => Some("released"),
+                _ => None,
+            })
+            .collect();
+        (story, robot.cleared)
+    };
+    // The standing can: held at once, never probed.
+    assert_eq!(
+        story(can(0.0, 0.7, 0.035)),
+        (vec!["held", "released"], vec![0])
+    );
+    // The low one: the lateral fingers close over its top, then it is probed and grasped from
+    // above.
+    let (low, cleared) = story(lying_can(0.0, 0.7));
+    assert_eq!(low[..3], ["empty", "probed", "from above"], "{low:?}");
+    assert_eq!((low.last(), cleared), (Some(&"released"), vec![0]));
 }
