@@ -156,12 +156,12 @@ fn mutated_methods_are_refused_in_one_line_or_run_to_an_end() {
         }
         ran += 1;
         let end = within(Duration::from_secs(60), &text, move || {
-            let objects = vec![FakeObject {
-                centre: Point2::new(0.05, 0.6),
-                radius_m: 0.0375,
-                height_m: 0.25,
-                mass_kg: 0.45,
-            }];
+            let objects = vec![FakeObject::cylinder(
+                Point2::new(0.05, 0.6),
+                0.0375,
+                0.25,
+                0.45,
+            )];
             let mut robot = FakeRobot::new(Workcell::default(), objects, 900.0);
             blindgrasp_method::run(&mut robot, &mutated.config, &mut ()).end
         });

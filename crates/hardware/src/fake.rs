@@ -31,21 +31,31 @@ use blindgrasp_model::{Joints, Pose};
 const AXIS_STEP_M: f64 = 0.01;
 const ROUND_STEPS: usize = 24;
 
-/// The axis and surface points of an object, `AXIS_STEP_M` apart in height.
+/// The axis and surface points of an object, `AXIS_STEP_M` apart in height and along its
+/// length.
 fn cylinder_points(o: &FakeObject) -> impl Iterator<Item = Point3<f64>> + '_ {
     let levels = (o.height_m / AXIS_STEP_M).ceil() as usize;
-    (0..=levels).flat_map(move |k| {
-        let z = (k as f64 * AXIS_STEP_M).min(o.height_m);
-        (0..=ROUND_STEPS).map(move |j| {
-            if j == ROUND_STEPS {
-                return Point3::new(o.centre.x, o.centre.y, z);
-            }
-            let angle = std::f64::consts::TAU * j as f64 / ROUND_STEPS as f64;
-            Point3::new(
-                o.centre.x + o.radius_m * angle.cos(),
-                o.centre.y + o.radius_m * angle.sin(),
-                z,
-            )
+    let stations = (2.0 * o.half_length.norm() / AXIS_STEP_M).ceil() as usize;
+    (0..=stations).flat_map(move |s| {
+        let along = if stations == 0 {
+            0.0
+        } else {
+            2.0 * s as f64 / stations as f64 - 1.0
+        };
+        let middle = o.centre + o.half_length * along;
+        (0..=levels).flat_map(move |k| {
+            let z = (k as f64 * AXIS_STEP_M).min(o.height_m);
+            (0..=ROUND_STEPS).map(move |j| {
+                if j == ROUND_STEPS {
+                    return Point3::new(middle.x, middle.y, z);
+                }
+                let angle = std::f64::consts::TAU * j as f64 / ROUND_STEPS as f64;
+                Point3::new(
+                    middle.x + o.radius_m * angle.cos(),
+                    middle.y + o.radius_m * angle.sin(),
+                    z,
+                )
+            })
         })
     })
 }
@@ -76,7 +86,8 @@ use crate::{
     StopCause, StopWhen, Wrench,
 };
 
-/// A fixed upright cylinder on the table.
+/// A fixed upright cylinder on the table, or, drawn along `half_length` either side of its
+/// centre, an upright stadium (an object lying along it, as the fake sees it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FakeObject {
     pub centre: Point2<f64>,
@@ -84,6 +95,36 @@ pub struct FakeObject {
     pub height_m: f64,
     /// Read by the wrist while held.
     pub mass_kg: f64,
+    /// From the centre to one end of its axis; zero for a cylinder.
+    pub half_length: Vector2<f64>,
+}
+
+impl FakeObject {
+    /// An upright cylinder.
+    pub fn cylinder(centre: Point2<f64>, radius_m: f64, height_m: f64, mass_kg: f64) -> Self {
+        FakeObject {
+            centre,
+            radius_m,
+            height_m,
+            mass_kg,
+            half_length: Vector2::zeros(),
+        }
+    }
+
+    /// The point of its axis nearest `p`.
+    fn axis_point_nearest(&self, p: Point2<f64>) -> Point2<f64> {
+        let length_sq = self.half_length.norm_squared();
+        if length_sq == 0.0 {
+            return self.centre;
+        }
+        let along = ((p - self.centre).dot(&self.half_length) / length_sq).clamp(-1.0, 1.0);
+        self.centre + self.half_length * along
+    }
+
+    /// How far `p` lies from its surface's footprint, inside negative.
+    fn distance_m(&self, p: Point2<f64>) -> f64 {
+        (p - self.axis_point_nearest(p)).norm() - self.radius_m
+    }
 }
 
 /// One motion as the fake executed it.
@@ -237,24 +278,24 @@ impl FakeRobot {
             if !below_top {
                 return false;
             }
-            let d = o.centre - at;
             match horizontal.try_normalize(1e-9) {
                 // Tool down, moving sideways: the leading finger.
                 Some(dir) if axis.z < -0.7 => {
-                    (o.centre - (at + dir * lead_m)).norm() <= o.radius_m + gripper.finger_half_m.x
+                    o.distance_m(at + dir * lead_m) <= gripper.finger_half_m.x
                 }
                 // Lateral, moving along the tool axis: the palm, 4 cm behind the tool centre.
-                Some(dir) => (d + dir * 0.04).norm() <= o.radius_m,
+                Some(dir) => o.distance_m(at - dir * 0.04) <= 0.0,
                 // Coming down tool down: under the body or a finger.
                 None if axis.z < -0.7 => self.comes_down_on(tcp, o),
                 // Coming down: anywhere under the tool.
-                None => d.norm() <= o.radius_m + lead_m,
+                None => o.distance_m(at) <= lead_m,
             }
         })
     }
 
     /// Whether the tool, pointing down at `tcp`, has its body or a finger over `o` and lower
-    /// than its top (each box's footprint widened by the cylinder's radius).
+    /// than its top (each box's footprint widened by the cylinder's radius, taken round the
+    /// point of its axis nearest the box).
     fn comes_down_on(&self, tcp: &Pose, o: &FakeObject) -> bool {
         let gripper = &self.workcell.gripper;
         let flange = tcp * gripper.flange_from_tcp().inverse();
@@ -263,7 +304,8 @@ impl FakeRobot {
             .iter()
             .any(|(centre, half)| {
                 let world = flange * Point3::from(*centre);
-                let d = o.centre - Point2::new(world.x, world.y);
+                let over = Point2::new(world.x, world.y);
+                let d = o.axis_point_nearest(over) - over;
                 let (x, y) = (
                     flange.rotation * Vector3::x(),
                     flange.rotation * Vector3::y(),
@@ -298,10 +340,14 @@ impl FakeRobot {
             let (low, high) = world_bounds(pose, pad.min, pad.max);
             standing()
                 .filter(|o| {
-                    o.centre.x + o.radius_m >= low.x
-                        && o.centre.x - o.radius_m <= high.x
-                        && o.centre.y + o.radius_m >= low.y
-                        && o.centre.y - o.radius_m <= high.y
+                    let (x_m, y_m) = (
+                        o.radius_m + o.half_length.x.abs(),
+                        o.radius_m + o.half_length.y.abs(),
+                    );
+                    o.centre.x + x_m >= low.x
+                        && o.centre.x - x_m <= high.x
+                        && o.centre.y + y_m >= low.y
+                        && o.centre.y - y_m <= high.y
                         && low.z <= o.height_m
                         && high.z >= 0.0
                 })
@@ -559,10 +605,11 @@ impl Robot for FakeRobot {
         let opening_m = self.opening_m;
         let missed = self.pending_misses > 0;
         self.pending_misses = self.pending_misses.saturating_sub(1);
+        let width_m = |o: &FakeObject| 2.0 * (o.radius_m + o.half_length.dot(&across).abs());
         let between = self.objects.iter().enumerate().position(|(i, o)| {
-            let d = o.centre - at;
+            let d = o.axis_point_nearest(at) - at;
             !self.cleared.contains(&i)
-                && 2.0 * o.radius_m < opening_m
+                && width_m(o) < opening_m
                 && tcp.translation.vector.z < o.height_m
                 && d.dot(&across).abs() < opening_m / 2.0
                 && (d - across * d.dot(&across)).norm() < o.radius_m
@@ -581,9 +628,7 @@ impl Robot for FakeRobot {
         self.held = between.filter(|_| !slipped);
         let scripted_m = between.and_then(|_| self.pending_widths.pop_front());
         self.grip = GripperState {
-            width_m: between.map_or(0.0, |i| {
-                scripted_m.unwrap_or(2.0 * self.objects[i].radius_m)
-            }),
+            width_m: between.map_or(0.0, |i| scripted_m.unwrap_or(width_m(&self.objects[i]))),
             grip_detected: between.is_some(),
         };
         self.opening_m = self.grip.width_m;

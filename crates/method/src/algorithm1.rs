@@ -50,6 +50,9 @@ pub enum SweepRole {
     Orthogonal,
     /// Ours: a sweep through the estimate that fixes one coordinate.
     Refinement { step: usize },
+    /// Ours (`AlongAxis::EndsSwept`, not Algorithm 1's): along a low object's axis towards
+    /// the estimate, to one of its ends.
+    LyingEnd,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

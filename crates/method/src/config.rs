@@ -562,6 +562,21 @@ pub struct FromAbove {
     /// The fingers' upper ends this far over the top, so the gripper's body clears it.
     pub body_clearance_m: f64,
     pub turn_step_rad: f64,
+    pub along_axis: AlongAxis,
+}
+
+/// Where along a low object's long axis the grasp from above closes. Algorithm 1 fits a
+/// circle: on an object lying, its estimate falls on the axis but off its middle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AlongAxis {
+    /// At the estimate.
+    AtEstimate,
+    /// Ours: the first turn whose fingers reach down beside the object gives its axis (across
+    /// their stroke). The probe rises and sweeps along the axis towards the estimate from
+    /// `reach_m` either side of it, its fingertips at half the top's height; the grasps close
+    /// midway between the two ends it touched (at the estimate where either sweep did not).
+    EndsSwept { reach_m: f64 },
 }
 
 /// Grasping with retries and placing in the basket (paper II-D).

@@ -99,6 +99,12 @@ pub enum Event {
         top_m: f64,
         height_m: f64,
     },
+    /// `AlongAxis::EndsSwept`: the probe touched the low object's two ends along its axis;
+    /// the grasps from above close at their `middle` instead of the `estimate`.
+    LyingMiddle {
+        estimate: Point2<f64>,
+        middle: Point2<f64>,
+    },
     /// The grasp closed wider than a face, taken as across a corner: turned grasps follow.
     GraspTooWide {
         width_m: f64,

@@ -10,14 +10,14 @@ use blindgrasp_hardware::{LinearMoveSettings, Robot, StopCause, StopWhen};
 use blindgrasp_model::gripper::{Rg6, lateral, tool_down};
 use blindgrasp_model::trajectory::Trajectory;
 
-use crate::algorithm1::Localization;
+use crate::algorithm1::{Localization, SweepOutcome, SweepRole};
 use crate::carry::{Carrier, Grip};
 use crate::config::{
-    AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, FromAbove, GraspConfig, GraspFrom,
-    GraspHeight, HoldCheck, TopProbe, WideGrasp,
+    AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachSide, ApproachStop, FromAbove, GraspConfig,
+    GraspFrom, GraspHeight, HoldCheck, TopProbe, WideGrasp,
 };
 use crate::events::{Event, Observer, Phase};
-use crate::geometry::{GraspOffset, GraspPose, OrientedRect};
+use crate::geometry::{GraspOffset, GraspPose, OrientedRect, Sweep};
 use crate::localize::Localizer;
 use crate::map::TableMap;
 use crate::session::{Session, Step, is_unreachable};
@@ -197,6 +197,17 @@ pub fn above_turns(approach: Vector2<f64>, turn_step_rad: f64) -> Vec<Vector2<f6
     (0..turns)
         .map(|k| nalgebra::Rotation2::new(k as f64 * turn_step_rad) * across)
         .collect()
+}
+
+/// `AlongAxis::EndsSwept`'s two sweeps along `axis` towards `centre`, from `reach_m` on
+/// either side. The tool centres where they touch lie the same lead behind either end, so
+/// their middle is the object's.
+pub fn end_sweeps(centre: Point2<f64>, axis: Vector2<f64>, reach_m: f64) -> [Sweep; 2] {
+    let axis = axis.normalize();
+    [1.0, -1.0].map(|side| Sweep {
+        start: centre + axis * (side * reach_m),
+        end: centre,
+    })
 }
 
 /// `WideGrasp::TryTurned`'s choice among a grasp that closed too wide (across a corner) and
@@ -418,7 +429,8 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     }
 
     /// The grasps from above on an object whose top the probe found at `top_m`, turned in
-    /// turn (`above_turns`) until one holds and is placed.
+    /// turn (`above_turns`) until one holds and is placed; the first turn that reaches down
+    /// centres them along the object's axis first, where the rule says (`AlongAxis`).
     fn grasps_from_above(
         &mut self,
         plan: &GraspPlan,
@@ -427,21 +439,35 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     ) -> Step<GraspOutcome> {
         let gripper = self.session.robot.gripper_model();
         let height_m = above_grasp_height_m(top_m, gripper.finger_half_m.z, &above);
-        let centre = plan.initial.centre;
+        let mut centre = plan.initial.centre;
         self.session.emit(Event::GraspFromAbove {
             centre,
             top_m,
             height_m,
         });
-        for (attempt, along) in above_turns(plan.initial.approach, above.turn_step_rad)
-            .into_iter()
-            .enumerate()
-        {
+        let mut centred = above.along_axis == AlongAxis::AtEstimate;
+        let turns = above_turns(plan.initial.approach, above.turn_step_rad);
+        let mut attempt = 0;
+        while let Some(along) = turns.get(attempt) {
             let pose = GraspPose {
                 centre,
                 approach: Vector2::new(along.y, -along.x),
             };
-            if let Closing::OnSomething(closed) = self.close_from_above(attempt, pose, height_m)? {
+            if !self.down_from_above(attempt, pose, height_m)? {
+                attempt += 1;
+                continue;
+            }
+            if let (false, AlongAxis::EndsSwept { reach_m }) = (centred, above.along_axis) {
+                // Down beside the object: its axis lies across the stroke. The same turn
+                // again, at its middle.
+                centred = true;
+                self.session.rise()?;
+                centre = self
+                    .middle_along(centre, pose.approach, top_m, reach_m, above)?
+                    .unwrap_or(centre);
+                continue;
+            }
+            if let Closing::OnSomething(closed) = self.close_down_here(attempt, pose)? {
                 if Carrier::new(self.session)
                     .lift_and_place(closed.empty_forces, Grip::FromAbove)?
                 {
@@ -449,37 +475,36 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 }
                 self.session.rise()?;
             }
+            attempt += 1;
         }
         Ok(GraspOutcome::GaveUp)
     }
 
     /// The open fingers down over `pose`'s centre, closing across its approach, to
-    /// `height_m`, and closed there; a way down that landed on something is not a place to
-    /// grasp from (reported unreachable), and fingers closed on nothing open and rise.
-    fn close_from_above(
-        &mut self,
-        attempt: usize,
-        pose: GraspPose,
-        height_m: f64,
-    ) -> Step<Closing> {
+    /// `height_m`: whether they got there. A way down that landed on something is not a
+    /// place to grasp from (reported unreachable; the tool rises).
+    fn down_from_above(&mut self, attempt: usize, pose: GraspPose, height_m: f64) -> Step<bool> {
         let session = &mut *self.session;
         let max_opening = session.robot.gripper_model().max_opening_m;
         session.robot.open_gripper(max_opening)?;
         let along = Vector2::new(-pose.approach.y, pose.approach.x);
         let down = session.place_tool(pose.centre, height_m, tool_down(along));
-        match down.map(|outcome| outcome.detection) {
-            Ok(None) => {}
-            Ok(Some(_)) => {
-                session.emit(Event::GraspUnreachable { attempt, pose });
-                session.rise()?;
-                return Ok(Closing::Unreachable);
-            }
-            Err(e) if is_unreachable(&e) => {
-                session.emit(Event::GraspUnreachable { attempt, pose });
-                return Ok(Closing::Unreachable);
-            }
+        let landed = match down.map(|outcome| outcome.detection) {
+            Ok(None) => return Ok(true),
+            Ok(Some(_)) => true,
+            Err(e) if is_unreachable(&e) => false,
             Err(e) => return Err(e),
+        };
+        session.emit(Event::GraspUnreachable { attempt, pose });
+        if landed {
+            session.rise()?;
         }
+        Ok(false)
+    }
+
+    /// The fingers, down from above, closed where they are; fingers closed on nothing open
+    /// and rise.
+    fn close_down_here(&mut self, attempt: usize, pose: GraspPose) -> Step<Closing> {
         let closed = self.closed_here()?;
         let session = &mut *self.session;
         let grip_detected = session.robot.gripper().grip_detected;
@@ -493,9 +518,39 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         if success {
             return Ok(Closing::OnSomething(closed));
         }
+        let max_opening = session.robot.gripper_model().max_opening_m;
         session.robot.open_gripper(max_opening)?;
         session.rise()?;
         Ok(Closing::OnNothing)
+    }
+
+    /// `AlongAxis::EndsSwept`: the probe swept along `axis` towards `centre` from either side
+    /// (`end_sweeps`); the middle between the two ends it touched, reported.
+    fn middle_along(
+        &mut self,
+        centre: Point2<f64>,
+        axis: Vector2<f64>,
+        top_m: f64,
+        reach_m: f64,
+        above: FromAbove,
+    ) -> Step<Option<Point2<f64>>> {
+        let tips_below_tcp_m = self.session.robot.gripper_model().finger_half_m.z;
+        let height_m = tips_below_tcp_m + (top_m / 2.0).max(above.fingertip_clearance_m);
+        let mut ends = Vec::with_capacity(2);
+        for sweep in end_sweeps(centre, axis, reach_m) {
+            let outcome =
+                Localizer::new(self.session).probe_line(SweepRole::LyingEnd, sweep, height_m)?;
+            let SweepOutcome::Touched(contact) = outcome else {
+                return Ok(None);
+            };
+            ends.push(contact);
+        }
+        let middle = nalgebra::center(&ends[0], &ends[1]);
+        self.session.emit(Event::LyingMiddle {
+            estimate: centre,
+            middle,
+        });
+        Ok(Some(middle))
     }
 
     /// The wrist weighed at rest where the hold check asks for it, then the fingers closed
@@ -780,6 +835,24 @@ mod tests {
             above_turns(Vector2::x(), std::f64::consts::FRAC_PI_2).len(),
             2
         );
+    }
+
+    #[test]
+    fn the_end_sweeps_come_towards_the_estimate_along_the_axis_from_either_side() {
+        let centre = Point2::new(0.1, 0.7);
+        let [first, second] = end_sweeps(centre, Vector2::new(0.0, 2.0), 0.4);
+        assert!((first.start - Point2::new(0.1, 1.1)).norm() < 1e-12);
+        assert!((second.start - Point2::new(0.1, 0.3)).norm() < 1e-12);
+        assert_eq!((first.end, second.end), (centre, centre));
+        // The same lead behind either end: their middle is the object's.
+        let (lead_m, half_length_m, middle) = (0.05, 0.12, Point2::new(0.1, 0.62));
+        let touched = [
+            middle + Vector2::y() * (half_length_m + lead_m),
+            middle - Vector2::y() * (half_length_m + lead_m),
+        ];
+        assert!((nalgebra::center(&touched[0], &touched[1]) - middle).norm() < 1e-12);
+        assert!((first.direction() + Vector2::y()).norm() < 1e-12);
+        assert!((second.direction() - Vector2::y()).norm() < 1e-12);
     }
 
     fn pose() -> GraspPose {

@@ -136,8 +136,13 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Localizer<'s, 'a, R, O> {
         }
     }
 
-    /// Runs one sweep at `height_m`.
-    fn probe_line(&mut self, role: SweepRole, line: Sweep, height_m: f64) -> Step<SweepOutcome> {
+    /// Runs one sweep at `height_m`, the probe rising after it.
+    pub fn probe_line(
+        &mut self,
+        role: SweepRole,
+        line: Sweep,
+        height_m: f64,
+    ) -> Step<SweepOutcome> {
         let start = match self.start_sweep(role, line, height_m)? {
             Ok(start) => start,
             Err(blocked) => return Ok(SweepOutcome::Blocked(blocked)),

@@ -12,7 +12,7 @@ use blindgrasp_model::skin::PadBox;
 use blindgrasp_model::ur10e::Ur10e;
 use blindgrasp_model::workcell::Workcell;
 
-use crate::algorithm1::Blocked;
+use crate::algorithm1::{Blocked, SweepRole};
 use crate::config::KnownGround;
 use crate::events::Event;
 use crate::geometry::{OrientedRect, pad_footprint};
@@ -129,11 +129,11 @@ impl TableMap {
                 arm,
             } => self.carve_arm(arm.at(pan_rad)),
             Event::Sweep {
+                role,
                 sweep,
                 contact,
                 lead_m,
                 finger_width_m,
-                ..
             } => {
                 let direction = sweep.direction();
                 let stop = contact.unwrap_or(sweep.end);
@@ -146,7 +146,9 @@ impl TableMap {
                     half_width_m: finger_width_m / 2.0,
                 };
                 self.carve(&path, |cell| cell.probed = true);
-                if contact.is_some() {
+                // A lying object's ends are its own (`Event::LyingMiddle`), farther from its
+                // middle than a standing object's surface is from its centre.
+                if contact.is_some() && role != SweepRole::LyingEnd {
                     self.contacts.push(front);
                 }
             }
@@ -160,6 +162,11 @@ impl TableMap {
                 centre,
                 state: ObjectState::Localized,
             }),
+            Event::LyingMiddle { middle, .. } => {
+                if let Some(object) = self.objects.last_mut() {
+                    object.centre = middle;
+                }
+            }
             Event::GraspAttempt { success: true, .. } => self.set_latest(ObjectState::Held),
             // Lifted without its weight: it stayed on the table.
             Event::Weighed { held: false, .. } => self.set_latest(ObjectState::Localized),
@@ -382,6 +389,43 @@ mod tests {
         assert!(!known_at(&map, Point2::new(0.0, 0.58)).probed);
         assert!(!known_at(&map, Point2::new(0.03, 0.8)).probed);
         assert_eq!(map.contacts, [Point2::new(0.0, 0.6)]);
+    }
+
+    #[test]
+    fn a_lying_objects_ends_are_not_surfaces_and_its_middle_moves_the_estimate() {
+        let estimate = Event::CentreEstimate {
+            p1: Point2::new(0.0, 0.6),
+            v1: -Vector2::y(),
+            p2: Point2::new(0.0, 0.6),
+            v2: Vector2::x(),
+            centre: Point2::new(0.0, 0.55),
+            grasp_height_m: 0.1,
+        };
+        let Event::Sweep {
+            sweep,
+            contact,
+            lead_m,
+            finger_width_m,
+            ..
+        } = sweep_to(0.4, Some(0.7))
+        else {
+            unreachable!()
+        };
+        let end = Event::Sweep {
+            role: SweepRole::LyingEnd,
+            sweep,
+            contact,
+            lead_m,
+            finger_width_m,
+        };
+        let middle = Event::LyingMiddle {
+            estimate: Point2::new(0.0, 0.55),
+            middle: Point2::new(0.0, 0.45),
+        };
+        let map = TableMap::from_events(&Workcell::default(), [&estimate, &end, &middle]);
+        assert!(map.contacts.is_empty());
+        assert!(known_at(&map, Point2::new(0.0, 0.62)).probed);
+        assert_eq!(map.objects[0].centre, Point2::new(0.0, 0.45));
     }
 
     #[test]

@@ -13,7 +13,7 @@ use blindgrasp_model::scene::MIN_REACH_M;
 use blindgrasp_model::workcell::Workcell;
 
 use crate::config::{
-    AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachSide, ApproachStop, Behind,
+    AfterClearing, AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachSide, ApproachStop, Behind,
     CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, FromAbove, GraspConfig, GraspFrom,
     GraspHeight, HoldCheck, KnownGround, LineSpacing, LocalizationConfig, MethodConfig,
     MotionConfig, OffTableTouches, OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight,
@@ -263,6 +263,11 @@ pub fn map() -> MethodConfig {
                 fingertip_clearance_m: 0.01,
                 body_clearance_m: 0.01,
                 turn_step_rad: 30.0 * DEG,
+                // Departure: with 30 % lying, Algorithm 1's estimate on a lying object fell a
+                // median 6–9 cm along its axis from its middle, 1–2 cm across (the 7145f46
+                // campaign): near one end. The sweeps start the longest object (27 cm) and
+                // the leading finger's 10.6 cm, and 2 cm more, from the estimate.
+                along_axis: AlongAxis::EndsSwept { reach_m: 0.40 },
             }),
             ..tuned.grasp
         },
@@ -637,6 +642,11 @@ mod tests {
         assert!(
             no_turn.starts_with("grasp.from.turn_step_rad: must be positive"),
             "{no_turn}"
+        );
+        let no_reach = map_error("[grasp.from.along_axis]\nkind = \"ends_swept\"\nreach_m = 0.0");
+        assert!(
+            no_reach.starts_with("grasp.from.along_axis.reach_m: must be positive"),
+            "{no_reach}"
         );
         assert!(
             map_error("[motion.travel_route]\nkind = \"direct\"")

@@ -15,11 +15,11 @@ use blindgrasp_model::workcell::Workcell;
 use nalgebra::Point3;
 
 use crate::config::{
-    AfterClearing, AfterFailedGrasp, AfterGivingUp, ApproachStop, CentreEstimate, ConfigError,
-    ForceFilter, FreeMoveWatch, GraspFrom, GraspHeight, HoldCheck, LineSpacing, LocalizationConfig,
-    MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release, RiseAfterContact,
-    ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute, WayBack, WideGrasp,
-    WithoutSecondContact,
+    AfterClearing, AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachStop, CentreEstimate,
+    ConfigError, ForceFilter, FreeMoveWatch, GraspFrom, GraspHeight, HoldCheck, LineSpacing,
+    LocalizationConfig, MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release,
+    RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute,
+    WayBack, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -643,6 +643,9 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             "a quarter turn at most: the next try closes across the first",
         )?;
         positive("grasp.from.turn_step_rad", above.turn_step_rad)?;
+        if let AlongAxis::EndsSwept { reach_m } = above.along_axis {
+            bounds.length("grasp.from.along_axis.reach_m", reach_m)?;
+        }
     }
     check_offsets(config, bounds)?;
     up_to(

@@ -11,12 +11,7 @@ use blindgrasp_method::{Event, Method, RunEnd, TimedEvent};
 use blindgrasp_model::workcell::Workcell;
 
 fn can(x: f64, y: f64, radius_m: f64) -> FakeObject {
-    FakeObject {
-        centre: Point2::new(x, y),
-        radius_m,
-        height_m: 0.25,
-        mass_kg: 0.45,
-    }
+    FakeObject::cylinder(Point2::new(x, y), radius_m, 0.25, 0.45)
 }
 
 /// Records every event.
@@ -994,4 +989,56 @@ fn probed_only_after_an_empty_close_a_tall_object_is_never_probed_and_a_low_one_
     let (low, cleared) = story(lying_can(0.0, 0.7));
     assert_eq!(low[..3], ["empty", "probed", "from above"], "{low:?}");
     assert_eq!((low.last(), cleared), (Some(&"released"), vec![0]));
+}
+
+/// A box lying along `axis`, 25 cm long, 9.9 cm wide and 8.3 cm high (the scenes' tea box
+/// on its side), as the fake sees it: a stadium.
+fn lying_box(x: f64, y: f64, axis: Vector2<f64>) -> FakeObject {
+    let radius_m = 0.0495;
+    FakeObject {
+        half_length: axis.normalize() * (0.125 - radius_m),
+        ..FakeObject::cylinder(Point2::new(x, y), radius_m, 0.083, 0.3)
+    }
+}
+
+#[test]
+fn a_lying_objects_grasp_from_above_closes_at_its_middle_found_by_sweeping_for_its_ends() {
+    use blindgrasp_method::config::{AlongAxis, GraspFrom};
+    let closes_at = |along_axis: AlongAxis| {
+        let mut map = Method::named("map").unwrap();
+        let GraspFrom::AboveWhenLow(above) = &mut map.config.grasp.from else {
+            panic!("map grasps low objects from above");
+        };
+        above.along_axis = along_axis;
+        let (robot, events, _) = run(&map, vec![lying_box(0.05, 0.7, Vector2::new(1.0, 0.3))]);
+        let estimate = first(&events, |e| match e {
+            Event::GraspFromAbove { centre, .. } => Some(*centre),
+            _ => None,
+        });
+        let closed: Vec<Point2<f64>> = events
+            .iter()
+            .skip_while(|e| !matches!(e, Event::GraspFromAbove { .. }))
+            .filter_map(|e| match e {
+                Event::GraspAttempt { pose, .. } => Some(pose.centre),
+                _ => None,
+            })
+            .collect();
+        (estimate, closed, robot.cleared)
+    };
+    let middle = Point2::new(0.05, 0.7);
+    let (estimate, at_estimate, _) = closes_at(AlongAxis::AtEstimate);
+    let preset = Method::named("map").unwrap();
+    let GraspFrom::AboveWhenLow(above) = preset.config.grasp.from else {
+        panic!("map grasps low objects from above");
+    };
+    // Algorithm 1's circle lands near the box's end, and the grasp closes there first.
+    assert!((estimate - middle).norm() > 0.05, "{estimate}");
+    assert_eq!(at_estimate.first(), Some(&estimate));
+    // Ours sweeps for its two ends first and closes once, at its middle.
+    let (_, swept, cleared) = closes_at(above.along_axis);
+    let [closed] = swept[..] else {
+        panic!("{swept:?}");
+    };
+    assert!((closed - middle).norm() < 0.01, "{closed}");
+    assert_eq!(cleared, [0]);
 }
