@@ -573,10 +573,15 @@ pub enum AlongAxis {
     /// At the estimate.
     AtEstimate,
     /// Ours: the first turn whose fingers reach down beside the object gives its axis (across
-    /// their stroke). The probe rises and sweeps along the axis towards the estimate from
-    /// `reach_m` either side of it, its fingertips at half the top's height; the grasps close
-    /// midway between the two ends it touched (at the estimate where either sweep did not).
-    EndsSwept { reach_m: f64 },
+    /// their stroke), to within a turn step. The probe rises and sweeps along the axis towards
+    /// the estimate from `reach_m` either side of it, its fingertips at half the top's height;
+    /// the grasps close midway between the two ends it touched (at the estimate where either
+    /// sweep did not), that turn first, then turned either way by `fine_turn_step_rad` up to
+    /// half a turn step (`grasp::middle_turns`), then the other turns.
+    EndsSwept {
+        reach_m: f64,
+        fine_turn_step_rad: f64,
+    },
 }
 
 /// Grasping with retries and placing in the basket (paper II-D).

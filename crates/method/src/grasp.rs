@@ -199,6 +199,26 @@ pub fn above_turns(approach: Vector2<f64>, turn_step_rad: f64) -> Vec<Vector2<f6
         .collect()
 }
 
+/// `AlongAxis::EndsSwept`'s turns at a lying object's middle: `first` (the turn that reached
+/// down by the estimate), then turned either way by `fine_step_rad` in turn up to half
+/// `coarse_step_rad` (an object that fills the stroke at its middle fits only near its
+/// axis), then the coarse turns of `all` other than `first`.
+pub fn middle_turns(
+    first: Vector2<f64>,
+    fine_step_rad: f64,
+    coarse_step_rad: f64,
+    all: &[Vector2<f64>],
+) -> Vec<Vector2<f64>> {
+    let steps = (coarse_step_rad / 2.0 / fine_step_rad + 1e-9).floor() as usize;
+    let fine = (1..=steps).flat_map(|k| {
+        [1.0, -1.0].map(|side| nalgebra::Rotation2::new(side * k as f64 * fine_step_rad) * first)
+    });
+    std::iter::once(first)
+        .chain(fine)
+        .chain(all.iter().copied().filter(|&t| (t - first).norm() > 1e-9))
+        .collect()
+}
+
 /// `AlongAxis::EndsSwept`'s two sweeps along `axis` towards `centre`, from `reach_m` on
 /// either side. The tool centres where they touch lie the same lead behind either end, so
 /// their middle is the object's.
@@ -446,28 +466,37 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
             height_m,
         });
         let mut centred = above.along_axis == AlongAxis::AtEstimate;
-        let turns = above_turns(plan.initial.approach, above.turn_step_rad);
-        let mut attempt = 0;
-        while let Some(along) = turns.get(attempt) {
+        let mut turns = above_turns(plan.initial.approach, above.turn_step_rad);
+        let (mut turn, mut attempt) = (0, 0);
+        while let Some(along) = turns.get(turn) {
             let pose = GraspPose {
                 centre,
                 approach: Vector2::new(along.y, -along.x),
             };
-            if !self.down_from_above(attempt, pose, height_m)? {
-                attempt += 1;
+            attempt += 1;
+            if !self.down_from_above(attempt - 1, pose, height_m)? {
+                turn += 1;
                 continue;
             }
-            if let (false, AlongAxis::EndsSwept { reach_m }) = (centred, above.along_axis) {
-                // Down beside the object: its axis lies across the stroke. The same turn
-                // again, at its middle.
+            if let (
+                false,
+                AlongAxis::EndsSwept {
+                    reach_m,
+                    fine_turn_step_rad,
+                },
+            ) = (centred, above.along_axis)
+            {
+                // Down beside the object: its axis lies across the stroke, to within a turn.
                 centred = true;
                 self.session.rise()?;
                 centre = self
                     .middle_along(centre, pose.approach, top_m, reach_m, above)?
                     .unwrap_or(centre);
+                turns = middle_turns(*along, fine_turn_step_rad, above.turn_step_rad, &turns);
+                turn = 0;
                 continue;
             }
-            if let Closing::OnSomething(closed) = self.close_down_here(attempt, pose)? {
+            if let Closing::OnSomething(closed) = self.close_down_here(attempt - 1, pose)? {
                 if Carrier::new(self.session)
                     .lift_and_place(closed.empty_forces, Grip::FromAbove)?
                 {
@@ -475,7 +504,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 }
                 self.session.rise()?;
             }
-            attempt += 1;
+            turn += 1;
         }
         Ok(GraspOutcome::GaveUp)
     }
@@ -853,6 +882,26 @@ mod tests {
         assert!((nalgebra::center(&touched[0], &touched[1]) - middle).norm() < 1e-12);
         assert!((first.direction() + Vector2::y()).norm() < 1e-12);
         assert!((second.direction() - Vector2::y()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn at_the_middle_the_turn_that_reached_down_comes_first_then_finer_turns_then_the_rest() {
+        let all = above_turns(Vector2::x(), 30f64.to_radians());
+        let turns = middle_turns(all[2], 5f64.to_radians(), 30f64.to_radians(), &all);
+        let angle = |t: &Vector2<f64>| t.y.atan2(t.x).to_degrees();
+        let from_first: Vec<f64> = turns
+            .iter()
+            .map(|t| (angle(t) - angle(&all[2]) + 540.0).rem_euclid(360.0) - 180.0)
+            .collect();
+        let expected = [0.0, 5.0, -5.0, 10.0, -10.0, 15.0, -15.0];
+        for (got, want) in from_first.iter().zip(expected) {
+            assert!((got - want).abs() < 1e-9, "{from_first:?}");
+        }
+        assert_eq!(turns.len(), expected.len() + all.len() - 1);
+        assert_eq!(
+            turns[expected.len()..],
+            [all[0], all[1], all[3], all[4], all[5]]
+        );
     }
 
     fn pose() -> GraspPose {

@@ -267,7 +267,13 @@ pub fn map() -> MethodConfig {
                 // median 6–9 cm along its axis from its middle, 1–2 cm across (the 7145f46
                 // campaign): near one end. The sweeps start the longest object (27 cm) and
                 // the leading finger's 10.6 cm, and 2 cm more, from the estimate.
-                along_axis: AlongAxis::EndsSwept { reach_m: 0.40 },
+                // At its middle a 25 cm × 9.9 cm box 1 cm off fits the 15 cm stroke only
+                // turned within 7° of its axis (25 sin θ + 9.9 cos θ ≤ 13); the first turn to
+                // reach down by an end is within 15°. Steps of 5° come within 2.5°.
+                along_axis: AlongAxis::EndsSwept {
+                    reach_m: 0.40,
+                    fine_turn_step_rad: 5.0 * DEG,
+                },
             }),
             ..tuned.grasp
         },
@@ -643,10 +649,21 @@ mod tests {
             no_turn.starts_with("grasp.from.turn_step_rad: must be positive"),
             "{no_turn}"
         );
-        let no_reach = map_error("[grasp.from.along_axis]\nkind = \"ends_swept\"\nreach_m = 0.0");
+        let swept = |reach_m: f64, fine_rad: f64| {
+            map_error(&format!(
+                "[grasp.from.along_axis]\nkind = \"ends_swept\"\nreach_m = {reach_m}\n\
+                 fine_turn_step_rad = {fine_rad}"
+            ))
+        };
+        let no_reach = swept(0.0, 0.1);
         assert!(
             no_reach.starts_with("grasp.from.along_axis.reach_m: must be positive"),
             "{no_reach}"
+        );
+        let coarse = swept(0.4, 1.0);
+        assert!(
+            coarse.starts_with("grasp.from.along_axis.fine_turn_step_rad: must be within 0.."),
+            "{coarse}"
         );
         assert!(
             map_error("[motion.travel_route]\nkind = \"direct\"")

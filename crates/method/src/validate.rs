@@ -643,8 +643,22 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
             "a quarter turn at most: the next try closes across the first",
         )?;
         positive("grasp.from.turn_step_rad", above.turn_step_rad)?;
-        if let AlongAxis::EndsSwept { reach_m } = above.along_axis {
+        if let AlongAxis::EndsSwept {
+            reach_m,
+            fine_turn_step_rad,
+        } = above.along_axis
+        {
             bounds.length("grasp.from.along_axis.reach_m", reach_m)?;
+            positive(
+                "grasp.from.along_axis.fine_turn_step_rad",
+                fine_turn_step_rad,
+            )?;
+            at_most(
+                "grasp.from.along_axis.fine_turn_step_rad",
+                fine_turn_step_rad,
+                above.turn_step_rad,
+                "grasp.from.turn_step_rad",
+            )?;
         }
     }
     check_offsets(config, bounds)?;
