@@ -898,6 +898,35 @@ fn a_lying_can_is_felt_by_the_dipped_arm_and_grasped_from_above_into_the_basket(
     assert!((held_m - 0.075).abs() < 0.01, "{held_m}");
 }
 
+/// A mustard bottle lying (repetition 0 of `experiment random --objects 1 --lying 1`, table
+/// 085). Algorithm 1's circle fell near one end of it; grasped from above there, it stayed on
+/// the table. Swept for its ends and grasped at its middle, it is placed.
+#[test]
+fn a_lying_bottle_grasped_at_the_middle_its_ends_give_is_placed_where_at_an_end_it_is_not() {
+    use blindgrasp_method::config::{AlongAxis, GraspFrom};
+    let mut scene = campaign_scene(
+        4357317280375280294,
+        "mustard_bottle",
+        [0.2893210614582247, 0.47432169292110016, -84.348134528561],
+    );
+    scene.objects[0] = scene.objects[0].clone().lying();
+    let run_along = |along_axis: Option<AlongAxis>| {
+        let mut map = Method::named("map").unwrap();
+        let GraspFrom::AboveWhenLow(above) = &mut map.config.grasp.from else {
+            panic!("map grasps low objects from above");
+        };
+        above.along_axis = along_axis.unwrap_or(above.along_axis);
+        let result = run_method(&scene, &map);
+        let middles = count(&result, |e| matches!(e, Event::LyingMiddle { .. }));
+        (result.objects[0].outcome, middles)
+    };
+    assert_eq!(run_along(None), (Outcome::Placed, 1));
+    assert_eq!(
+        run_along(Some(AlongAxis::AtEstimate)),
+        (Outcome::LyingOnTable, 0)
+    );
+}
+
 /// A can beside the base, touched by a pad on the way to the first scan pose, that the probe
 /// cannot reach from that touch. Its search found nothing; the way on to the scan pose went
 /// straight from where the search left the arm, unchecked, and the shoulder's pad came down

@@ -576,11 +576,14 @@ pub enum AlongAxis {
     /// their stroke), to within a turn step. The probe rises and sweeps along the axis towards
     /// the estimate from `reach_m` either side of it, its fingertips at half the top's height;
     /// the grasps close midway between the two ends it touched (at the estimate where either
-    /// sweep did not), that turn first, then turned either way by `fine_turn_step_rad` up to
-    /// half a turn step (`grasp::middle_turns`), then the other turns.
+    /// sweep did not, or where the ends they touched lie farther apart than
+    /// `longest_object_m`, or crossed: not one object's), that turn first, then turned either
+    /// way by `fine_turn_step_rad` up to half a turn step (`grasp::middle_turns`), then the
+    /// other turns.
     EndsSwept {
         reach_m: f64,
         fine_turn_step_rad: f64,
+        longest_object_m: f64,
     },
 }
 

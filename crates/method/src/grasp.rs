@@ -199,6 +199,19 @@ pub fn above_turns(approach: Vector2<f64>, turn_step_rad: f64) -> Vec<Vector2<f6
         .collect()
 }
 
+/// The middle of one object whose ends the two end sweeps' tool centres touched at, each
+/// `lead_m` behind its finger's front: none where the ends they imply lie farther apart than
+/// `longest_object_m` (a neighbour met) or crossed (the line passed beside it).
+pub fn middle_of_ends(
+    touched: [Point2<f64>; 2],
+    lead_m: f64,
+    longest_object_m: f64,
+) -> Option<Point2<f64>> {
+    let length_m = (touched[0] - touched[1]).norm() - 2.0 * lead_m;
+    (length_m > 0.0 && length_m <= longest_object_m)
+        .then(|| nalgebra::center(&touched[0], &touched[1]))
+}
+
 /// `AlongAxis::EndsSwept`'s turns at a lying object's middle: `first` (the turn that reached
 /// down by the estimate), then turned either way by `fine_step_rad` in turn up to half
 /// `coarse_step_rad` (an object that fills the stroke at its middle fits only near its
@@ -483,14 +496,16 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 AlongAxis::EndsSwept {
                     reach_m,
                     fine_turn_step_rad,
+                    longest_object_m,
                 },
             ) = (centred, above.along_axis)
             {
                 // Down beside the object: its axis lies across the stroke, to within a turn.
                 centred = true;
                 self.session.rise()?;
+                let sweeps = end_sweeps(centre, pose.approach, reach_m);
                 centre = self
-                    .middle_along(centre, pose.approach, top_m, reach_m, above)?
+                    .middle_along(centre, sweeps, top_m, longest_object_m, above)?
                     .unwrap_or(centre);
                 turns = middle_turns(*along, fine_turn_step_rad, above.turn_step_rad, &turns);
                 turn = 0;
@@ -553,20 +568,20 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         Ok(Closing::OnNothing)
     }
 
-    /// `AlongAxis::EndsSwept`: the probe swept along `axis` towards `centre` from either side
-    /// (`end_sweeps`); the middle between the two ends it touched, reported.
+    /// `AlongAxis::EndsSwept`: the probe's `sweeps` towards the estimate `centre` from either
+    /// side; the middle between the two ends they touched (`middle_of_ends`), reported.
     fn middle_along(
         &mut self,
         centre: Point2<f64>,
-        axis: Vector2<f64>,
+        sweeps: [Sweep; 2],
         top_m: f64,
-        reach_m: f64,
+        longest_object_m: f64,
         above: FromAbove,
     ) -> Step<Option<Point2<f64>>> {
-        let tips_below_tcp_m = self.session.robot.gripper_model().finger_half_m.z;
-        let height_m = tips_below_tcp_m + (top_m / 2.0).max(above.fingertip_clearance_m);
+        let finger_half_m = self.session.robot.gripper_model().finger_half_m;
+        let height_m = finger_half_m.z + (top_m / 2.0).max(above.fingertip_clearance_m);
         let mut ends = Vec::with_capacity(2);
-        for sweep in end_sweeps(centre, axis, reach_m) {
+        for sweep in sweeps {
             let outcome =
                 Localizer::new(self.session).probe_line(SweepRole::LyingEnd, sweep, height_m)?;
             let SweepOutcome::Touched(contact) = outcome else {
@@ -574,7 +589,10 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
             };
             ends.push(contact);
         }
-        let middle = nalgebra::center(&ends[0], &ends[1]);
+        let lead_m = self.session.config.finger_lead_m(2.0 * finger_half_m.y);
+        let Some(middle) = middle_of_ends([ends[0], ends[1]], lead_m, longest_object_m) else {
+            return Ok(None);
+        };
         self.session.emit(Event::LyingMiddle {
             estimate: centre,
             middle,
@@ -867,7 +885,7 @@ mod tests {
     }
 
     #[test]
-    fn the_end_sweeps_come_towards_the_estimate_along_the_axis_from_either_side() {
+    fn the_end_sweeps_come_along_the_axis_from_either_side_and_one_objects_ends_give_its_middle() {
         let centre = Point2::new(0.1, 0.7);
         let [first, second] = end_sweeps(centre, Vector2::new(0.0, 2.0), 0.4);
         assert!((first.start - Point2::new(0.1, 1.1)).norm() < 1e-12);
@@ -879,7 +897,12 @@ mod tests {
             middle + Vector2::y() * (half_length_m + lead_m),
             middle - Vector2::y() * (half_length_m + lead_m),
         ];
-        assert!((nalgebra::center(&touched[0], &touched[1]) - middle).norm() < 1e-12);
+        let found = middle_of_ends(touched, lead_m, 0.27).unwrap();
+        assert!((found - middle).norm() < 1e-12, "{found}");
+        // Two objects' ends, 30 cm apart; ends that crossed.
+        let apart = touched.map(|t| t + (t - middle) * 0.2);
+        assert_eq!(middle_of_ends(apart, lead_m, 0.27), None);
+        assert_eq!(middle_of_ends(touched, 0.2, 0.27), None);
         assert!((first.direction() + Vector2::y()).norm() < 1e-12);
         assert!((second.direction() - Vector2::y()).norm() < 1e-12);
     }

@@ -270,9 +270,13 @@ pub fn map() -> MethodConfig {
                 // At its middle a 25 cm × 9.9 cm box 1 cm off fits the 15 cm stroke only
                 // turned within 7° of its axis (25 sin θ + 9.9 cos θ ≤ 13); the first turn to
                 // reach down by an end is within 15°. Steps of 5° come within 2.5°.
+                // Ends farther apart than the tallest YCB object (the Windex bottle, 27 cm; the
+                // random tables' boxes and cylinders stay within the YCB sizes) are two
+                // objects' (19 of 131 middles with 30 % lying, most of them given up).
                 along_axis: AlongAxis::EndsSwept {
                     reach_m: 0.40,
                     fine_turn_step_rad: 5.0 * DEG,
+                    longest_object_m: 0.27,
                 },
             }),
             ..tuned.grasp
@@ -652,7 +656,7 @@ mod tests {
         let swept = |reach_m: f64, fine_rad: f64| {
             map_error(&format!(
                 "[grasp.from.along_axis]\nkind = \"ends_swept\"\nreach_m = {reach_m}\n\
-                 fine_turn_step_rad = {fine_rad}"
+                 fine_turn_step_rad = {fine_rad}\nlongest_object_m = 0.27"
             ))
         };
         let no_reach = swept(0.0, 0.1);

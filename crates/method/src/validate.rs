@@ -646,9 +646,11 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
         if let AlongAxis::EndsSwept {
             reach_m,
             fine_turn_step_rad,
+            longest_object_m,
         } = above.along_axis
         {
             bounds.length("grasp.from.along_axis.reach_m", reach_m)?;
+            bounds.length("grasp.from.along_axis.longest_object_m", longest_object_m)?;
             positive(
                 "grasp.from.along_axis.fine_turn_step_rad",
                 fine_turn_step_rad,
