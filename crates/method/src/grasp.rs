@@ -402,26 +402,31 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
         else {
             return Ok(None);
         };
+        Ok(self
+            .reported_top(centre, fingertip_clearance_m, lying_below_m)?
+            .flatten())
+    }
+
+    /// Before a grasp under `GraspFrom::AboveWhenLow`: the object's top as the closed probe
+    /// finds it on `centre` (as `landing_on` says), reported.
+    fn probe_top_m(&mut self, centre: Point2<f64>, above: &FromAbove) -> Step<Option<Option<f64>>> {
+        self.reported_top(centre, above.fingertip_clearance_m, above.side_from_top_m)
+    }
+
+    /// `landing_on` at `centre`, reported (`Event::ObjectTop`) where it landed or found
+    /// nothing: lying where the top is under `lying_below_m`.
+    fn reported_top(
+        &mut self,
+        centre: Point2<f64>,
+        fingertip_clearance_m: f64,
+        lying_below_m: f64,
+    ) -> Step<Option<Option<f64>>> {
         let landed = self.landing_on(centre, fingertip_clearance_m)?;
         if let Some(top_m) = landed {
             self.session.emit(Event::ObjectTop {
                 centre,
                 top_m,
                 lying: top_m.is_some_and(|z| z < lying_below_m),
-            });
-        }
-        Ok(landed.flatten())
-    }
-
-    /// Before a grasp under `GraspFrom::AboveWhenLow`: the object's top as the closed probe
-    /// finds it on `centre` (as `landing_on` says), reported.
-    fn probe_top_m(&mut self, centre: Point2<f64>, above: &FromAbove) -> Step<Option<Option<f64>>> {
-        let landed = self.landing_on(centre, above.fingertip_clearance_m)?;
-        if let Some(top_m) = landed {
-            self.session.emit(Event::ObjectTop {
-                centre,
-                top_m,
-                lying: top_m.is_some_and(|z| z < above.side_from_top_m),
             });
         }
         Ok(landed)
@@ -486,8 +491,9 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 centre,
                 approach: Vector2::new(along.y, -along.x),
             };
+            let this_attempt = attempt;
             attempt += 1;
-            if !self.down_from_above(attempt - 1, pose, height_m)? {
+            if !self.down_from_above(this_attempt, pose, height_m)? {
                 turn += 1;
                 continue;
             }
@@ -511,7 +517,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
                 turn = 0;
                 continue;
             }
-            if let Closing::OnSomething(closed) = self.close_down_here(attempt - 1, pose)? {
+            if let Closing::OnSomething(closed) = self.close_down_here(this_attempt, pose)? {
                 if Carrier::new(self.session)
                     .lift_and_place(closed.empty_forces, Grip::FromAbove)?
                 {
@@ -550,22 +556,29 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     /// and rise.
     fn close_down_here(&mut self, attempt: usize, pose: GraspPose) -> Step<Closing> {
         let closed = self.closed_here()?;
+        if self.reported_closing(attempt, pose, &closed) {
+            return Ok(Closing::OnSomething(closed));
+        }
         let session = &mut *self.session;
-        let grip_detected = session.robot.gripper().grip_detected;
-        let success = closed_on_something(&session.config.grasp, closed.width_m, grip_detected);
-        session.emit(Event::GraspAttempt {
+        let max_opening = session.robot.gripper_model().max_opening_m;
+        session.robot.open_gripper(max_opening)?;
+        session.rise()?;
+        Ok(Closing::OnNothing)
+    }
+
+    /// Whether the fingers, `closed` at `pose`, closed on something (`closed_on_something`),
+    /// reported as the grasp attempt `attempt`.
+    fn reported_closing(&mut self, attempt: usize, pose: GraspPose, closed: &Closed) -> bool {
+        let grip_detected = self.session.robot.gripper().grip_detected;
+        let success =
+            closed_on_something(&self.session.config.grasp, closed.width_m, grip_detected);
+        self.session.emit(Event::GraspAttempt {
             attempt,
             pose,
             width_m: closed.width_m,
             success,
         });
-        if success {
-            return Ok(Closing::OnSomething(closed));
-        }
-        let max_opening = session.robot.gripper_model().max_opening_m;
-        session.robot.open_gripper(max_opening)?;
-        session.rise()?;
-        Ok(Closing::OnNothing)
+        success
     }
 
     /// `AlongAxis::EndsSwept`: the probe's `sweeps` towards the estimate `centre` from either
@@ -580,17 +593,17 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     ) -> Step<Option<Point2<f64>>> {
         let finger_half_m = self.session.robot.gripper_model().finger_half_m;
         let height_m = finger_half_m.z + (top_m / 2.0).max(above.fingertip_clearance_m);
-        let mut ends = Vec::with_capacity(2);
-        for sweep in sweeps {
+        let mut ends = [centre; 2];
+        for (end, sweep) in ends.iter_mut().zip(sweeps) {
             let outcome =
                 Localizer::new(self.session).probe_line(SweepRole::LyingEnd, sweep, height_m)?;
             let SweepOutcome::Touched(contact) = outcome else {
                 return Ok(None);
             };
-            ends.push(contact);
+            *end = contact;
         }
         let lead_m = self.session.config.finger_lead_m(2.0 * finger_half_m.y);
-        let Some(middle) = middle_of_ends([ends[0], ends[1]], lead_m, longest_object_m) else {
+        let Some(middle) = middle_of_ends(ends, lead_m, longest_object_m) else {
             return Ok(None);
         };
         self.session.emit(Event::LyingMiddle {
@@ -667,16 +680,7 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Grasper<'s, 'a, R, O> {
     fn close_at(&mut self, attempt: usize, pose: GraspPose, height_m: f64) -> Step<Closing> {
         match self.try_grasp(pose, height_m) {
             Ok(Some(closed)) => {
-                let grip_detected = self.session.robot.gripper().grip_detected;
-                let config = &self.session.config.grasp;
-                let success = closed_on_something(config, closed.width_m, grip_detected);
-                self.session.emit(Event::GraspAttempt {
-                    attempt,
-                    pose,
-                    width_m: closed.width_m,
-                    success,
-                });
-                if success {
+                if self.reported_closing(attempt, pose, &closed) {
                     return Ok(Closing::OnSomething(closed));
                 }
                 self.withdraw(pose)?;

@@ -351,6 +351,18 @@ mod tests {
         }
     }
 
+    /// An estimate whose centre is 5 cm behind the surface felt at (`x`, 0.6).
+    fn estimate_at(x: f64) -> Event {
+        Event::CentreEstimate {
+            p1: Point2::new(x, 0.6),
+            v1: -Vector2::y(),
+            p2: Point2::new(x, 0.6),
+            v2: Vector2::x(),
+            centre: Point2::new(x, 0.55),
+            grasp_height_m: 0.1,
+        }
+    }
+
     #[test]
     fn a_silent_pan_carves_the_pads_path_and_a_touched_one_stops_short_of_the_touch() {
         let workcell = Workcell::default();
@@ -393,14 +405,7 @@ mod tests {
 
     #[test]
     fn a_lying_objects_ends_are_not_surfaces_and_its_middle_moves_the_estimate() {
-        let estimate = Event::CentreEstimate {
-            p1: Point2::new(0.0, 0.6),
-            v1: -Vector2::y(),
-            p2: Point2::new(0.0, 0.6),
-            v2: Vector2::x(),
-            centre: Point2::new(0.0, 0.55),
-            grasp_height_m: 0.1,
-        };
+        let estimate = estimate_at(0.0);
         let Event::Sweep {
             sweep,
             contact,
@@ -431,20 +436,12 @@ mod tests {
     #[test]
     fn the_map_wants_another_look_at_what_no_placed_object_explains() {
         let workcell = Workcell::default();
-        let estimate = |x: f64| Event::CentreEstimate {
-            p1: Point2::new(x, 0.6),
-            v1: -Vector2::y(),
-            p2: Point2::new(x, 0.6),
-            v2: Vector2::x(),
-            centre: Point2::new(x, 0.55),
-            grasp_height_m: 0.1,
-        };
-        let placed = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::Released];
+        let placed = [sweep_to(0.4, Some(0.7)), estimate_at(0.0), Event::Released];
         assert!(!TableMap::from_events(&workcell, &placed).needs_another_look(0.10));
         // A surface felt far from the object that was placed.
-        let elsewhere = [sweep_to(0.4, Some(0.7)), estimate(0.3), Event::Released];
+        let elsewhere = [sweep_to(0.4, Some(0.7)), estimate_at(0.3), Event::Released];
         assert!(TableMap::from_events(&workcell, &elsewhere).needs_another_look(0.10));
-        let left = [sweep_to(0.4, Some(0.7)), estimate(0.0), Event::GaveUp];
+        let left = [sweep_to(0.4, Some(0.7)), estimate_at(0.0), Event::GaveUp];
         let map = TableMap::from_events(&workcell, &left);
         assert_eq!(map.objects[0].state, ObjectState::LeftBehind);
         assert!(map.needs_another_look(0.10));
@@ -460,14 +457,7 @@ mod tests {
             touched: false,
             arm: blindgrasp_model::ur10e::ScanArm::stretched(0.0),
         };
-        let estimate = Event::CentreEstimate {
-            p1: Point2::new(0.2, 0.6),
-            v1: -Vector2::y(),
-            p2: Point2::new(0.2, 0.6),
-            v2: Vector2::x(),
-            centre: Point2::new(0.2, 0.55),
-            grasp_height_m: 0.1,
-        };
+        let estimate = estimate_at(0.2);
         let events = [pan, sweep_to(0.4, Some(0.7)), estimate];
         let map = TableMap::from_events(&workcell, &events);
         let known = KnownGround {
