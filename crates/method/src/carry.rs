@@ -5,13 +5,19 @@
 use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
 
 use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
+use blindgrasp_model::clearance::{HeldObject, held_object_depth_in_arm_m};
 use blindgrasp_model::geometry::Cell;
 use blindgrasp_model::gripper::{lateral, tool_down};
+use blindgrasp_model::trajectory::Trajectory;
+use blindgrasp_model::ur10e::LinkFrames;
+use blindgrasp_model::workcell::Workcell;
+use blindgrasp_model::{Joints, Pose};
 
-use crate::config::{GraspConfig, HoldCheck, MotionConfig, Release};
+use crate::config::{CarryRoute, GraspConfig, HoldCheck, MotionConfig, Release};
 use crate::events::{Event, FreeMove, Observer, Phase};
 use crate::force_filter::Weighing;
-use crate::session::{Session, Step, is_unreachable};
+use crate::free_moves::heights_above;
+use crate::session::{CLEARANCE_CHECK_STEP_S, Session, Step, is_unreachable};
 
 /// Where a lift from `tcp` ends: `grasp.lift_m` up, and at least at the travel height.
 pub fn lift_target(tcp: Point3<f64>, grasp: &GraspConfig, motion: &MotionConfig) -> Point3<f64> {
@@ -46,6 +52,82 @@ pub fn release_point(
             Point3::new(drop_point.x + dx, drop_point.y + dy, z.min(drop_point.z))
         }
     }
+}
+
+/// The tool heights a carry under `CarryRoute::HeldAboveObjects` goes at, lowest first: the
+/// first where the held object's base, `held_below_tcp_m` under the tool, is `clear_height_m`
+/// over the table, never under where the lift ended (`lifted_z_m`); then `raise_step_m`
+/// higher each, up to `max_height_m`.
+pub fn carry_heights(
+    lifted_z_m: f64,
+    held_below_tcp_m: f64,
+    (clear_height_m, raise_step_m, max_height_m): (f64, f64, f64),
+) -> Vec<f64> {
+    let lowest = (held_below_tcp_m + clear_height_m).max(lifted_z_m);
+    std::iter::once(lowest)
+        .chain(heights_above(lowest, raise_step_m, max_height_m))
+        .collect()
+}
+
+/// Whether along `path` (checked every `CLEARANCE_CHECK_STEP_S`) the object `held` keeps its
+/// base `clear_height_m` over the table wherever it passes over it (or where it starts lower,
+/// no lower than there), and comes no deeper into the arm's own pads than touching them (or
+/// where it starts deeper, no deeper than there; `held_object_depth_in_arm_m`). A joint move
+/// turns the tool, and the object with it; beside the base the forearm folds over the tool.
+/// The object's top is an upper bound: where the arm already reaches into it, the object is
+/// shorter, and no way may bring the arm nearer.
+pub fn keeps_held_clear(
+    workcell: &Workcell,
+    path: &Trajectory,
+    held: &HeldObject,
+    clear_height_m: f64,
+) -> bool {
+    let flange_from_tcp = workcell.gripper.flange_from_tcp();
+    let frames_at = |t| workcell.arm.link_frames(&path.joints_at(t));
+    let depth_at = |frames: &LinkFrames| held_object_depth_in_arm_m(workcell, frames, held);
+    let base_at = |frames: &LinkFrames| frames.flange() * flange_from_tcp * held.base_in_tool;
+    let start = frames_at(0.0);
+    let floor_m = clear_height_m.min(base_at(&start).z) - 1e-9;
+    let allowed_m = depth_at(&start).max(0.0) + 1e-9;
+    let steps = (path.duration() / CLEARANCE_CHECK_STEP_S).ceil() as usize;
+    (0..=steps).all(|k| {
+        let frames = frames_at((k as f64 * CLEARANCE_CHECK_STEP_S).min(path.duration()));
+        let base = base_at(&frames);
+        let over_table = workcell.cell.table.contains(base.xy());
+        (!over_table || base.z >= floor_m) && depth_at(&frames) <= allowed_m
+    })
+}
+
+/// The object in the fingers closed at `tcp_at_grasp`, `width_m` wide: from the table top
+/// under the tool up to `held_height_m` where the grip is lateral (its top is not known
+/// where the probe cannot reach), up to the tool centre where it was grasped from above (a
+/// low object under the fingers).
+pub fn held_object(
+    tcp_at_grasp: &Pose,
+    grip: Grip,
+    held_height_m: f64,
+    width_m: f64,
+) -> HeldObject {
+    let t = tcp_at_grasp.translation.vector;
+    let top_m = match grip {
+        Grip::Lateral => held_height_m,
+        Grip::FromAbove => t.z,
+    };
+    let in_tool = |z_m| tcp_at_grasp.inverse() * Point3::new(t.x, t.y, z_m);
+    HeldObject {
+        base_in_tool: in_tool(0.0),
+        top_in_tool: in_tool(top_m),
+        radius_m: width_m / 2.0,
+    }
+}
+
+/// One motion of a carry above the objects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum CarryStep {
+    /// The tool centre in a straight line to a point.
+    Line(Point3<f64>, LinearMoveSettings),
+    /// A joint move.
+    Joints(Joints),
 }
 
 /// How the fingers hold what they closed on: the tool horizontal (the lateral grasp) or
@@ -83,10 +165,10 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
         empty_forces: Option<Vec<Vector3<f64>>>,
         grip: Grip,
     ) -> Step<bool> {
-        let grasp_height_m = self.session.tcp().z;
+        let tcp_at_grasp = self.session.robot.tcp_pose();
         let held = self.lift(empty_forces.as_deref())?;
         if held {
-            self.carry_and_release(grasp_height_m, grip)?;
+            self.carry_and_release(&tcp_at_grasp, grip)?;
         }
         Ok(held)
     }
@@ -137,12 +219,14 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
 
     /// The held object carried over the basket and let go where `grasp.release` says; the
     /// gripper ends at the drop point's height, straight above where it opened.
-    fn carry_and_release(&mut self, grasp_height_m: f64, grip: Grip) -> Step<()> {
+    fn carry_and_release(&mut self, tcp_at_grasp: &Pose, grip: Grip) -> Step<()> {
         let session = &mut *self.session;
         let config = session.config;
         let drop_point = config.grasp.drop_point;
+        let grasp_height_m = tcp_at_grasp.translation.z;
+        let width_m = session.robot.gripper().width_m;
         session.free_move(FreeMove::Carry, |session, watch| {
-            carry_to(session, drop_point, grip, watch)
+            carry_to(session, drop_point, (tcp_at_grasp, grip, width_m), watch)
         })?;
         let cell = &session.robot.workcell().cell;
         let earlier = session
@@ -190,15 +274,22 @@ fn lower<R: Robot, O: Observer<R>>(
     Ok(true)
 }
 
-/// The held object to `drop_point`, stopping as `stop` says. A straight line at the carry
-/// height keeps the object level and high (a joint move dips between its ends, and a wide
-/// object then clips the table's edge); a joint move only where the line cannot be driven.
+/// The held object to `drop_point`, stopping as `stop` says: above the objects where the
+/// carry route says so and a way there exists (`way_above`); else a straight line from where
+/// it is, which keeps the object level (a joint move dips between its ends, and a wide object
+/// then clips the table's edge), and a joint move only where the line cannot be driven.
 fn carry_to<R: Robot, O: Observer<R>>(
     session: &mut Session<'_, R, O>,
     drop_point: Point3<f64>,
-    grip: Grip,
+    (tcp_at_grasp, grip, width_m): (&Pose, Grip, f64),
     stop: StopWhen,
 ) -> Step<MotionOutcome> {
+    if let CarryRoute::HeldAboveObjects { held_height_m, .. } = session.config.motion.carry_route {
+        let held = held_object(tcp_at_grasp, grip, held_height_m, width_m);
+        if let Some(steps) = way_above(session, drop_point, grip, &held) {
+            return carry_along(session, steps, stop);
+        }
+    }
     let motion = &session.config.motion;
     match session.robot.move_linear(drop_point, motion.carry, stop) {
         Err(e) if is_unreachable(&e) => {
@@ -207,6 +298,116 @@ fn carry_to<R: Robot, O: Observer<R>>(
         }
         carried => carried,
     }
+}
+
+/// Under `CarryRoute::HeldAboveObjects`, a way the arm can drive with the object `held`
+/// clear (`keeps_held_clear`), at the lowest of the heights (`carry_heights`) that has one:
+/// straight up there and the level line to over the drop point, the tool's orientation kept;
+/// or, where that cannot be driven (beside the base the arm must change its shape to reach
+/// the basket), a joint move to that height over where the object stood, the tool turned to
+/// its orientation over the basket, then the level line or a joint move to over the drop
+/// point. Then straight to the drop point. (A joint move straight to the basket dips the
+/// object 10–15 cm between its ends.)
+fn way_above<R: Robot, O: Observer<R>>(
+    session: &Session<'_, R, O>,
+    drop_point: Point3<f64>,
+    grip: Grip,
+    held: &HeldObject,
+) -> Option<Vec<CarryStep>> {
+    let motion = &session.config.motion;
+    let CarryRoute::HeldAboveObjects {
+        clear_height_m,
+        raise_step_m,
+        max_height_m,
+        ..
+    } = motion.carry_route
+    else {
+        return None;
+    };
+    let (workcell, tcp) = (session.robot.workcell(), session.robot.tcp_pose());
+    let flange_from_tcp = workcell.gripper.flange_from_tcp();
+    let (here, at_here) = (Point3::from(tcp.translation.vector), session.robot.joints());
+    let held_below_tcp_m = here.z - (tcp * held.base_in_tool).z;
+    let heights = carry_heights(
+        here.z,
+        held_below_tcp_m,
+        (clear_height_m, raise_step_m, max_height_m),
+    );
+    let vertical = LinearMoveSettings::at_speed(motion.descend_speed_m_s);
+    let clear = |path: &Trajectory| keeps_held_clear(workcell, path, held, clear_height_m);
+    let line = |from: Joints, to: Point3<f64>, settings| {
+        Trajectory::linear_move(&workcell.arm, from, &flange_from_tcp, to, settings)
+            .ok()
+            .filter(|path| session.check_clearance(path).is_ok() && clear(path))
+            .map(|path| (CarryStep::Line(to, settings), path.end_joints()))
+    };
+    let joint_move = |from: Joints, to: Joints| {
+        let path = Trajectory::joint_move(&workcell.arm, from, to, motion.travel).ok()?;
+        (session.check_clearance(&path).is_ok() && clear(&path))
+            .then_some((CarryStep::Joints(to), to))
+    };
+    let way_at = |z: f64| {
+        let (above, over_drop) = (
+            Point3::new(here.x, here.y, z),
+            Point3::new(drop_point.x, drop_point.y, z),
+        );
+        let up = line(at_here, above, vertical);
+        let level = || {
+            let (up, risen) = up?;
+            let (leg, end) = line(risen, over_drop, motion.carry)?;
+            Some((vec![up, leg], end))
+        };
+        // Turned where it rose to, else on the way up.
+        let risen = up.map(|(step, risen)| (vec![step], risen));
+        let turned = || {
+            risen
+                .clone()
+                .into_iter()
+                .chain([(vec![], at_here)])
+                .find_map(|(mut steps, from)| {
+                    let (turn, turned) =
+                        joint_move(from, session.reach(above, grip.at_drop()).ok()?)?;
+                    let (leg, end) = line(turned, over_drop, motion.carry).or_else(|| {
+                        joint_move(turned, session.reach(over_drop, grip.at_drop()).ok()?)
+                    })?;
+                    steps.extend([turn, leg]);
+                    Some((steps, end))
+                })
+        };
+        let (mut steps, end) = level().or_else(turned)?;
+        let (down, _) = line(end, drop_point, vertical)?;
+        steps.push(down);
+        Some(steps)
+    };
+    heights.into_iter().find_map(way_at)
+}
+
+/// The carry's `steps` one after the other, each stopping as `stop` says (none where the tool
+/// is at its end already); the first that stopped, or the last.
+fn carry_along<R: Robot, O: Observer<R>>(
+    session: &mut Session<'_, R, O>,
+    steps: Vec<CarryStep>,
+    stop: StopWhen,
+) -> Step<MotionOutcome> {
+    let travel = session.config.motion.travel;
+    let mut last = None;
+    for step in steps {
+        let outcome = match step {
+            CarryStep::Line(to, _) if (to - session.tcp()).norm() < 1e-9 => continue,
+            CarryStep::Line(to, settings) => session.robot.move_linear(to, settings, stop)?,
+            CarryStep::Joints(q) => session.robot.move_joints(q, travel, stop)?,
+        };
+        let stopped = outcome.detection.is_some();
+        last = Some(outcome);
+        if stopped {
+            break;
+        }
+    }
+    Ok(last.unwrap_or_else(|| MotionOutcome {
+        detection: None,
+        end_time_s: session.robot.time_s(),
+        end_joints: session.robot.joints(),
+    }))
 }
 
 #[cfg(test)]

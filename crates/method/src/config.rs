@@ -669,6 +669,8 @@ pub struct MotionConfig {
     pub min_arm_clearance_m: f64,
     /// The way a free joint move takes over the table.
     pub travel_route: TravelRoute,
+    /// The way the carry takes a held object over the table to the basket.
+    pub carry_route: CarryRoute,
     /// What the travels and the carry watch.
     pub free_move_watch: FreeMoveWatch,
 }
@@ -701,6 +703,29 @@ pub enum TravelRoute {
     /// Where no height clears, the move is direct.
     AboveObjects {
         clear_height_m: f64,
+        raise_step_m: f64,
+        max_height_m: f64,
+    },
+}
+
+/// The way the carry takes a held object from the lift to the drop point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CarryRoute {
+    /// A straight line from where the lift ended; a joint move where the line cannot be
+    /// driven, wherever the joints' interpolation takes the object (the paper is silent).
+    Direct,
+    /// Ours: the held object's base kept `clear_height_m` over the table (no lower than
+    /// where it starts), and the object (`held_height_m` tall where grasped from the side)
+    /// out of the arm's own pads. At the lowest height, from where the base is that high (never
+    /// below the lift's end) in steps of `raise_step_m` up to `max_height_m`, whose way keeps
+    /// both: straight up and level to above the drop point; or where that line cannot be
+    /// driven, a joint move to that height over where the object stood, the tool turned as
+    /// over the basket, then level (or a joint move) to above the drop point. Then straight
+    /// to it. Where no height has a way, as `Direct`.
+    HeldAboveObjects {
+        clear_height_m: f64,
+        held_height_m: f64,
         raise_step_m: f64,
         max_height_m: f64,
     },

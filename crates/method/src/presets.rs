@@ -14,8 +14,8 @@ use blindgrasp_model::workcell::Workcell;
 
 use crate::config::{
     AfterClearing, AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachSide, ApproachStop, Behind,
-    CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, FromAbove, GraspConfig, GraspFrom,
-    GraspHeight, HoldCheck, KnownGround, LineSpacing, LocalizationConfig, MethodConfig,
+    CarryRoute, CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, FromAbove, GraspConfig,
+    GraspFrom, GraspHeight, HoldCheck, KnownGround, LineSpacing, LocalizationConfig, MethodConfig,
     MotionConfig, OffTableTouches, OrthogonalOutOfReach, PadPoint, PanSpeed, ProbeHeight,
     ProbePoint, Release, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart,
     SpanFit, TopProbe, TravelRoute, WayBack, WideGrasp, WithoutSecondContact,
@@ -336,6 +336,20 @@ pub fn map() -> MethodConfig {
                 raise_step_m: 0.05,
                 max_height_m: 0.75,
             },
+            // Departure: from beside the base the carry's line cannot be driven, and its
+            // joint move dipped the held object's base to 11 cm over the table, through a
+            // 19 cm bottle standing on the way (`experiment random --objects 5` at b34f13d:
+            // 51 objects knocked over during another's carry, 37 of the carries from under
+            // 0.46 m of the base's axis). The tallest object and 3 cm more stay under the held
+            // object's base, as under the travel's gripper; held from the side, the object is
+            // taken as tall as the tallest (27 cm), its top unknown where the probe cannot
+            // reach: beside the base the forearm folds over the tool.
+            carry_route: CarryRoute::HeldAboveObjects {
+                clear_height_m: 0.30,
+                held_height_m: 0.27,
+                raise_step_m: 0.05,
+                max_height_m: 0.75,
+            },
             // Departure: no motion blind. 40 N is far over the wrist's noise and the tool's
             // inertia at travel speed, and over the heaviest object held (1.0 kg), and well
             // under the robot's 150 N protective stop; 20 cm up clears the tallest object
@@ -475,6 +489,7 @@ pub fn tuned() -> MethodConfig {
             // only filters IK solutions.
             min_arm_clearance_m: 0.0,
             travel_route: TravelRoute::Direct,
+            carry_route: CarryRoute::Direct,
             free_move_watch: FreeMoveWatch::Blind,
         },
     }

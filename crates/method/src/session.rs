@@ -41,7 +41,7 @@ pub(crate) type Step<T> = Result<T, HardwareError>;
 
 /// Planned motions are checked against the fixed workcell this often along their time: at the
 /// travel speed a link moves under 2 cm between checks, less than any capsule's radius.
-const CLEARANCE_CHECK_STEP_S: f64 = 0.01;
+pub(crate) const CLEARANCE_CHECK_STEP_S: f64 = 0.01;
 
 pub(crate) fn is_unreachable(error: &HardwareError) -> bool {
     matches!(error, HardwareError::Plan(_))

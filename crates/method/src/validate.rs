@@ -15,11 +15,11 @@ use blindgrasp_model::workcell::Workcell;
 use nalgebra::Point3;
 
 use crate::config::{
-    AfterClearing, AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachStop, CentreEstimate,
-    ConfigError, ForceFilter, FreeMoveWatch, GraspFrom, GraspHeight, HoldCheck, LineSpacing,
-    LocalizationConfig, MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight, Release,
-    RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit, TravelRoute,
-    WayBack, WideGrasp, WithoutSecondContact,
+    AfterClearing, AfterFailedGrasp, AfterGivingUp, AlongAxis, ApproachStop, CarryRoute,
+    CentreEstimate, ConfigError, ForceFilter, FreeMoveWatch, GraspFrom, GraspHeight, HoldCheck,
+    LineSpacing, LocalizationConfig, MethodConfig, OrthogonalOutOfReach, PanSpeed, ProbeHeight,
+    Release, RiseAfterContact, ScanConfig, ScanPattern, Search, SpanCheckStart, SpanFit,
+    TravelRoute, WayBack, WideGrasp, WithoutSecondContact,
 };
 use crate::geometry::probe_face_width_m;
 
@@ -772,6 +772,22 @@ fn check_motion(config: &MethodConfig, bounds: &CellBounds) -> Result<(), Config
             bounds.height_m,
         )?;
         bounds.height("motion.travel_route.max_height_m", max_height_m)?;
+    }
+    if let CarryRoute::HeldAboveObjects {
+        clear_height_m,
+        held_height_m,
+        raise_step_m,
+        max_height_m,
+    } = m.carry_route
+    {
+        bounds.height("motion.carry_route.clear_height_m", clear_height_m)?;
+        bounds.height("motion.carry_route.held_height_m", held_height_m)?;
+        step(
+            "motion.carry_route.raise_step_m",
+            raise_step_m,
+            bounds.height_m,
+        )?;
+        bounds.height("motion.carry_route.max_height_m", max_height_m)?;
     }
     if let FreeMoveWatch::SkinAndForce { force_n, climb_m } = m.free_move_watch {
         bounds.wrist_force("motion.free_move_watch.force_n", force_n)?;

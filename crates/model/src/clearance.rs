@@ -143,6 +143,47 @@ pub fn collision(
     None
 }
 
+/// An object in the fingers, as the arm can strike it: the segment from its base to its top,
+/// each in the tool's frame, and its radius around it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldObject {
+    pub base_in_tool: Point3<f64>,
+    pub top_in_tool: Point3<f64>,
+    pub radius_m: f64,
+}
+
+/// How deep the object `held` in the fingers at `frames` reaches into the arm's pads (the
+/// outermost of the arm, over its capsules), the flange's own link's aside (the gripper stands
+/// between them): negative, the gap left between them. Tested as spheres every quarter
+/// radius along its axis.
+pub fn held_object_depth_in_arm_m(
+    workcell: &Workcell,
+    frames: &LinkFrames,
+    held: &HeldObject,
+) -> f64 {
+    let tcp = frames.flange() * workcell.gripper.flange_from_tcp();
+    let (base, top) = (tcp * held.base_in_tool, tcp * held.top_in_tool);
+    let pads: Vec<_> = workcell
+        .pads
+        .iter()
+        .filter(|pad| pad.link != Link::Wrist3)
+        .map(|pad| {
+            let block = Block {
+                min: pad.min,
+                max: pad.max,
+            };
+            (frames.pose(pad.link).inverse(), block)
+        })
+        .collect();
+    along_axis(base, top, held.radius_m / 4.0)
+        .flat_map(|p| {
+            pads.iter().map(move |(link_from_world, block)| {
+                held.radius_m - block.distance_to(&(link_from_world * p))
+            })
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// Whether the tool centre can stand at `tcp`: any inverse-kinematics solution with no part
 /// of the robot, fingers open, in the table, the basket or below the safety plane.
 pub fn reachable_clear(workcell: &Workcell, tcp: &crate::Pose) -> bool {
@@ -290,6 +331,39 @@ pub fn first_collision_along(
 mod tests {
     use super::*;
     use crate::ur10e::Ur10e;
+
+    #[test]
+    fn a_can_held_beside_the_base_and_raised_straight_up_meets_the_forearm_over_it() {
+        use std::f64::consts::FRAC_PI_2;
+        // random n5/026 (b34f13d + the carry above the objects): a chips can grasped at
+        // (-0.27, 0.19), 8 cm up, lifted straight up; at the tool's 0.46-0.47 m its top
+        // pressed against the forearm folded over it and the wrist felt 40 N (the joints as
+        // recorded then).
+        let workcell = Workcell::default();
+        let grasped = [2.43236, -1.00716, 2.0678, -1.06065, -2.05747, -FRAC_PI_2];
+        let raised = [2.43236, -1.45627, 1.8087, -0.35243, -2.05747, -FRAC_PI_2];
+        let tcp = |q: [f64; 6]| {
+            workcell.arm.flange_pose(&crate::Joints(q)) * workcell.gripper.flange_from_tcp()
+        };
+        let at_grasp = tcp(grasped);
+        let on_table = |z_m| {
+            let t = at_grasp.translation.vector;
+            at_grasp.inverse() * Point3::new(t.x, t.y, z_m)
+        };
+        let can = HeldObject {
+            base_in_tool: on_table(0.0),
+            top_in_tool: on_table(0.25),
+            radius_m: 0.0375,
+        };
+        let meets = |q: [f64; 6]| {
+            let frames = workcell.arm.link_frames(&crate::Joints(q));
+            held_object_depth_in_arm_m(&workcell, &frames, &can) > 0.0
+        };
+        assert!((tcp(grasped).translation.z - 0.08).abs() < 1e-3);
+        assert!((tcp(raised).translation.z - 0.472).abs() < 1e-3);
+        assert!(!meets(grasped));
+        assert!(meets(raised));
+    }
 
     #[test]
     fn beside_the_base_the_tool_down_probe_cannot_reach_and_a_grasp_from_outside_can() {
