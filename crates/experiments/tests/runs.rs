@@ -946,3 +946,66 @@ fn after_a_search_that_found_nothing_the_way_to_the_scan_pose_is_checked_again()
     let shoulder_touches = count(&result, |e| matches!(e, Event::SkinTouch { pad: 0, .. }));
     assert!(shoulder_touches <= 1, "{shoulder_touches}");
 }
+
+/// Five objects (table 000 of `experiment random`, 5 objects): the mustard bottle grasped
+/// 0.35 m from the base's axis cannot be carried along the line to the basket; the joint move
+/// instead dipped its base to 14 cm over the table, through the 19 cm bottle at (0.04, 0.72),
+/// which fell. Carried above the objects (over where it stood, turned there), it passes over.
+#[test]
+fn a_bottle_carried_from_beside_the_base_passes_over_the_bottle_on_its_way() {
+    use blindgrasp_method::config::CarryRoute;
+    let objects = [
+        (
+            "mustard_bottle",
+            -0.3358157797007753,
+            0.08298408814765049,
+            -13.993693961900705,
+        ),
+        (
+            "chips_can",
+            -0.2546196726519567,
+            0.8542556918365168,
+            -139.50772320023069,
+        ),
+        (
+            "mustard_bottle",
+            -0.012204715081541024,
+            0.3463727374785725,
+            -55.115158589530466,
+        ),
+        (
+            "mustard_bottle",
+            0.044681260642164065,
+            0.7248648787004599,
+            174.6271004587576,
+        ),
+        (
+            "bleach_cleanser",
+            -0.14230321541842714,
+            1.0815165742463675,
+            -18.032981606961076,
+        ),
+    ];
+    let mut toml = "seed = 17138949821993672842\ntime_limit_s = 100\n".to_string();
+    for (kind, x_m, y_m, yaw_deg) in objects {
+        toml +=
+            &format!("[[object]]\nkind = \"{kind}\"\nx = {x_m}\ny = {y_m}\nyaw_deg = {yaw_deg}\n");
+    }
+    let scene = Scene::from_toml(&toml, &blindgrasp_model::geometry::Cell::default()).unwrap();
+    let on_its_way = |route: Option<CarryRoute>| {
+        let mut map = Method::named("map").unwrap();
+        map.config.motion.carry_route = route.unwrap_or(map.config.motion.carry_route);
+        let result = run_method(&scene, &map);
+        let first_placed = result.objects.iter().any(|o| o.outcome == Outcome::Placed);
+        let bottle = &result.objects[3];
+        let cause = bottle.problem.as_ref().map(|p| p.cause);
+        (first_placed, bottle.outcome, cause)
+    };
+    // Within the 100 s the arm has not come to it yet: it stands.
+    let (placed, outcome, cause) = on_its_way(None);
+    assert!(placed);
+    assert_eq!(outcome, Outcome::StandingOnTable, "{cause:?}");
+    let (placed, _, cause) = on_its_way(Some(CarryRoute::Direct));
+    assert!(placed);
+    assert_eq!(cause, Some(Cause::KnockedOverDuringCarry));
+}

@@ -412,8 +412,94 @@ fn carry_along<R: Robot, O: Observer<R>>(
 
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::FRAC_PI_2;
+
+    use blindgrasp_hardware::fake::{FakeMotion, FakeObject, FakeRobot};
+
     use super::*;
     use crate::presets::Method;
+
+    /// random n5/000 (b34f13d): a mustard bottle 0.35 m from the base's axis, grasped from
+    /// the side 8 cm up and lifted to 0.36 m (the joints as recorded there), carried under
+    /// `route`; the lowest its base came over the table on the way, and whether it was let
+    /// go over the basket.
+    fn carry_from_beside_the_base(route: Option<CarryRoute>) -> (f64, bool) {
+        let mut config = Method::named("map").unwrap().config;
+        config.motion.carry_route = route.unwrap_or(config.motion.carry_route);
+        let workcell = Workcell::default();
+        let lifted = Joints([1.76816, -1.45311, 2.02495, -0.57184, -2.40346, -FRAC_PI_2]);
+        let flange_from_tcp = workcell.gripper.flange_from_tcp();
+        let at_lift = workcell.arm.flange_pose(&lifted) * flange_from_tcp;
+        let mut at_grasp = at_lift;
+        at_grasp.translation.z = 0.08;
+        let bottle = FakeObject::cylinder(at_grasp.translation.vector.xy().into(), 0.03, 0.19, 0.6);
+        let mut robot = FakeRobot::new(workcell.clone(), vec![bottle], 600.0).starting_at(lifted);
+        let line = LinearMoveSettings::at_speed(config.motion.descend_speed_m_s);
+        robot
+            .move_linear(at_grasp.translation.vector.into(), line, StopWhen::NEVER)
+            .unwrap();
+        robot.close_gripper(config.grasp.force_n).unwrap();
+        robot
+            .move_linear(at_lift.translation.vector.into(), line, StopWhen::NEVER)
+            .unwrap();
+        robot.log.clear();
+        let held = held_object(&at_grasp, Grip::Lateral, 0.0, 0.0);
+        let mut observer = ();
+        let mut session = Session::new(&mut robot, &config, &mut observer);
+        Carrier::new(&mut session)
+            .carry_and_release(&at_grasp, Grip::Lateral)
+            .unwrap();
+        // Every motion again, from where the arm stood, the held base along it.
+        let base_over_table = |q: &Joints| {
+            let base = workcell.arm.flange_pose(q) * flange_from_tcp * held.base_in_tool;
+            workcell.cell.table.contains(base.xy()).then_some(base.z)
+        };
+        let mut q = lifted;
+        let mut lowest_m = f64::INFINITY;
+        for motion in &robot.log {
+            let path = match motion {
+                FakeMotion::Joints { to, .. } => {
+                    Trajectory::joint_move(&workcell.arm, q, *to, config.motion.travel)
+                }
+                FakeMotion::Linear { to, .. } => Trajectory::linear_move(
+                    &workcell.arm,
+                    q,
+                    &flange_from_tcp,
+                    *to,
+                    config.motion.carry,
+                ),
+                FakeMotion::Gripper { .. } => continue,
+            }
+            .unwrap();
+            for k in 0..=100 {
+                let at = path.joints_at(path.duration() * k as f64 / 100.0);
+                lowest_m = base_over_table(&at).map_or(lowest_m, |z| lowest_m.min(z));
+            }
+            q = path.end_joints();
+        }
+        (lowest_m, robot.cleared == vec![0])
+    }
+
+    #[test]
+    fn a_carry_from_beside_the_base_keeps_the_held_objects_base_as_high_as_after_the_lift() {
+        let (above_m, placed) = carry_from_beside_the_base(None);
+        assert!(placed);
+        assert!(above_m >= 0.28 - 1e-3, "{above_m}");
+        // The direct carry: the line cannot be driven from there, and the joint move to the
+        // basket dips the bottle's base to 14 cm, through a 19 cm bottle standing on the way.
+        let (direct_m, placed) = carry_from_beside_the_base(Some(CarryRoute::Direct));
+        assert!(placed);
+        assert!(direct_m < 0.16, "{direct_m}");
+    }
+
+    #[test]
+    fn a_carry_goes_where_the_held_base_clears_the_tallest_object_or_higher() {
+        let heights = carry_heights(0.36, 0.08, (0.30, 0.05, 0.50));
+        assert_eq!(heights.len(), 3);
+        assert!((heights[0] - 0.38).abs() < 1e-12 && (heights[2] - 0.48).abs() < 1e-12);
+        // Lifted higher than that already: from where the lift ended.
+        assert!((carry_heights(0.45, 0.08, (0.30, 0.05, 0.50))[0] - 0.45).abs() < 1e-12);
+    }
 
     #[test]
     fn a_lift_rises_by_its_height_and_at_least_to_the_travel_height() {

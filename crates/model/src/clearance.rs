@@ -155,7 +155,8 @@ pub struct HeldObject {
 /// How deep the object `held` in the fingers at `frames` reaches into the arm's pads (the
 /// outermost of the arm, over its capsules), the flange's own link's aside (the gripper stands
 /// between them): negative, the gap left between them. Tested as spheres every quarter
-/// radius along its axis.
+/// radius along its axis, no finer than `HELD_AXIS_FINEST_STEP_M` (a gripper may report a
+/// width of nought).
 pub fn held_object_depth_in_arm_m(
     workcell: &Workcell,
     frames: &LinkFrames,
@@ -175,7 +176,8 @@ pub fn held_object_depth_in_arm_m(
             (frames.pose(pad.link).inverse(), block)
         })
         .collect();
-    along_axis(base, top, held.radius_m / 4.0)
+    let step_m = (held.radius_m / 4.0).max(HELD_AXIS_FINEST_STEP_M);
+    along_axis(base, top, step_m)
         .flat_map(|p| {
             pads.iter().map(move |(link_from_world, block)| {
                 held.radius_m - block.distance_to(&(link_from_world * p))
@@ -285,7 +287,11 @@ pub fn underside_over_table(
     points
 }
 
-/// Points from `a` to `b`, both included, at most `spacing_m` apart.
+/// The finest a held object's axis is sampled: a thinner object's depth is then off by a
+/// fraction of a millimetre.
+const HELD_AXIS_FINEST_STEP_M: f64 = 0.0025;
+
+/// Points from `a` to `b`, both included, at most `spacing_m` apart (`spacing_m` > 0).
 fn along_axis(a: Point3<f64>, b: Point3<f64>, spacing_m: f64) -> impl Iterator<Item = Point3<f64>> {
     let samples = ((b - a).norm() / spacing_m).ceil().max(1.0) as usize;
     (0..=samples).map(move |k| a + (b - a) * (k as f64 / samples as f64))
@@ -363,6 +369,13 @@ mod tests {
         assert!((tcp(raised).translation.z - 0.472).abs() < 1e-3);
         assert!(!meets(grasped));
         assert!(meets(raised));
+        // As thin as a line (the gripper reported no width): still an answer, and it meets too.
+        let line = HeldObject {
+            radius_m: 0.0,
+            ..can
+        };
+        let frames = workcell.arm.link_frames(&crate::Joints(raised));
+        assert!(held_object_depth_in_arm_m(&workcell, &frames, &line) > 0.0);
     }
 
     #[test]
