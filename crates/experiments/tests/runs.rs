@@ -1009,3 +1009,21 @@ fn a_bottle_carried_from_beside_the_base_passes_over_the_bottle_on_its_way() {
     assert!(placed);
     assert_eq!(cause, Some(Cause::KnockedOverDuringCarry));
 }
+
+/// Triples windex_bottle+bleach_cleanser+chips_can, repetition 9 (298feff): the spray bottle
+/// in the far corner, lifted, could not go level to the basket; the tool turned where it rose
+/// took the IK solution nearest in joints (pan and elbow flipped), looped up to 1.48 m and
+/// back at 1.1 m/s, threw the bottle out and knocked the chips can over on the way. From
+/// where it rose, the joints straight to over the basket carry it there.
+#[test]
+fn a_spray_bottle_from_the_far_corner_is_carried_to_the_basket_without_a_loop() {
+    let toml = "seed = 502555230635560578\n\
+        [[object]]\nkind = \"windex_bottle\"\nx = 0.24768227669096793\ny = 0.7487424043068893\nyaw_deg = -1.3804992467144839\n\
+        [[object]]\nkind = \"bleach_cleanser\"\nx = -0.0011318195201331699\ny = 0.6022711273563316\nyaw_deg = 0.17059004373172204\n\
+        [[object]]\nkind = \"chips_can\"\nx = -0.1998853271092979\ny = 0.5496794968299428\nyaw_deg = -1.9232097981967267\n";
+    let scene = Scene::from_toml(toml, &blindgrasp_model::geometry::Cell::default()).unwrap();
+    let result = run_method(&scene, &Method::named("map").unwrap());
+    for object in &result.objects {
+        assert_eq!(object.outcome, Outcome::Placed, "{:?}", object.problem);
+    }
+}

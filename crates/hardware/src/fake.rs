@@ -133,12 +133,14 @@ pub enum FakeMotion {
     Joints {
         from: Joints,
         to: Joints,
+        settings: JointMoveSettings,
         watched_skin: bool,
         touched_pad: Option<usize>,
     },
     Linear {
         from: Point3<f64>,
         to: Point3<f64>,
+        settings: LinearMoveSettings,
         /// Where it stopped on a contact, if it did.
         contact: Option<Point3<f64>>,
         watched_force: bool,
@@ -234,6 +236,7 @@ impl FakeRobot {
                     to,
                     contact,
                     watched_force: true,
+                    ..
                 } => Some(WatchedLine {
                     from: *from,
                     to: *to,
@@ -499,6 +502,7 @@ impl Robot for FakeRobot {
         let motion = FakeMotion::Joints {
             from: path.joints_at(0.0),
             to: target,
+            settings,
             watched_skin: stop.skin_touch,
             touched_pad: found.map(|(_, _, pad)| pad),
         };
@@ -546,6 +550,7 @@ impl Robot for FakeRobot {
         let motion = FakeMotion::Linear {
             from,
             to: target,
+            settings,
             contact: detection.as_ref().map(|d| d.tcp),
             watched_force,
         };

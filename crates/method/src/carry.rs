@@ -8,7 +8,7 @@ use blindgrasp_hardware::{LinearMoveSettings, MotionOutcome, Robot, StopWhen};
 use blindgrasp_model::clearance::{HeldObject, held_object_depth_in_arm_m};
 use blindgrasp_model::geometry::Cell;
 use blindgrasp_model::gripper::{lateral, tool_down};
-use blindgrasp_model::trajectory::Trajectory;
+use blindgrasp_model::trajectory::{JointMoveSettings, Trajectory};
 use blindgrasp_model::ur10e::LinkFrames;
 use blindgrasp_model::workcell::Workcell;
 use blindgrasp_model::{Joints, Pose};
@@ -127,7 +127,52 @@ enum CarryStep {
     /// The tool centre in a straight line to a point.
     Line(Point3<f64>, LinearMoveSettings),
     /// A joint move.
-    Joints(Joints),
+    Joints(Joints, JointMoveSettings),
+}
+
+/// How fast the tool centre moves anywhere along `path` (sampled every
+/// `CLEARANCE_CHECK_STEP_S`).
+pub fn peak_tool_speed_m_s(workcell: &Workcell, path: &Trajectory) -> f64 {
+    let flange_from_tcp = workcell.gripper.flange_from_tcp();
+    let tcp_at = |t: f64| {
+        let q = path.joints_at(t.min(path.duration()));
+        (workcell.arm.flange_pose(&q) * flange_from_tcp)
+            .translation
+            .vector
+    };
+    let steps = (path.duration() / CLEARANCE_CHECK_STEP_S).ceil() as usize;
+    (0..steps)
+        .map(|k| k as f64 * CLEARANCE_CHECK_STEP_S)
+        .map(|t| (tcp_at(t + CLEARANCE_CHECK_STEP_S) - tcp_at(t)).norm() / CLEARANCE_CHECK_STEP_S)
+        .fold(0.0, f64::max)
+}
+
+/// The joint move from `from` to `to` at `settings`, slowed where the tool centre would
+/// move faster than `max_tool_speed_m_s` (speed and acceleration scaled together, so the
+/// path stays the same): a held object swung by the joints goes no faster than the carry's
+/// line carries it (a stretched arm's joint move at travel speed swings the tool at 1.1 m/s,
+/// and threw a spray bottle out of the fingers).
+pub fn gentle_joint_move(
+    workcell: &Workcell,
+    (from, to): (Joints, Joints),
+    settings: JointMoveSettings,
+    max_tool_speed_m_s: f64,
+) -> Option<(Trajectory, JointMoveSettings)> {
+    let mut settings = settings;
+    // A joint at its own limit keeps the scaling from being exact: a few rounds close it.
+    for _ in 0..4 {
+        let path = Trajectory::joint_move(&workcell.arm, from, to, settings).ok()?;
+        let peak_m_s = peak_tool_speed_m_s(workcell, &path);
+        if peak_m_s <= max_tool_speed_m_s * (1.0 + 1e-6) {
+            return Some((path, settings));
+        }
+        let scale = max_tool_speed_m_s / peak_m_s;
+        settings = JointMoveSettings {
+            speed_rad_s: settings.speed_rad_s * scale,
+            accel_rad_s2: settings.accel_rad_s2 * scale * scale,
+        };
+    }
+    None
 }
 
 /// How the fingers hold what they closed on: the tool horizontal (the lateral grasp) or
@@ -304,10 +349,12 @@ fn carry_to<R: Robot, O: Observer<R>>(
 /// clear (`keeps_held_clear`), at the lowest of the heights (`carry_heights`) that has one:
 /// straight up there and the level line to over the drop point, the tool's orientation kept;
 /// or, where that cannot be driven (beside the base the arm must change its shape to reach
-/// the basket), a joint move to that height over where the object stood, the tool turned to
-/// its orientation over the basket, then the level line or a joint move to over the drop
-/// point. Then straight to the drop point. (A joint move straight to the basket dips the
-/// object 10–15 cm between its ends.)
+/// the basket), from there a joint move to over the drop point; or a joint move to that
+/// height over where the object stood, the tool turned to its orientation over the basket,
+/// then the level line or a joint move to over the drop point. Then straight to the drop
+/// point. Every joint move no faster at the tool than the carry's line (`gentle_joint_move`).
+/// (A joint move straight to the basket dips the object 10–15 cm between its ends; the turn
+/// in place can take an IK solution whose tool loops a metre up and back.)
 fn way_above<R: Robot, O: Observer<R>>(
     session: &Session<'_, R, O>,
     drop_point: Point3<f64>,
@@ -342,9 +389,10 @@ fn way_above<R: Robot, O: Observer<R>>(
             .map(|path| (CarryStep::Line(to, settings), path.end_joints()))
     };
     let joint_move = |from: Joints, to: Joints| {
-        let path = Trajectory::joint_move(&workcell.arm, from, to, motion.travel).ok()?;
+        let carry_m_s = motion.carry.speed_m_s;
+        let (path, settings) = gentle_joint_move(workcell, (from, to), motion.travel, carry_m_s)?;
         (session.check_clearance(&path).is_ok() && clear(&path))
-            .then_some((CarryStep::Joints(to), to))
+            .then_some((CarryStep::Joints(to, settings), to))
     };
     let way_at = |z: f64| {
         let (above, over_drop) = (
@@ -357,8 +405,15 @@ fn way_above<R: Robot, O: Observer<R>>(
             let (leg, end) = line(risen, over_drop, motion.carry)?;
             Some((vec![up, leg], end))
         };
-        // Turned where it rose to, else on the way up.
         let risen = up.map(|(step, risen)| (vec![step], risen));
+        // From where it rose to, the joints straight to over the drop point.
+        let joints_over = || {
+            let (mut steps, from) = risen.clone()?;
+            let (leg, end) = joint_move(from, session.reach(over_drop, grip.at_drop()).ok()?)?;
+            steps.push(leg);
+            Some((steps, end))
+        };
+        // Turned where it rose to, else on the way up.
         let turned = || {
             risen
                 .clone()
@@ -374,7 +429,7 @@ fn way_above<R: Robot, O: Observer<R>>(
                     Some((steps, end))
                 })
         };
-        let (mut steps, end) = level().or_else(turned)?;
+        let (mut steps, end) = level().or_else(joints_over).or_else(turned)?;
         let (down, _) = line(end, drop_point, vertical)?;
         steps.push(down);
         Some(steps)
@@ -389,13 +444,12 @@ fn carry_along<R: Robot, O: Observer<R>>(
     steps: Vec<CarryStep>,
     stop: StopWhen,
 ) -> Step<MotionOutcome> {
-    let travel = session.config.motion.travel;
     let mut last = None;
     for step in steps {
         let outcome = match step {
             CarryStep::Line(to, _) if (to - session.tcp()).norm() < 1e-9 => continue,
             CarryStep::Line(to, settings) => session.robot.move_linear(to, settings, stop)?,
-            CarryStep::Joints(q) => session.robot.move_joints(q, travel, stop)?,
+            CarryStep::Joints(q, settings) => session.robot.move_joints(q, settings, stop)?,
         };
         let stopped = outcome.detection.is_some();
         last = Some(outcome);
@@ -419,21 +473,34 @@ mod tests {
     use super::*;
     use crate::presets::Method;
 
-    /// random n5/000 (b34f13d): a mustard bottle 0.35 m from the base's axis, grasped from
-    /// the side 8 cm up and lifted to 0.36 m (the joints as recorded there), carried under
-    /// `route`; the lowest its base came over the table on the way, and whether it was let
-    /// go over the basket.
-    fn carry_from_beside_the_base(route: Option<CarryRoute>) -> (f64, bool) {
+    /// What a carry did, each of its motions replayed from where the arm stood at the
+    /// speeds it was commanded: the lowest the held object's base came over the table, the
+    /// highest the tool centre went, the fastest it moved, and whether the object was let go
+    /// over the basket.
+    struct Carried {
+        lowest_base_m: f64,
+        highest_tcp_m: f64,
+        peak_tool_m_s: f64,
+        placed: bool,
+    }
+
+    /// A cylinder (`radius_m`, `height_m`) grasped from the side at `grasp_z_m` under where
+    /// the arm stands at `lifted` (the lift's end), carried to the basket under `route`.
+    fn carry_from(
+        (lifted, grasp_z_m): (Joints, f64),
+        (radius_m, height_m): (f64, f64),
+        route: CarryRoute,
+    ) -> Carried {
         let mut config = Method::named("map").unwrap().config;
-        config.motion.carry_route = route.unwrap_or(config.motion.carry_route);
+        config.motion.carry_route = route;
         let workcell = Workcell::default();
-        let lifted = Joints([1.76816, -1.45311, 2.02495, -0.57184, -2.40346, -FRAC_PI_2]);
         let flange_from_tcp = workcell.gripper.flange_from_tcp();
         let at_lift = workcell.arm.flange_pose(&lifted) * flange_from_tcp;
         let mut at_grasp = at_lift;
-        at_grasp.translation.z = 0.08;
-        let bottle = FakeObject::cylinder(at_grasp.translation.vector.xy().into(), 0.03, 0.19, 0.6);
-        let mut robot = FakeRobot::new(workcell.clone(), vec![bottle], 600.0).starting_at(lifted);
+        at_grasp.translation.z = grasp_z_m;
+        let centre = at_grasp.translation.vector.xy().into();
+        let held = FakeObject::cylinder(centre, radius_m, height_m, 0.6);
+        let mut robot = FakeRobot::new(workcell.clone(), vec![held], 600.0).starting_at(lifted);
         let line = LinearMoveSettings::at_speed(config.motion.descend_speed_m_s);
         robot
             .move_linear(at_grasp.translation.vector.into(), line, StopWhen::NEVER)
@@ -449,47 +516,118 @@ mod tests {
         Carrier::new(&mut session)
             .carry_and_release(&at_grasp, Grip::Lateral)
             .unwrap();
-        // Every motion again, from where the arm stood, the held base along it.
         let base_over_table = |q: &Joints| {
             let base = workcell.arm.flange_pose(q) * flange_from_tcp * held.base_in_tool;
             workcell.cell.table.contains(base.xy()).then_some(base.z)
         };
         let mut q = lifted;
-        let mut lowest_m = f64::INFINITY;
+        let mut carried = Carried {
+            lowest_base_m: f64::INFINITY,
+            highest_tcp_m: f64::NEG_INFINITY,
+            peak_tool_m_s: 0.0,
+            placed: robot.cleared == vec![0],
+        };
         for motion in &robot.log {
             let path = match motion {
-                FakeMotion::Joints { to, .. } => {
-                    Trajectory::joint_move(&workcell.arm, q, *to, config.motion.travel)
+                FakeMotion::Joints { to, settings, .. } => {
+                    Trajectory::joint_move(&workcell.arm, q, *to, *settings)
                 }
-                FakeMotion::Linear { to, .. } => Trajectory::linear_move(
-                    &workcell.arm,
-                    q,
-                    &flange_from_tcp,
-                    *to,
-                    config.motion.carry,
-                ),
+                FakeMotion::Linear { to, settings, .. } => {
+                    Trajectory::linear_move(&workcell.arm, q, &flange_from_tcp, *to, *settings)
+                }
                 FakeMotion::Gripper { .. } => continue,
             }
             .unwrap();
+            carried.peak_tool_m_s = carried
+                .peak_tool_m_s
+                .max(peak_tool_speed_m_s(&workcell, &path));
             for k in 0..=100 {
                 let at = path.joints_at(path.duration() * k as f64 / 100.0);
-                lowest_m = base_over_table(&at).map_or(lowest_m, |z| lowest_m.min(z));
+                let tcp_z = (workcell.arm.flange_pose(&at) * flange_from_tcp)
+                    .translation
+                    .z;
+                carried.highest_tcp_m = carried.highest_tcp_m.max(tcp_z);
+                let lowest = carried.lowest_base_m;
+                carried.lowest_base_m = base_over_table(&at).map_or(lowest, |z| lowest.min(z));
             }
             q = path.end_joints();
         }
-        (lowest_m, robot.cleared == vec![0])
+        carried
     }
+
+    /// random n5/000 (b34f13d): a mustard bottle 0.35 m from the base's axis, grasped from
+    /// the side 8 cm up and lifted to 0.36 m (the joints as recorded there).
+    const MUSTARD_BESIDE_THE_BASE: (Joints, f64) = (
+        Joints([1.76816, -1.45311, 2.02495, -0.57184, -2.40346, -FRAC_PI_2]),
+        0.08,
+    );
 
     #[test]
     fn a_carry_from_beside_the_base_keeps_the_held_objects_base_as_high_as_after_the_lift() {
-        let (above_m, placed) = carry_from_beside_the_base(None);
-        assert!(placed);
-        assert!(above_m >= 0.28 - 1e-3, "{above_m}");
+        let map_route = Method::named("map").unwrap().config.motion.carry_route;
+        let above = carry_from(MUSTARD_BESIDE_THE_BASE, (0.03, 0.19), map_route);
+        assert!(above.placed);
+        assert!(
+            above.lowest_base_m >= 0.28 - 1e-3,
+            "{}",
+            above.lowest_base_m
+        );
+        // The arm changes its shape on the way, the joints slowed to the carry's speed.
+        let carry_m_s = Method::named("map").unwrap().config.motion.carry.speed_m_s;
+        assert!(
+            above.peak_tool_m_s <= carry_m_s * 1.01,
+            "{}",
+            above.peak_tool_m_s
+        );
         // The direct carry: the line cannot be driven from there, and the joint move to the
         // basket dips the bottle's base to 14 cm, through a 19 cm bottle standing on the way.
-        let (direct_m, placed) = carry_from_beside_the_base(Some(CarryRoute::Direct));
-        assert!(placed);
-        assert!(direct_m < 0.16, "{direct_m}");
+        let direct = carry_from(MUSTARD_BESIDE_THE_BASE, (0.03, 0.19), CarryRoute::Direct);
+        assert!(direct.placed);
+        assert!(direct.lowest_base_m < 0.16, "{}", direct.lowest_base_m);
+    }
+
+    /// Triples windex_bottle+bleach_cleanser+chips_can rep 9 (298feff): the spray bottle at
+    /// (0.248, 0.750) grasped from the side 23 cm up and lifted to 0.38 m (the joints as
+    /// recorded). The
+    /// tool turned where it rose took the IK solution nearest in joints, pan and elbow
+    /// flipped: the tool looped up to 1.48 m and back at 1.1 m/s and threw the bottle out.
+    #[test]
+    fn a_carry_from_the_far_corner_neither_loops_the_tool_high_nor_swings_it_faster_than_the_carry()
+    {
+        let lifted = Joints([0.634, -1.129, 1.590, -0.462, -0.428, -FRAC_PI_2]);
+        let config = Method::named("map").unwrap().config;
+        let carried = carry_from((lifted, 0.23), (0.045, 0.27), config.motion.carry_route);
+        assert!(carried.placed);
+        let CarryRoute::HeldAboveObjects { max_height_m, .. } = config.motion.carry_route else {
+            panic!("map carries above the objects");
+        };
+        let highest_allowed_m = max_height_m + config.grasp.lift_m;
+        assert!(
+            carried.highest_tcp_m <= highest_allowed_m,
+            "{}",
+            carried.highest_tcp_m
+        );
+        let carry_m_s = config.motion.carry.speed_m_s;
+        assert!(
+            carried.peak_tool_m_s <= carry_m_s * 1.01,
+            "{}",
+            carried.peak_tool_m_s
+        );
+    }
+
+    #[test]
+    fn a_gentle_joint_move_ends_where_the_joint_move_does_with_the_tool_no_faster_than_asked() {
+        let workcell = Workcell::default();
+        let travel = Method::named("map").unwrap().config.motion.travel;
+        let from = Joints([0.634, -1.143, 1.573, -0.430, -0.428, -FRAC_PI_2]);
+        let to = Joints([-1.253, -1.938, -1.661, -2.683, 0.317, -FRAC_PI_2]);
+        let fast = Trajectory::joint_move(&workcell.arm, from, to, travel).unwrap();
+        assert!(peak_tool_speed_m_s(&workcell, &fast) > 1.0);
+        let (gentle, settings) = gentle_joint_move(&workcell, (from, to), travel, 0.5).unwrap();
+        assert!(peak_tool_speed_m_s(&workcell, &gentle) <= 0.5 * (1.0 + 1e-6));
+        assert!(settings.speed_rad_s < travel.speed_rad_s);
+        assert_eq!(gentle.end_joints(), fast.end_joints());
+        assert!(gentle.duration() > fast.duration());
     }
 
     #[test]
