@@ -208,7 +208,10 @@ fn the_methods_motions_take_their_numbers_from_the_config() {
         let code = code.split("#[cfg(test)]").next().unwrap_or_default();
         for (number, line) in code.lines().enumerate() {
             let line = line.split("//").next().unwrap_or("");
-            let declaration = line.trim_start().trim_start_matches("pub ");
+            let declaration = line
+                .trim_start()
+                .trim_start_matches("pub(crate) ")
+                .trim_start_matches("pub ");
             if declaration.starts_with("const ") {
                 continue;
             }
@@ -329,7 +332,10 @@ fn every_named_number_of_the_method_outside_its_config_is_accounted_for() {
             continue;
         }
         for line in code.lines() {
-            let declaration = line.trim_start().trim_start_matches("pub ");
+            let declaration = line
+                .trim_start()
+                .trim_start_matches("pub(crate) ")
+                .trim_start_matches("pub ");
             let Some(rest) = declaration.strip_prefix("const ") else {
                 continue;
             };

@@ -1,6 +1,6 @@
 //! Whole runs of the named methods in the simulated workcell, judged on their results.
 
-use blindgrasp_experiments::judge::{Cause, Outcome};
+use blindgrasp_experiments::judge::{Cause, Motion, Outcome};
 use blindgrasp_experiments::{RunResult, Simulation, run_scene};
 use blindgrasp_method::config::ScanPattern;
 use blindgrasp_method::{Event, Method, RunEnd};
@@ -60,10 +60,12 @@ fn map_with_constant_pan() -> Method {
 
 /// `map` letting go lowered into the basket (`grasp.release`, not its default yet: BENCHMARKS.md,
 /// "Letting go lower"), at spots `spot_spacing_m` apart, passing touches off the table; back to
-/// the pan by way of the home pose and its span check from the line's start, as when the run
-/// its test pins showed the mechanism.
+/// the pan by way of the home pose and its span check from the line's start, upright and
+/// carried straight, as when the run its test pins showed the mechanism.
 fn map_lowered(spot_spacing_m: f64) -> Method {
-    use blindgrasp_method::config::{OffTableTouches, Release, SpanCheckStart, WayBack};
+    use blindgrasp_method::config::{
+        CarryRoute, OffTableTouches, Release, SpanCheckStart, WayBack,
+    };
     let mut map = Method::named("map").unwrap();
     map.config.scan.as_mut().unwrap().way_back = WayBack::ViaHome;
     map.config.localization.span_check_start = SpanCheckStart::LineStart;
@@ -72,6 +74,8 @@ fn map_lowered(spot_spacing_m: f64) -> Method {
         spot_spacing_m,
     };
     map.config.scan.as_mut().unwrap().off_table_touches = OffTableTouches::Passed;
+    map.config.grasp.release_lean_rad = 0.0;
+    map.config.motion.carry_route = CarryRoute::Direct;
     map
 }
 
@@ -1026,4 +1030,31 @@ fn a_spray_bottle_from_the_far_corner_is_carried_to_the_basket_without_a_loop() 
     for object in &result.objects {
         assert_eq!(object.outcome, Outcome::Placed, "{:?}", object.problem);
     }
+}
+
+/// Triples windex_bottle+chips_can+mustard_bottle, repetition 8 (4fa54dd): let go upright at
+/// the drop point, the spray bottle's trigger head fell onto the finger under it and the
+/// bottle was thrown over the crate's near wall onto the floor. Leant towards the basket's
+/// middle before the fingers open (`grasp.release_lean_rad`), it falls in.
+#[test]
+fn a_spray_bottle_leant_before_it_is_let_go_falls_into_the_basket() {
+    let toml = "seed = 10720194904221550221\ntime_limit_s = 90\n\
+        [[object]]\nkind = \"windex_bottle\"\nx = 0.2507866593271499\ny = 0.7489208867528094\nyaw_deg = 0.9250040200658544\n\
+        [[object]]\nkind = \"chips_can\"\nx = 0.0004568946899502977\ny = 0.6018670425779191\nyaw_deg = 1.4803141566420903\n\
+        [[object]]\nkind = \"mustard_bottle\"\nx = -0.19880498703877814\ny = 0.552309225953747\nyaw_deg = -1.995814204044302\n";
+    let scene = Scene::from_toml(toml, &blindgrasp_model::geometry::Cell::default()).unwrap();
+    let spray_bottle = |lean_rad: Option<f64>| {
+        let mut map = Method::named("map").unwrap();
+        map.config.grasp.release_lean_rad = lean_rad.unwrap_or(map.config.grasp.release_lean_rad);
+        let result = run_method(&scene, &map);
+        let bottle = result.objects[0].clone();
+        (bottle.outcome, bottle.problem.map(|p| (p.cause, p.motion)))
+    };
+    assert_eq!(spray_bottle(None), (Outcome::Placed, None));
+    let (outcome, problem) = spray_bottle(Some(0.0));
+    assert_eq!(outcome, Outcome::OffTable);
+    assert_eq!(
+        problem,
+        Some((Cause::LostFromGripper, Some(Motion::Gripper))),
+    );
 }

@@ -283,6 +283,9 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
         let release_at = release_point(drop_point, release, earlier, grasp_height_m, cell);
         let above = Point3::new(release_at.x, release_at.y, drop_point.z);
         let lowered = release_at != drop_point && lower(session, above, release_at)?;
+        if grip == Grip::Lateral {
+            lean_towards_basket_middle(session, config.grasp.release_lean_rad)?;
+        }
         let max_opening = session.robot.gripper_model().max_opening_m;
         session.robot.open_gripper(max_opening)?;
         session.robot.wait(config.grasp.release_wait_s)?;
@@ -292,6 +295,31 @@ impl<'s, 'a, R: Robot, O: Observer<R>> Carrier<'s, 'a, R, O> {
             session.robot.move_linear(above, rise, StopWhen::NEVER)?;
         }
         Ok(())
+    }
+}
+
+/// The tool turned about its approach (the last joint) so that the held object leans
+/// `lean_rad` from upright towards the basket's middle; not where the joint cannot turn so.
+fn lean_towards_basket_middle<R: Robot, O: Observer<R>>(
+    session: &mut Session<'_, R, O>,
+    lean_rad: f64,
+) -> Step<()> {
+    if lean_rad <= 0.0 {
+        return Ok(());
+    }
+    let middle = session.robot.workcell().cell.basket.centre();
+    let approach = session.robot.tcp_pose() * Vector3::z();
+    let towards = middle - session.tcp().xy();
+    // Turned by φ about the approach, "up" goes to up·cos φ + (approach × up)·sin φ.
+    let side = approach.cross(&Vector3::z()).xy().dot(&towards);
+    let mut turned = session.robot.joints();
+    turned.0[5] += if side >= 0.0 { lean_rad } else { -lean_rad };
+    match session
+        .robot
+        .move_joints(turned, session.config.motion.travel, StopWhen::NEVER)
+    {
+        Err(e) if is_unreachable(&e) => Ok(()),
+        moved => moved.map(|_| ()),
     }
 }
 

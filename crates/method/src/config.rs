@@ -631,6 +631,11 @@ pub struct GraspConfig {
     /// Where over the basket the gripper lets go (absent in older records: at `drop_point`).
     #[serde(default)]
     pub release: Release,
+    /// Before a lateral grip opens over the basket, the tool turns about its approach so the
+    /// held object leans this far from upright towards the basket's middle (absent in older
+    /// records: upright).
+    #[serde(default)]
+    pub release_lean_rad: f64,
     /// Time the opened gripper waits over the basket for the object to fall clear.
     pub release_wait_s: f64,
 }

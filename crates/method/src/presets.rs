@@ -237,6 +237,14 @@ pub fn map() -> MethodConfig {
                 wider_than_m: 0.0975,
                 turn_rad: 30.0 * DEG,
             },
+            // Departure: let go upright, the spray bottle's trigger head (1.75 cm over its
+            // body's face) falls onto the finger under it: the RG6 opens 8 cm/s a finger, 1.3
+            // cm in the 0.16 s the head takes to fall to the fingers, and the bottle, turned
+            // over, is thrown over the crate's wall (28 of the 30 objects not placed in
+            // triples at 4fa54dd). Leaning, the object falls away from the upper finger, onto
+            // the lower one's face, and topples towards the basket's middle. 34°: turned 46°
+            // the jaws no longer held the objects against the turn (triples table 8).
+            release_lean_rad: 0.6,
             // Departure: an object given up on has most often been knocked over. Lying, every
             // YCB object's top is at most 9.5 cm up (the Windex on its side) and its middle
             // under 5 cm, below the lowest lateral grasp the arm reaches clear of the table
@@ -469,8 +477,9 @@ pub fn tuned() -> MethodConfig {
             // the carry line keeps the tallest object (27 cm) held at 10 cm clear of the
             // robot's base and the other objects.
             drop_point: Point3::new(0.75, 0.85, 0.45),
-            // II-D is silent on how: the gripper opens at the drop point.
+            // II-D is silent on how: the gripper opens at the drop point, the object upright.
             release: Release::AtDropPoint,
+            release_lean_rad: 0.0,
             // A dropped object falls the 0.45 m in 0.3 s.
             release_wait_s: 0.5,
         },

@@ -688,6 +688,12 @@ fn check_grasp(config: &MethodConfig, bounds: &CellBounds) -> Result<(), ConfigE
         bounds.height("grasp.release.above_rim_m", above_rim_m)?;
         bounds.spot_spacing("grasp.release.spot_spacing_m", spot_spacing_m, g.drop_point)?;
     }
+    at_most(
+        "grasp.release_lean_rad",
+        g.release_lean_rad,
+        FRAC_PI_2,
+        "lying on its side",
+    )?;
     pause("grasp.release_wait_s", g.release_wait_s)
 }
 
@@ -969,6 +975,11 @@ mod tests {
                 "paper",
                 "[grasp]\nrelease_wait_s = 1e9",
                 "grasp.release_wait_s",
+            ),
+            (
+                "map",
+                "[grasp]\nrelease_lean_rad = 2.0",
+                "grasp.release_lean_rad",
             ),
             (
                 "paper",

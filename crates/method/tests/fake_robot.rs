@@ -824,6 +824,44 @@ fn grasp_and_release(method: &Method) -> (f64, Point3<f64>, Option<Point3<f64>>)
     panic!("nothing carried was let go: {:?}", robot.log);
 }
 
+/// The turn of the tool just before the fingers open on the carried can, if the motion
+/// before the opening turned only the last joint: by how much, and how far the held can's
+/// axis (the tool's -x, up while the grip is lateral) then leant towards +y.
+fn turn_before_release(method: &Method) -> Option<(f64, f64)> {
+    use blindgrasp_hardware::fake::FakeMotion;
+    let (robot, _, end) = run(method, vec![can(0.0, 0.6, 0.035)]);
+    assert_eq!((end, robot.cleared.clone()), (RunEnd::Completed, vec![0]));
+    let opened = robot.log.iter().rposition(|m| {
+        matches!(
+            m,
+            FakeMotion::Gripper {
+                closed: false,
+                held: _
+            }
+        )
+    })?;
+    let FakeMotion::Joints { from, to, .. } = robot.log.get(opened.checked_sub(1)?)? else {
+        return None;
+    };
+    let turned_only_the_last = (0..5).all(|j| (to.0[j] - from.0[j]).abs() < 1e-9);
+    let workcell = Workcell::default();
+    let tool = workcell.arm.flange_pose(to) * workcell.gripper.flange_from_tcp();
+    let axis = tool * -nalgebra::Vector3::x();
+    turned_only_the_last.then(|| (to.0[5] - from.0[5], axis.y.atan2(axis.z)))
+}
+
+#[test]
+fn maps_lateral_release_leans_the_held_object_towards_the_baskets_middle_first() {
+    let map = Method::named("map").unwrap();
+    let (turn_rad, lean_rad) = turn_before_release(&map).expect("map turns the tool");
+    let wanted_rad = map.config.grasp.release_lean_rad;
+    assert!((turn_rad.abs() - wanted_rad).abs() < 1e-9, "{turn_rad}");
+    // The drop point is 5 cm short of the basket's middle towards +y.
+    assert!((lean_rad - wanted_rad).abs() < 0.02, "{lean_rad}");
+    // The paper is silent: tuned lets go upright.
+    assert_eq!(turn_before_release(&Method::named("tuned").unwrap()), None);
+}
+
 #[test]
 fn a_lowered_release_lets_go_with_the_base_over_the_rim_at_the_objects_spot() {
     use blindgrasp_method::config::Release;

@@ -369,13 +369,20 @@ mod tests {
         assert!((tcp(raised).translation.z - 0.472).abs() < 1e-3);
         assert!(!meets(grasped));
         assert!(meets(raised));
-        // As thin as a line (the gripper reported no width): still an answer, and it meets too.
+        // As thin as a line (the gripper reported no width): still an answer, the can's less
+        // its radius (sampled finer).
         let line = HeldObject {
             radius_m: 0.0,
             ..can
         };
         let frames = workcell.arm.link_frames(&crate::Joints(raised));
-        assert!(held_object_depth_in_arm_m(&workcell, &frames, &line) > 0.0);
+        let can_depth_m = held_object_depth_in_arm_m(&workcell, &frames, &can);
+        let line_depth_m = held_object_depth_in_arm_m(&workcell, &frames, &line);
+        let thinner_by_m = can_depth_m - line_depth_m;
+        assert!(
+            (thinner_by_m - can.radius_m).abs() < 0.005,
+            "{thinner_by_m}"
+        );
     }
 
     #[test]
