@@ -312,8 +312,8 @@ fn lean_towards_basket_middle<R: Robot, O: Observer<R>>(
     let towards = middle - session.tcp().xy();
     // Turned by φ about the approach, "up" goes to up·cos φ + (approach × up)·sin φ.
     let side = approach.cross(&Vector3::z()).xy().dot(&towards);
-    let mut turned = session.robot.joints();
-    turned.0[5] += if side >= 0.0 { lean_rad } else { -lean_rad };
+    let turn_rad = if side >= 0.0 { lean_rad } else { -lean_rad };
+    let turned = session.robot.joints().with_tool_turned(turn_rad);
     match session
         .robot
         .move_joints(turned, session.config.motion.travel, StopWhen::NEVER)

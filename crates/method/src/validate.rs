@@ -145,6 +145,21 @@ impl CellBounds {
         )
     }
 
+    /// A route's steps up, `{route}.raise_step_m` each, to `{route}.max_height_m`.
+    fn raised_steps(
+        &self,
+        route: &str,
+        raise_step_m: f64,
+        max_height_m: f64,
+    ) -> Result<(), ConfigError> {
+        step(
+            &format!("{route}.raise_step_m"),
+            raise_step_m,
+            self.height_m,
+        )?;
+        self.height(&format!("{route}.max_height_m"), max_height_m)
+    }
+
     /// A length over the table, more than nothing.
     fn length(&self, field: &str, value: f64) -> Result<(), ConfigError> {
         up_to(field, value, self.across_m, "the table's diagonal")
@@ -772,12 +787,7 @@ fn check_motion(config: &MethodConfig, bounds: &CellBounds) -> Result<(), Config
     } = m.travel_route
     {
         bounds.height("motion.travel_route.clear_height_m", clear_height_m)?;
-        step(
-            "motion.travel_route.raise_step_m",
-            raise_step_m,
-            bounds.height_m,
-        )?;
-        bounds.height("motion.travel_route.max_height_m", max_height_m)?;
+        bounds.raised_steps("motion.travel_route", raise_step_m, max_height_m)?;
     }
     if let CarryRoute::HeldAboveObjects {
         clear_height_m,
@@ -788,12 +798,7 @@ fn check_motion(config: &MethodConfig, bounds: &CellBounds) -> Result<(), Config
     {
         bounds.height("motion.carry_route.clear_height_m", clear_height_m)?;
         bounds.height("motion.carry_route.held_height_m", held_height_m)?;
-        step(
-            "motion.carry_route.raise_step_m",
-            raise_step_m,
-            bounds.height_m,
-        )?;
-        bounds.height("motion.carry_route.max_height_m", max_height_m)?;
+        bounds.raised_steps("motion.carry_route", raise_step_m, max_height_m)?;
     }
     if let FreeMoveWatch::SkinAndForce { force_n, climb_m } = m.free_move_watch {
         bounds.wrist_force("motion.free_move_watch.force_n", force_n)?;

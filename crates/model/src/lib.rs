@@ -55,6 +55,14 @@ impl Joints {
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|v| v.is_finite())
     }
+    /// These joints with wrist 3 turned by `turn_rad`: the flange, and the tool with it,
+    /// turned about the flange's own z axis, the tool's approach, on which the tool centre
+    /// stays where it is.
+    pub fn with_tool_turned(self, turn_rad: f64) -> Joints {
+        let mut turned = self;
+        turned.0[5] += turn_rad;
+        turned
+    }
 }
 
 impl Index<usize> for Joints {

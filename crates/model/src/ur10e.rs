@@ -364,6 +364,20 @@ mod tests {
     }
 
     #[test]
+    fn a_tool_turned_about_its_approach_keeps_its_centre_and_its_approach() {
+        let workcell = crate::workcell::Workcell::default();
+        let tcp = |q: &Joints| workcell.arm.flange_pose(q) * workcell.gripper.flange_from_tcp();
+        let q = Joints([0.6, -1.1, 1.6, -0.5, -0.4, -1.5]);
+        let (before, after) = (tcp(&q), tcp(&q.with_tool_turned(0.6)));
+        let moved_m = (after.translation.vector - before.translation.vector).norm();
+        assert!(moved_m < 1e-9, "{moved_m}");
+        let approach = |p: &crate::Pose| p * nalgebra::Vector3::z();
+        assert!((approach(&after) - approach(&before)).norm() < 1e-9);
+        let down = |p: &crate::Pose| p * nalgebra::Vector3::x();
+        assert!((down(&after).angle(&down(&before)) - 0.6).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_dipped_scan_arm_keeps_the_tool_s_direction_and_lowers_it_by_the_upper_arm_s_turn() {
         let arm = Ur10e::default();
         let stretched = ScanArm::stretched(0.1);
